@@ -1,0 +1,20 @@
+"""Helpers for clear error messages."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+def did_you_mean(word: str, choices: Iterable[str]) -> str:
+    """' (did you mean 'x'?)' for the closest choice, or '' when none is close."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.5)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def unknown(kind: str, word: str, choices: Iterable[str]) -> ValueError:
+    """A ValueError naming an unknown registry entry, the closest match and the valid ones."""
+    choices = sorted(choices)
+    return ValueError(
+        f"unknown {kind} {word!r}{did_you_mean(word, choices)}; choose from {', '.join(choices)}"
+    )

@@ -1,0 +1,97 @@
+"""The nozzle example of Sec. III (Eqs. 14–15, App. B): molecular stress of a plug flow v1 = a x1².
+
+Particles sit on a Cartesian lattice in a 2D channel, non-periodic along the flow (x1) and
+periodic across it (x2), each carrying the exact velocity v1 = a x1², v2 = 0 (no noise). Along the
+centre line we evaluate tau_mol,11 and ∂1 tau_mol,11 = (div tau_mol)_1 and compare them with the
+continuum limit of the same kernel average (Σ -> ∫ at density rho_ref): with the kernel moments
+σ² = ∫ s1² W and μ4 = ∫ s1⁴ W,
+
+    U1 = a (x1² + σ²),   w1 = a (2 x1 s1 + s1² - σ²),
+    tau_11 = -rho_ref a² (4 σ² x1² + μ4 - σ⁴),   ∂1 tau_11 = -8 rho_ref a² σ² x1.
+
+Both are negative for x1 > 0: the molecular stress opposes the stretching of the kernel element
+and, growing downstream, decelerates the flow (the paper's conclusion).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import kernels as _kernels
+from ..core.box import Box
+from .fields import kernel_fields
+
+
+@dataclass(frozen=True)
+class NozzleResult:
+    """Centre-line profiles: x1 (n,) m; tau11, dtau11 (discrete, from the particles);
+    tau11_continuum, dtau11_continuum (continuum limit); H m; sigma2 m²; parameters."""
+
+    x1: np.ndarray
+    tau11: np.ndarray
+    dtau11: np.ndarray
+    tau11_continuum: np.ndarray
+    dtau11_continuum: np.ndarray
+    H: float
+    sigma2: float
+    a: float
+    spacing: float
+    n_ngb: float
+    kernel: str
+
+    def conclusions(self) -> list[str]:
+        """The paper's sign conclusions (Sec. III), checked on the discrete profiles."""
+        neg = bool(np.all(self.tau11 < 0))
+        down = self.x1 > 0
+        dneg = bool(np.all(self.dtau11[down] < 0))
+        err = float(np.max(np.abs(self.tau11 / self.tau11_continuum - 1)))
+        return [
+            f"tau_mol,11 < 0 everywhere on the centre line: {'yes' if neg else 'NO'} "
+            "(Eq. 15: the stress vector tau n opposes the flow)",
+            f"d1 tau_mol,11 < 0 downstream: {'yes' if dneg else 'NO'} "
+            "(the stress grows downstream, so div tau_mol decelerates the flow, Eq. 9)",
+            f"largest deviation of tau_mol,11 from the continuum curve: {100 * err:.2f} %",
+            "the molecular stress is driven by the curvature d2v1/dx1^2 = 2a of the velocity "
+            f"field (App. B); here 2a = {2 * self.a:g} 1/(m s)",
+        ]
+
+
+def nozzle_profile(a: float = 1.0, spacing: float = 0.01, length: float = 1.0,
+                   n_ngb: float = 32.0, kernel: str = "wendland_c4",
+                   rho_ref: float = 1000.0) -> NozzleResult:
+    """tau_mol,11 and ∂1 tau_mol,11 along a channel [0, length] with v1 = a x1² (Eqs. 14–15).
+
+    a [1/(m s)], spacing Δl [m], length [m], rho_ref [kg/m²]; H from N_NGB (2D). The profile is
+    evaluated at the particles of the centre row whose support stays inside the channel.
+    """
+    for name, val in (("a", a), ("spacing", spacing), ("length", length), ("rho_ref", rho_ref)):
+        if not (np.isfinite(val) and val > 0):
+            raise ValueError(f"nozzle: {name} must be finite and > 0, got {val!r}")
+    k = _kernels.get(kernel)
+    H = _kernels.support_radius(n_ngb, spacing, 2)
+    n1 = int(round(length / spacing))
+    n2 = max(8, int(np.ceil(2.5 * H / spacing)))
+    if n1 * spacing < 4 * H:
+        raise ValueError(f"nozzle: length {length} m is too short for H = {H:g} m")
+    box = Box([n1 * spacing, n2 * spacing], periodic=[False, True])
+    g1 = (np.arange(n1) + 0.5) * spacing
+    g2 = (np.arange(n2) + 0.5) * spacing
+    X1, X2 = np.meshgrid(g1, g2, indexing="ij")
+    x = np.column_stack([X1.ravel(), X2.ravel()])
+    v = np.column_stack([a * x[:, 0] ** 2, np.zeros(len(x))])
+    m = rho_ref * spacing**2
+    # Kernel centres on the particles of one lattice row, clear of the walls: between lattice
+    # sites the discrete sums oscillate with the lattice period, and that oscillation's slope
+    # is as large as the physical one.
+    x1 = g1[(g1 >= H) & (g1 <= n1 * spacing - H)]
+    pts = np.column_stack([x1, np.full(x1.size, g2[n2 // 2])])
+    f = kernel_fields(x, v, m, H, box, kernel=k.name, points=pts)
+    s2 = k.second_moment(H, 2)
+    mu4 = k.fourth_moment(H, 2)
+    return NozzleResult(
+        x1=x1, tau11=f.tau[:, 0, 0], dtau11=f.div_tau[:, 0],
+        tau11_continuum=-rho_ref * a**2 * (4 * s2 * x1**2 + mu4 - s2**2),
+        dtau11_continuum=-8 * rho_ref * a**2 * s2 * x1,
+        H=H, sigma2=s2, a=a, spacing=spacing, n_ngb=n_ngb, kernel=k.name)

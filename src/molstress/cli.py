@@ -1,0 +1,92 @@
+"""Command line: ``molstress {analyze,nozzle,demo,kernels}`` (thin: parse, call, exit code)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+EXIT_USAGE = 2
+EXIT_ERROR = 1
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr (no usage dump)."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="molstress", description="Implicit molecular stresses of kernel-based "
+                "fluid elements (Okraschevski et al., PRE 103, 033304, 2021).")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    a = sub.add_parser("analyze", help="kernel-element analysis of a GIZMO-format snapshot")
+    a.add_argument("snapshot")
+    a.add_argument("--out", default=None, help="output directory (default: SNAPSHOT stem + _analysis)")
+    g = a.add_mutually_exclusive_group()
+    g.add_argument("--n-ngb", type=float, default=None,
+                   help="constant H from this N_NGB and the mean spacing (default 32)")
+    g.add_argument("--H", default=None,
+                   help="constant support radius H in m, or 'snapshot' for the file's SmoothingLength")
+    a.add_argument("--kernel", default="wendland_c4")
+    a.add_argument("--no-figures", action="store_true")
+
+    n = sub.add_parser("nozzle", help="the nozzle example of Sec. III (v1 = a x1^2)")
+    n.add_argument("--out", default="nozzle-output")
+    n.add_argument("--a", type=float, default=1.0, help="v1 = a x1^2, a in 1/(m s)")
+    n.add_argument("--spacing", type=float, default=0.01, help="lattice spacing in m")
+    n.add_argument("--n-ngb", type=float, default=32.0)
+    n.add_argument("--kernel", default="wendland_c4")
+
+    d = sub.add_parser("demo", help="nozzle example and analysis of a synthetic snapshot")
+    d.add_argument("--out", default="demo-output")
+
+    sub.add_parser("kernels", help="list the registered kernels")
+    return p
+
+
+def _run(args) -> None:
+    from pathlib import Path
+
+    from . import commands, kernels
+
+    if args.command == "analyze":
+        out = args.out or str(Path(args.snapshot).with_suffix("")) + "_analysis"
+        res = commands.analyze(args.snapshot, out, n_ngb=args.n_ngb, H=args.H,
+                               kernel=args.kernel, figures=not args.no_figures)
+        for line in res.summary:
+            print(line)
+        print(f"fields: {res.fields_path}")
+        for p in res.figure_paths:
+            print(f"figure: {p}")
+    elif args.command == "nozzle":
+        res, fig = commands.nozzle(args.out, a=args.a, spacing=args.spacing, n_ngb=args.n_ngb,
+                                   kernel=args.kernel)
+        for line in res.conclusions():
+            print(line)
+        print(f"figure: {fig}")
+    elif args.command == "demo":
+        for line in commands.demo(args.out):
+            print(line)
+    elif args.command == "kernels":
+        for name in kernels.names():
+            print(f"{name:16s} {kernels.get(name).reference}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        _run(args)
+    except (ValueError, OSError) as exc:
+        msg = " ".join(str(exc).split())
+        print(f"molstress: error: {msg}", file=sys.stderr)
+        return EXIT_ERROR
+    except KeyboardInterrupt:
+        print("molstress: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

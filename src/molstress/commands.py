@@ -1,0 +1,114 @@
+"""What the CLI's sub-commands do, as library functions (the CLI only parses and reports)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import kernels
+from .analysis import kernel_fields, principal_stresses
+from .analysis.nozzle import NozzleResult, nozzle_profile
+from .io import read_snapshot, write_fields, write_snapshot
+
+#: Side of the figure grid is at most this many points.
+MAX_GRID = 400
+
+
+@dataclass(frozen=True)
+class AnalysisOutput:
+    fields_path: Path
+    figure_paths: list[Path]
+    H_description: str
+    summary: list[str]
+
+
+def resolve_H(snap, n_ngb: float | None, H: float | str | None) -> tuple[np.ndarray | float, str]:
+    """The support radius for an analysis: a constant from N_NGB and the mean spacing (the
+    paper's choice, default N_NGB = 32), a given constant, or ``"snapshot"`` (per-particle H)."""
+    if H is not None and n_ngb is not None:
+        raise ValueError("give either --n-ngb or --H, not both")
+    if isinstance(H, str):
+        if H != "snapshot":
+            try:
+                H = float(H)
+            except ValueError:
+                raise ValueError(f"--H must be a number or 'snapshot', not {H!r}") from None
+        elif snap.H is None:
+            raise ValueError("the snapshot has no SmoothingLength, so --H snapshot is impossible")
+        else:
+            return snap.H, "per-particle H from the snapshot's SmoothingLength"
+    if H is not None:
+        if not (np.isfinite(H) and H > 0):
+            raise ValueError(f"--H must be finite and > 0, got {H!r}")
+        return float(H), f"constant H = {H:.6g} m"
+    n_ngb = 32.0 if n_ngb is None else float(n_ngb)
+    spacing = (snap.box.volume / snap.n) ** (1.0 / snap.dim)
+    h = kernels.support_radius(n_ngb, spacing, snap.dim)
+    return h, f"constant H = {h:.6g} m from N_NGB = {n_ngb:g} and mean spacing {spacing:.6g} m"
+
+
+def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
+            H: float | str | None = None, kernel: str = "wendland_c4",
+            figures: bool = True) -> AnalysisOutput:
+    """Kernel-element analysis of a snapshot: ``fields.hdf5`` at the particles and, in 2D, the
+    Fig. 5 maps evaluated on a regular grid of kernel centres."""
+    kernels.get(kernel)  # unknown names fail before any work
+    snap = read_snapshot(snapshot)
+    h, how = resolve_H(snap, n_ngb, H)
+    out = Path(out)
+    f = kernel_fields(snap.x, snap.v, snap.m, h, snap.box, kernel=kernel, a=snap.a)
+    pr = principal_stresses(f.tau)
+    fields_path = write_fields(out / "fields.hdf5", f, pr,
+                               meta={"snapshot": str(snapshot), "time": snap.time, "H": how})
+    summary = [
+        f"{snap.n} particles, dim {snap.dim}, t = {snap.time:g} s, kernel {kernel}, {how}",
+        f"kernel density: mean {f.rho.mean():.6g}, range [{f.rho.min():.6g}, {f.rho.max():.6g}]",
+        f"tau_I  range [{pr.values[:, 0].min():.4g}, {pr.values[:, 0].max():.4g}]",
+        f"tau_II range [{pr.values[:, -1].min():.4g}, {pr.values[:, -1].max():.4g}]",
+    ]
+    figs: list[Path] = []
+    if figures and snap.dim == 2:
+        from .plots import plot_stress_maps
+
+        spacing = (snap.box.volume / snap.n) ** 0.5
+        shape = [min(MAX_GRID, max(8, int(round(L / spacing)))) for L in snap.box.lengths]
+        axes = [(np.arange(c) + 0.5) * L / c for c, L in zip(shape, snap.box.lengths)]
+        X, Y = np.meshgrid(*axes, indexing="ij")
+        pts = np.column_stack([X.ravel(), Y.ravel()])
+        hg = float(np.median(h)) if np.ndim(h) else h
+        g = kernel_fields(snap.x, snap.v, snap.m, hg, snap.box, kernel=kernel, points=pts)
+        gp = principal_stresses(g.tau)
+        figs.append(plot_stress_maps(
+            X, Y, gp.values.reshape(*shape, 2), gp.scaled.reshape(*shape, 2, 2),
+            g.vorticity.reshape(shape), out / "molecular_stress.png",
+            title=f"{Path(snapshot).name}, t = {snap.time:g} s: molecular stress (Fig. 5 style)"))
+    elif figures:
+        summary.append(f"figures are drawn for 2D snapshots only (this one is {snap.dim}D)")
+    return AnalysisOutput(fields_path, figs, how, summary)
+
+
+def nozzle(out: str | Path, a: float = 1.0, spacing: float = 0.01, n_ngb: float = 32.0,
+           kernel: str = "wendland_c4") -> tuple[NozzleResult, Path]:
+    """The nozzle example of Sec. III with its figure ``nozzle.png`` in ``out``."""
+    from .plots import plot_nozzle
+
+    res = nozzle_profile(a=a, spacing=spacing, n_ngb=n_ngb, kernel=kernel)
+    return res, plot_nozzle(res, Path(out) / "nozzle.png")
+
+
+def demo(out: str | Path = "demo-output") -> list[str]:
+    """What ``make demo`` runs until the solvers land: the nozzle example and an analysis of a
+    synthetic snapshot. Returns the lines to print."""
+    from .cases import synthetic_flow
+
+    out = Path(out)
+    res, fig = nozzle(out / "nozzle")
+    lines = ["nozzle example (Sec. III):", *("  " + c for c in res.conclusions()),
+             f"  figure: {fig}"]
+    snap_path = write_snapshot(out / "synthetic.hdf5", synthetic_flow())
+    ana = analyze(snap_path, out / "analysis")
+    lines += [f"synthetic snapshot: {snap_path}", *("  " + s for s in ana.summary),
+              f"  fields: {ana.fields_path}", *(f"  figure: {p}" for p in ana.figure_paths)]
+    return lines

@@ -1,0 +1,5 @@
+"""Domain and particle containers."""
+
+from .box import Box
+
+__all__ = ["Box"]

@@ -1,0 +1,62 @@
+"""Input checks run in Python before any compiled loop sees the data."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .box import Box
+
+
+def check_box(box) -> Box:
+    if not isinstance(box, Box):
+        raise ValueError(f"box must be a molstress.Box, not {type(box).__name__}")
+    return box
+
+
+def vectors(name: str, a, dim: int, n: int | None = None) -> np.ndarray:
+    """A finite float64 array of shape (n, dim); (n,) is accepted when dim == 1."""
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.ndim == 1 and dim == 1:
+        arr = arr[:, None]
+    if arr.ndim != 2 or arr.shape[1] != dim:
+        raise ValueError(f"{name} must have shape (N, {dim}), got {arr.shape}")
+    if n is not None and arr.shape[0] != n:
+        raise ValueError(f"{name} must have shape ({n}, {dim}), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.argmax(~np.all(np.isfinite(arr), axis=1)))
+        raise ValueError(f"{name} contains NaN or inf (first at row {bad})")
+    return arr
+
+
+def positive(name: str, a, n: int) -> np.ndarray:
+    """A finite, strictly positive float64 array of shape (n,); a scalar is broadcast."""
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must be a scalar or have shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} contains NaN or inf (first at index {int(np.argmax(~np.isfinite(arr)))})")
+    if not np.all(arr > 0):
+        i = int(np.argmax(~(arr > 0)))
+        raise ValueError(f"{name} must be > 0 (index {i} is {arr[i]!r})")
+    return arr
+
+
+def inside(name: str, x: np.ndarray, box: Box) -> np.ndarray:
+    """Check positions lie in the box on non-periodic axes; fold them in on periodic axes."""
+    ok = box.contains(x)
+    if not np.all(ok):
+        i = int(np.argmax(~ok))
+        raise ValueError(f"{name}[{i}] = {x[i].tolist()} lies outside the non-periodic box {box}")
+    return box.wrap(x)
+
+
+def support_fits(H: np.ndarray, box: Box) -> None:
+    """H must not exceed half of any periodic box length (one image per neighbour)."""
+    hmax = float(H.max(initial=0.0))
+    for a in range(box.dim):
+        if box.periodic[a] and hmax > 0.5 * box.lengths[a]:
+            raise ValueError(
+                f"H = {hmax:g} m is larger than half the periodic box length "
+                f"L_{a + 1} = {box.lengths[a]:g} m")

@@ -1,0 +1,6 @@
+"""Snapshots and analysis output (GIZMO-format HDF5, SI units, atomic writes)."""
+
+from .fields import write_fields
+from .gizmo import YT_UNIT_BASE, Snapshot, read_snapshot, write_snapshot
+
+__all__ = ["Snapshot", "YT_UNIT_BASE", "read_snapshot", "write_fields", "write_snapshot"]

@@ -1,0 +1,103 @@
+"""Cell-list neighbour search in 1, 2 and 3 D, periodic or not per axis (gather form).
+
+For each evaluation point p_i with support H_i, the neighbours are all particles j with
+|p_i - x_j| < H_i under the minimum-image convention.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core import validate
+from ..core.box import Box
+from . import _cells
+
+
+def pad3(a: np.ndarray) -> np.ndarray:
+    """(N, dim) -> C-contiguous (N, 3) float64 with zeros in the absent columns."""
+    out = np.zeros((a.shape[0], 3))
+    out[:, : a.shape[1]] = a
+    return out
+
+
+@dataclass(frozen=True)
+class CellList:
+    """Particles binned into cells of side >= ``cell_size``.
+
+    ``order`` (N,) lists particle indices cell by cell; ``x3`` (N, 3) are the folded positions in
+    that order; ``start`` (ncells + 1,) delimits the cells; ``lengths3``, ``periodic3``,
+    ``ncell3`` describe the grid padded to three axes; ``capacity`` bounds the candidates of one
+    point (3^dim times the fullest cell).
+    """
+
+    order: np.ndarray
+    x3: np.ndarray
+    start: np.ndarray
+    lengths3: np.ndarray
+    periodic3: np.ndarray
+    ncell3: np.ndarray
+    capacity: int
+
+    @classmethod
+    def build(cls, x: np.ndarray, box: Box, cell_size: float) -> CellList:
+        """Bin positions ``x`` (N, dim), already inside ``box``, into cells of side >= cell_size."""
+        dim, n = box.dim, x.shape[0]
+        lengths3 = np.ones(3)
+        lengths3[:dim] = box.lengths
+        periodic3 = np.zeros(3, dtype=np.bool_)
+        periodic3[:dim] = box.periodic
+        ncell3 = np.ones(3, dtype=np.int64)
+        ncell3[:dim] = np.maximum(1, np.floor(box.lengths / cell_size)).astype(np.int64)
+        # A tiny H must not ask for more cells than there are particles to put in them.
+        limit = max(8, 2 * n)
+        while np.prod(ncell3) > limit:
+            ncell3[:dim] = np.maximum(1, ncell3[:dim] // 2)
+        x3 = pad3(x)
+        cell = _cells.cell_of(x3, lengths3, ncell3)
+        order, start = _cells.bin_by_cell(cell, int(np.prod(ncell3)))
+        fullest = int(np.max(np.diff(start), initial=0))
+        capacity = max(1, min(n, 3**dim * fullest))
+        return cls(order, np.ascontiguousarray(x3[order]), start, lengths3, periodic3, ncell3,
+                   capacity)
+
+
+@dataclass(frozen=True)
+class NeighborLists:
+    """CSR neighbour lists: the neighbours of point i are ``indices[offsets[i]:offsets[i+1]]``
+    (original particle numbering, in cell order)."""
+
+    offsets: np.ndarray
+    indices: np.ndarray
+
+    def __len__(self) -> int:
+        return self.offsets.size - 1
+
+    def of(self, i: int) -> np.ndarray:
+        return self.indices[self.offsets[i]: self.offsets[i + 1]]
+
+
+def neighbor_lists(points, x, H, box: Box) -> NeighborLists:
+    """All particles within H of each point.
+
+    points: (n, dim) m; x: (N, dim) m; H: scalar or (n,) m; box: Box.
+    """
+    validate.check_box(box)
+    x = validate.inside("x", validate.vectors("x", x, box.dim), box)
+    points = validate.inside("points", validate.vectors("points", points, box.dim), box)
+    H = validate.positive("H", H, points.shape[0])
+    validate.support_fits(H, box)
+    cells = CellList.build(x, box, float(H.max()))
+    p3 = pad3(points)
+    counts = _cells.count_neighbors(p3, H, cells.x3, cells.start, cells.lengths3,
+                                    cells.periodic3, cells.ncell3, cells.capacity)
+    offsets = np.zeros(points.shape[0] + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    indices = np.empty(int(offsets[-1]), dtype=np.int64)
+    _cells.fill_neighbors(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
+                          cells.ncell3, cells.capacity, offsets, cells.order, indices)
+    return NeighborLists(offsets, indices)
+
+
+__all__ = ["CellList", "NeighborLists", "neighbor_lists", "pad3"]

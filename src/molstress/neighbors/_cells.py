@@ -1,0 +1,148 @@
+"""Cell-list neighbour search (compiled; arrays and scalars only).
+
+Positions arrive padded to three columns (absent axes are zero, length 1, not periodic, one
+cell), so one code path serves 1, 2 and 3 D. Particles are binned by a stable counting sort;
+``gather`` collects, for one evaluation point, the sorted indices of all particles with r < H.
+"""
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True)
+def cell_of(x3, lengths3, ncell3):
+    """Flat cell index (N,) of positions (N, 3) already folded into the box."""
+    n = x3.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        flat = 0
+        for a in range(3):
+            flat = flat * ncell3[a] + _home(x3[i, a], lengths3[a], ncell3[a])
+        out[i] = flat
+    return out
+
+
+@nb.njit(cache=True)
+def bin_by_cell(cell, ncells):
+    """Stable counting sort: (order (N,), start (ncells + 1,)) with particles of cell c at
+    order[start[c]:start[c + 1]]."""
+    start = np.zeros(ncells + 1, dtype=np.int64)
+    for i in range(cell.shape[0]):
+        start[cell[i] + 1] += 1
+    for c in range(ncells):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(cell.shape[0], dtype=np.int64)
+    for i in range(cell.shape[0]):
+        order[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    return order, start
+
+
+@nb.njit(cache=True, inline="always")
+def _home(x, L, n):
+    """Cell index of coordinate x along an axis of length L cut into n cells (clamped)."""
+    k = int(x / L * n)
+    return min(max(k, 0), n - 1)
+
+
+@nb.njit(cache=True, inline="always")
+def _offsets(n, periodic):
+    """First and last cell offset to visit along one axis, without visiting a cell twice."""
+    if periodic and n == 1:
+        return 0, 0
+    if periodic and n == 2:
+        return 0, 1
+    return -1, 1
+
+
+@nb.njit(cache=True, inline="always")
+def _axis_cell(c, o, n, periodic):
+    """Neighbour cell index along one axis, or -1 beyond a non-periodic wall."""
+    k = c + o
+    if periodic:
+        if k < 0:
+            k += n
+        elif k >= n:
+            k -= n
+    elif k < 0 or k >= n:
+        return -1
+    return k
+
+
+@nb.njit(cache=True, inline="always")
+def min_image(d, L, periodic):
+    """Nearest-image displacement on one axis; inputs lie in [0, L) so |d| < L (no round())."""
+    if periodic:
+        if d > 0.5 * L:
+            return d - L
+        if d < -0.5 * L:
+            return d + L
+    return d
+
+
+@nb.njit(cache=True, inline="always")
+def gather(p0, p1, p2, H, xs3, start, lengths3, periodic3, ncell3, buf):
+    """Fill buf with the sorted indices j of particles with |p - x_j| < H; return their count."""
+    c0 = _home(p0, lengths3[0], ncell3[0])
+    c1 = _home(p1, lengths3[1], ncell3[1])
+    c2 = _home(p2, lengths3[2], ncell3[2])
+    H2 = H * H
+    n = 0
+    lo0, hi0 = _offsets(ncell3[0], periodic3[0])
+    lo1, hi1 = _offsets(ncell3[1], periodic3[1])
+    lo2, hi2 = _offsets(ncell3[2], periodic3[2])
+    for o0 in range(lo0, hi0 + 1):
+        k0 = _axis_cell(c0, o0, ncell3[0], periodic3[0])
+        if k0 < 0:
+            continue
+        for o1 in range(lo1, hi1 + 1):
+            k1 = _axis_cell(c1, o1, ncell3[1], periodic3[1])
+            if k1 < 0:
+                continue
+            for o2 in range(lo2, hi2 + 1):
+                k2 = _axis_cell(c2, o2, ncell3[2], periodic3[2])
+                if k2 < 0:
+                    continue
+                flat = (k0 * ncell3[1] + k1) * ncell3[2] + k2
+                for j in range(start[flat], start[flat + 1]):
+                    d0 = min_image(p0 - xs3[j, 0], lengths3[0], periodic3[0])
+                    d1 = min_image(p1 - xs3[j, 1], lengths3[1], periodic3[1])
+                    d2 = min_image(p2 - xs3[j, 2], lengths3[2], periodic3[2])
+                    if d0 * d0 + d1 * d1 + d2 * d2 < H2:
+                        buf[n] = j
+                        n += 1
+    return n
+
+
+CHUNK = 256  # points per parallel task; each task owns one scratch buffer
+
+
+@nb.njit(cache=True, parallel=True)
+def count_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity):
+    """Number of particles within H[i] of each point (n,)."""
+    n = points3.shape[0]
+    counts = np.empty(n, dtype=np.int64)
+    nchunks = (n + CHUNK - 1) // CHUNK
+    for ch in nb.prange(nchunks):
+        buf = np.empty(capacity, dtype=np.int64)
+        for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
+            counts[i] = gather(points3[i, 0], points3[i, 1], points3[i, 2], H[i], xs3, start,
+                               lengths3, periodic3, ncell3, buf)
+    return counts
+
+
+@nb.njit(cache=True, parallel=True)
+def fill_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity, offsets, order,
+                   out):
+    """CSR column indices (original particle numbering) into out, rows given by offsets."""
+    n = points3.shape[0]
+    nchunks = (n + CHUNK - 1) // CHUNK
+    for ch in nb.prange(nchunks):
+        buf = np.empty(capacity, dtype=np.int64)
+        for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
+            k = gather(points3[i, 0], points3[i, 1], points3[i, 2], H[i], xs3, start,
+                       lengths3, periodic3, ncell3, buf)
+            base = offsets[i]
+            for q in range(k):
+                out[base + q] = order[buf[q]]

@@ -1,0 +1,36 @@
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import molstress
+from molstress import Box
+
+REPO = Path(__file__).resolve().parents[1]
+GIZMO_DATA = REPO.parent / "shared" / "data" / "gizmo-kolmogorov-mode-100"
+JIT_DISABLED = os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)
+
+
+def random_set(rng, n, dim, L=1.0, periodic=True):
+    """Random particles with unequal masses and random velocities in a box of side L."""
+    box = Box([L * (1 + 0.1 * a) for a in range(dim)], periodic=periodic)
+    x = rng.uniform(0, 1, (n, dim)) * box.lengths
+    v = rng.normal(size=(n, dim))
+    m = rng.uniform(0.5, 2.0, n)
+    return x, v, m, box
+
+
+def gizmo_snapshot(name):
+    path = GIZMO_DATA / name
+    if not path.exists():
+        pytest.fail(f"the shared GIZMO data is missing: {path}")
+    return path
+
+
+__all__ = ["molstress", "random_set", "gizmo_snapshot", "JIT_DISABLED", "GIZMO_DATA"]

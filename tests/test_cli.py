@@ -1,0 +1,74 @@
+"""The command line: real runs, and one-line errors with a non-zero exit (no traceback)."""
+
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from molstress.cli import main
+
+from .conftest import gizmo_snapshot
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "molstress", *args], capture_output=True,
+                          text=True, timeout=600)
+
+
+def test_analyze_a_gizmo_snapshot(tmp_path):
+    out = tmp_path / "ana"
+    r = run("analyze", str(gizmo_snapshot("snapshot_002.hdf5")), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "10000 particles, dim 2" in r.stdout
+    with h5py.File(out / "fields.hdf5") as f:
+        assert f["tau"].shape == (10000, 2, 2) and f["tau_principal"].shape == (10000, 2)
+        assert np.all(f["tau_principal"][:, 0] >= f["tau_principal"][:, 1])
+        assert f.attrs["kernel"] == "wendland_c4"
+    png = (out / "molecular_stress.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
+
+
+def test_analyze_with_the_snapshot_H(tmp_path, capsys):
+    out = tmp_path / "a"
+    assert main(["analyze", str(gizmo_snapshot("snapshot_000.hdf5")), "--out", str(out),
+                 "--H", "snapshot", "--no-figures"]) == 0
+    assert "SmoothingLength" in capsys.readouterr().out
+    with h5py.File(out / "fields.hdf5") as f, \
+            h5py.File(gizmo_snapshot("snapshot_000.hdf5")) as g:
+        np.testing.assert_allclose(f["rho"][()], g["PartType0/Density"][()], rtol=2e-7)
+
+
+def test_nozzle_command(tmp_path, capsys):
+    assert main(["nozzle", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "tau_mol,11 < 0 everywhere on the centre line: yes" in out
+    assert "d1 tau_mol,11 < 0 downstream: yes" in out
+    assert (tmp_path / "nozzle.png").stat().st_size > 10_000
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("args,msg", [
+    (["analyze", "/no/such/file.hdf5"], "no such file"),
+    (["analyze", "TEXT"], "not an HDF5 file"),
+    (["analyze", "SNAP", "--kernel", "wendland_c5"], "did you mean 'wendland_c6'"),
+    (["analyze", "SNAP", "--H", "-1"], "--H must be finite and > 0"),
+    (["analyze", "SNAP", "--H", "big"], "--H must be a number"),
+    (["analyze", "SNAP", "--H", "1.0"], "larger than half the periodic box"),
+    (["analyze", "SNAP", "--n-ngb", "32", "--H", "0.001"], "not allowed with argument"),
+    (["nozzle", "--spacing", "0"], "spacing must be finite and > 0"),
+    (["frobnicate"], "invalid choice"),
+])
+def test_errors_are_one_line(args, msg, tmp_path):
+    snap = str(gizmo_snapshot("snapshot_000.hdf5"))
+    text = tmp_path / "notes.hdf5"
+    text.write_text("plain text")
+    args = [{"SNAP": snap, "TEXT": str(text)}.get(a, a) for a in args]
+    if args[0] == "analyze":
+        args += ["--out", str(tmp_path / "o"), "--no-figures"]
+    r = run(*args)
+    assert r.returncode != 0
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert msg in lines[0] and "Traceback" not in r.stderr

@@ -1,0 +1,186 @@
+"""GIZMO-format snapshots: real GIZMO files, round trips, yt, bad files, units."""
+
+import h5py
+import numpy as np
+import pytest
+
+from molstress import Box, kernels
+from molstress.analysis import kernel_fields, principal_stresses
+from molstress.cases import synthetic_flow
+from molstress.io import YT_UNIT_BASE, Snapshot, read_snapshot, write_snapshot
+
+from .conftest import gizmo_snapshot
+
+K2 = 1047.2
+
+
+def mode_amplitude(s):
+    return 2 * np.mean(s.v[:, 0] * np.sin(K2 * s.x[:, 1]))
+
+
+@pytest.mark.nojit
+def test_reads_real_gizmo_snapshots():
+    s0 = read_snapshot(gizmo_snapshot("snapshot_000.hdf5"))
+    s2 = read_snapshot(gizmo_snapshot("snapshot_002.hdf5"))
+    assert s0.source == "gizmo" and s0.dim == 2 and s0.n == 10000
+    assert s0.box == Box([0.042, 0.042], periodic=True)
+    assert s0.time == 0.0 and s2.time == pytest.approx(0.01)
+    assert s0.x.dtype == np.float64 and s0.x.shape == (10000, 2)
+    np.testing.assert_allclose(s0.m, 1.764e-4, rtol=1e-6)
+    np.testing.assert_allclose(s0.H, 3.19 * 420e-6, rtol=2e-3)
+    # the data README: the mode amplitude falls from 0.7127 to 0.6330 m/s
+    assert mode_amplitude(s0) == pytest.approx(0.7127, abs=5e-5)
+    assert mode_amplitude(s2) == pytest.approx(0.6330, abs=5e-5)
+    # Cole EOS of Table I: p = 400 + 4 (rho - 1000) Pa
+    np.testing.assert_allclose(s0.p, 400 + 4 * (s0.rho - 1000), rtol=1e-5)
+
+
+def test_our_kernel_density_is_gizmos():
+    """With GIZMO's own H, Eq. (2) with Wendland C4 reproduces GIZMO's Density (float32 data)."""
+    s = read_snapshot(gizmo_snapshot("snapshot_000.hdf5"))
+    f = kernel_fields(s.x, s.v, s.m, s.H, s.box, kernel="wendland_c4")
+    np.testing.assert_allclose(f.rho, s.rho, rtol=2e-7)
+    np.testing.assert_allclose(f.n_eff, 32.0, atol=0.05)      # GIZMO's DesNumNgb tolerance
+    # at t = 0.01 s GIZMO's Density dates from its last density pass, not quite the written
+    # positions (kick-drift-kick), so the match is looser there
+    s = read_snapshot(gizmo_snapshot("snapshot_002.hdf5"))
+    f = kernel_fields(s.x, s.v, s.m, s.H, s.box, kernel="wendland_c4")
+    np.testing.assert_allclose(f.rho, s.rho, rtol=2e-5)
+
+
+def test_analysis_of_the_gizmo_mode():
+    """tau_11 of the decaying mode follows the sinusoidal-field structure: largest where the
+    shear |dv1/dx2| peaks (cos(k x2) = ±1), tau_22 ≈ 0, and tau <= 0 (negative semi-definite)."""
+    s = read_snapshot(gizmo_snapshot("snapshot_000.hdf5"))
+    H = kernels.support_radius(32, 420e-6, 2)
+    f = kernel_fields(s.x, s.v, s.m, H, s.box)
+    pr = principal_stresses(f.tau)
+    assert np.all(pr.values <= 1e-12 * np.abs(pr.values).max())
+    shear = np.abs(np.cos(K2 * s.x[:, 1])) > 0.95
+    calm = np.abs(np.cos(K2 * s.x[:, 1])) < 0.2
+    assert f.tau[shear, 0, 0].mean() < 3 * f.tau[calm, 0, 0].mean()
+    assert np.abs(f.tau[:, 1, 1]).max() < 1e-3 * np.abs(f.tau[:, 0, 0]).max()
+
+
+@pytest.fixture
+def snap(rng):
+    s = synthetic_flow(n=24, noise=0.05, seed=2)
+    return Snapshot(x=s.x, v=s.v, m=s.m, box=s.box, time=1.25, H=s.H, rho=s.rho,
+                    p=rng.normal(size=s.n), a=rng.normal(size=s.x.shape), config=s.config)
+
+
+@pytest.mark.nojit
+def test_round_trip(tmp_path, snap):
+    path = write_snapshot(tmp_path / "snap.hdf5", snap)
+    back = read_snapshot(path)
+    assert back.source == "molstress" and back.box == snap.box and back.time == 1.25
+    for name in ("x", "v", "m", "H", "rho", "p", "a"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(snap, name))
+    np.testing.assert_array_equal(back.ids, np.arange(1, snap.n + 1))
+    assert back.config == snap.config
+    with h5py.File(path) as f:
+        h = f["Header"].attrs
+        assert h["GIZMO_version"] == 2022 and h["NumFilesPerSnapshot"] == 1
+        assert list(h["NumPart_ThisFile"]) == [snap.n, 0, 0, 0, 0, 0]
+        assert list(h["NumPart_Total"]) == [snap.n, 0, 0, 0, 0, 0]
+        assert np.ndim(h["BoxSize"]) == 0 and h["HubbleParam"] == 1.0
+        assert h["Kernel_Function_ID"] == 7 and h["Effective_Kernel_NeighborNumber"] == 32
+        assert f["PartType0/Coordinates"].shape == (snap.n, 3)
+        assert np.all(f["PartType0/Coordinates"][:, 2] == 0)
+        assert f["molstress"].attrs["dim"] == 2
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("dim", [1, 3])
+def test_dimension_detection_without_our_group(tmp_path, dim, rng):
+    box = Box([1.0] * dim)
+    x = rng.uniform(0.1, 0.9, (30, dim))
+    path = write_snapshot(tmp_path / "s.hdf5", Snapshot(x=x, v=x, m=1.0, box=box, H=0.2, rho=1.0))
+    with h5py.File(path, "a") as f:
+        del f["molstress"]
+    back = read_snapshot(path)
+    assert back.dim == dim and back.source == "gizmo"
+    np.testing.assert_array_equal(back.x, x)
+
+
+def test_yt_opens_our_snapshot_as_gizmo(tmp_path, snap):
+    import yt
+    from yt.frontends.gizmo.api import GizmoDataset
+
+    path = write_snapshot(tmp_path / "snap.hdf5", snap)
+    ds = yt.load(str(path), unit_base=YT_UNIT_BASE)
+    assert isinstance(ds, GizmoDataset)
+    ad = ds.all_data()
+    pos = ad["PartType0", "Coordinates"].to("m").value
+    order = np.argsort(ad["PartType0", "ParticleIDs"].value)
+    np.testing.assert_allclose(pos[order][:, :2], snap.x, rtol=1e-12)
+    np.testing.assert_allclose(ad["PartType0", "Masses"].to("kg").value[order], snap.m, rtol=1e-12)
+    assert float(ds.current_time.to("s")) == pytest.approx(1.25)
+
+
+@pytest.mark.nojit
+def test_code_units_are_converted_to_si(tmp_path, snap):
+    """A file in cgs code units (cm, g, cm/s) reads back in SI."""
+    path = write_snapshot(tmp_path / "cgs.hdf5", snap)
+    with h5py.File(path, "a") as f:
+        del f["molstress"]
+        h = f["Header"].attrs
+        h["UnitLength_In_CGS"], h["UnitMass_In_CGS"], h["UnitVelocity_In_CGS"] = 1.0, 1.0, 1.0
+        h["BoxSize"] = h["BoxSize"] * 100
+        h["Time"] = 1.25 * 1.0  # in code time units cm/(cm/s) = s
+        g = f["PartType0"]
+        for name, factor in (("Coordinates", 100), ("Velocities", 100), ("Masses", 1000),
+                             ("SmoothingLength", 100), ("Density", 1000 / 100**2),
+                             ("Acceleration", 100), ("Pressure", 1000)):
+            data = g[name][()] * factor
+            del g[name]
+            g[name] = data
+    back = read_snapshot(path)
+    for name in ("x", "v", "m", "H", "rho", "a", "p"):
+        np.testing.assert_allclose(getattr(back, name), getattr(snap, name), rtol=1e-12,
+                                   err_msg=name)
+    np.testing.assert_allclose(back.box.lengths, snap.box.lengths, rtol=1e-12)
+
+
+@pytest.mark.nojit
+def test_bad_files(tmp_path, snap):
+    with pytest.raises(ValueError, match="no such file"):
+        read_snapshot(tmp_path / "missing.hdf5")
+    text = tmp_path / "notes.hdf5"
+    text.write_text("not a snapshot")
+    with pytest.raises(ValueError, match="not an HDF5 file"):
+        read_snapshot(text)
+    other = tmp_path / "other.hdf5"
+    with h5py.File(other, "w") as f:
+        f["data"] = np.zeros(3)
+    with pytest.raises(ValueError, match="not a GIZMO snapshot"):
+        read_snapshot(other)
+    good = write_snapshot(tmp_path / "good.hdf5", snap)
+    for victim, msg in (("PartType0/Velocities", "lacks the dataset Velocities"),
+                        ("PartType0/Masses", "lacks Masses and MassTable")):
+        broken = tmp_path / f"broken-{victim.split('/')[-1]}.hdf5"
+        broken.write_bytes(good.read_bytes())
+        with h5py.File(broken, "a") as f:
+            del f[victim]
+        with pytest.raises(ValueError, match=msg):
+            read_snapshot(broken)
+    nan = tmp_path / "nan.hdf5"
+    nan.write_bytes(good.read_bytes())
+    with h5py.File(nan, "a") as f:
+        f["PartType0/Velocities"][3, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        read_snapshot(nan)
+    with pytest.raises(ValueError, match="needs H"):
+        write_snapshot(tmp_path / "x.hdf5", Snapshot(x=snap.x, v=snap.v, m=snap.m, box=snap.box))
+
+
+@pytest.mark.nojit
+def test_write_is_atomic(tmp_path, snap):
+    """A failed write leaves the previous file intact and no temporary file behind."""
+    path = write_snapshot(tmp_path / "snap.hdf5", snap)
+    before = path.read_bytes()
+    bad = Snapshot(x=snap.x, v=snap.v, m=-snap.m, box=snap.box, H=snap.H, rho=snap.rho)
+    with pytest.raises(ValueError):
+        write_snapshot(path, bad)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["snap.hdf5"]

@@ -1,0 +1,96 @@
+"""Box geometry and the cell-list search against brute force, including faces and corners."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from molstress import Box
+from molstress.neighbors import neighbor_lists
+
+
+def brute_force(points, x, H, box):
+    d = box.minimum_image(points[:, None, :] - x[None, :, :])
+    r = np.linalg.norm(d, axis=-1)
+    H = np.broadcast_to(H, (points.shape[0],))
+    return [set(np.nonzero(r[i] < H[i])[0]) for i in range(points.shape[0])]
+
+
+def check(points, x, H, box):
+    nl = neighbor_lists(points, x, H, box)
+    ref = brute_force(box.wrap(points), box.wrap(x), H, box)
+    assert len(nl) == len(ref)
+    for i, r in enumerate(ref):
+        got = nl.of(i)
+        assert len(got) == len(set(got.tolist())), "a neighbour was listed twice"
+        assert set(got.tolist()) == r
+
+
+@pytest.mark.nojit
+def test_box_minimum_image_and_wrap():
+    box = Box([1.0, 2.0], periodic=[True, False])
+    np.testing.assert_allclose(box.minimum_image([[0.9, 1.9]]), [[-0.1, 1.9]])
+    np.testing.assert_allclose(box.wrap([[-0.25, 1.5], [1.0, 0.0]]), [[0.75, 1.5], [0.0, 0.0]])
+    assert box.dim == 2 and box.volume == 2.0
+    assert box.contains(np.array([[5.0, 2.0]]))[0] and not box.contains(np.array([[0.0, 2.1]]))[0]
+    with pytest.raises(ValueError):
+        Box([1.0, -1.0])
+    with pytest.raises(ValueError):
+        Box([1.0, np.inf])
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("periodic", [True, False])
+def test_random_sets(rng, dim, periodic):
+    box = Box([1.0, 0.8, 1.2][:dim], periodic=periodic)
+    n = {1: 300, 2: 800, 3: 1500}[dim]
+    x = rng.uniform(0, 1, (n, dim)) * box.lengths
+    pts = rng.uniform(0, 1, (200, dim)) * box.lengths
+    H = rng.uniform(0.05, 0.25, 200)
+    check(pts, x, H, box)
+    check(x, x, 0.15, box)
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_particles_on_and_across_faces(dim):
+    """Particles exactly at 0 and at L (= 0 after wrapping), at corners, and points beside them."""
+    L = 1.0
+    box = Box([L] * dim, periodic=True)
+    ax = np.array([0.0, 1e-12, 0.05, 0.5, L - 0.05, L - 1e-12, L])
+    x = np.stack(np.meshgrid(*([ax] * dim), indexing="ij"), -1).reshape(-1, dim)
+    check(x, x, 0.1, box)
+    check(x + 0.03, x, 0.1, box)
+    # non-periodic: the same positions on the closed box [0, L]
+    check(x, x, 0.1, Box([L] * dim, periodic=False))
+
+
+def test_mixed_periodicity_and_few_cells(rng):
+    """Periodic axes with one or two cells (H close to L/2) must not double-count."""
+    for lengths, H in (([1.0, 1.0], 0.5), ([1.0, 3.0], 0.45), ([1.0, 1.0, 1.0], 0.34)):
+        for periodic in (True, False, [True, False, True][: len(lengths)]):
+            box = Box(lengths, periodic=periodic)
+            x = rng.uniform(0, 1, (300, len(lengths))) * box.lengths
+            check(x, x, H, box)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), dim=st.integers(1, 3), n=st.integers(1, 60),
+       periodic=st.booleans(), H=st.floats(0.01, 0.5))
+def test_property_equals_brute_force(seed, dim, n, periodic, H):
+    rng = np.random.default_rng(seed)
+    box = Box(rng.uniform(1.0, 2.0, dim), periodic=periodic)
+    x = rng.uniform(0, 1, (n, dim)) * box.lengths
+    pts = rng.uniform(0, 1, (7, dim)) * box.lengths
+    check(pts, x, H, box)
+
+
+@pytest.mark.nojit
+def test_bad_input():
+    box = Box([1.0, 1.0])
+    x = np.full((5, 2), 0.5)
+    with pytest.raises(ValueError, match="larger than half the periodic box"):
+        neighbor_lists(x, x, 0.6, box)
+    with pytest.raises(ValueError, match="shape"):
+        neighbor_lists(x, np.zeros((5, 3)), 0.1, box)
+    with pytest.raises(ValueError, match="outside the non-periodic box"):
+        neighbor_lists(x + 1.0, x, 0.1, Box([1.0, 1.0], periodic=False))
