@@ -15,6 +15,17 @@ from ..kernels._eval import shape_and_slope
 from ..neighbors._cells import CHUNK, gather, min_image
 
 
+@nb.njit(cache=True, inline="always")
+def _pair(p0, p1, p2, j, xs3, lengths3, periodic3, inv_h, breaks, coef):
+    """Minimum-image separation p - x_j, kernel shape f(q) and f'(q) / r (0 at r = 0)."""
+    d0 = min_image(p0 - xs3[j, 0], lengths3[0], periodic3[0])
+    d1 = min_image(p1 - xs3[j, 1], lengths3[1], periodic3[1])
+    d2 = min_image(p2 - xs3[j, 2], lengths3[2], periodic3[2])
+    r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    f, df = shape_and_slope(r * inv_h, breaks, coef)
+    return d0, d1, d2, f, (df / r if r > 0.0 else 0.0)
+
+
 @nb.njit(cache=True, parallel=True)
 def kernel_fields(points3, H, xs3, vs3, ms, as3, has_a, start, lengths3, periodic3, ncell3,
                   capacity, dim, sigma, breaks, coef,
@@ -49,13 +60,10 @@ def kernel_fields(points3, H, xs3, vs3, ms, as3, has_a, start, lengths3, periodi
             A0 = 0.0; A1 = 0.0; A2 = 0.0
             for q in range(k):
                 j = buf[q]
-                d0 = min_image(p0 - xs3[j, 0], lengths3[0], periodic3[0])
-                d1 = min_image(p1 - xs3[j, 1], lengths3[1], periodic3[1])
-                d2 = min_image(p2 - xs3[j, 2], lengths3[2], periodic3[2])
-                r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-                f, df = shape_and_slope(r * inv_h, breaks, coef)
+                d0, d1, d2, f, dfr = _pair(p0, p1, p2, j, xs3, lengths3, periodic3, inv_h,
+                                           breaks, coef)
                 W = wnorm * f
-                dWr = gnorm * df / r if r > 0.0 else 0.0   # ∇W = (dW/dr / r) (x - x_j)
+                dWr = gnorm * dfr                          # ∇W = (dW/dr / r) (x - x_j)
                 mj = ms[j]
                 mW = mj * W
                 v0 = vs3[j, 0]; v1 = vs3[j, 1]; v2 = vs3[j, 2]
@@ -98,13 +106,10 @@ def kernel_fields(points3, H, xs3, vs3, ms, as3, has_a, start, lengths3, periodi
             c0 = 0.0; c1 = 0.0; c2 = 0.0
             for q in range(k):
                 j = buf[q]
-                d0 = min_image(p0 - xs3[j, 0], lengths3[0], periodic3[0])
-                d1 = min_image(p1 - xs3[j, 1], lengths3[1], periodic3[1])
-                d2 = min_image(p2 - xs3[j, 2], lengths3[2], periodic3[2])
-                r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-                f, df = shape_and_slope(r * inv_h, breaks, coef)
+                d0, d1, d2, f, dfr = _pair(p0, p1, p2, j, xs3, lengths3, periodic3, inv_h,
+                                           breaks, coef)
                 mW = ms[j] * wnorm * f
-                mdWr = ms[j] * gnorm * df / r if r > 0.0 else 0.0
+                mdWr = ms[j] * gnorm * dfr
                 w0 = vs3[j, 0] - u0; w1 = vs3[j, 1] - u1; w2 = vs3[j, 2] - u2
                 t00 += mW * w0 * w0; t01 += mW * w0 * w1; t02 += mW * w0 * w2
                 t11 += mW * w1 * w1; t12 += mW * w1 * w2; t22 += mW * w2 * w2

@@ -8,8 +8,8 @@ import numpy as np
 
 from .. import kernels as _kernels
 from ..core import validate
-from ..core.box import Box
-from ..neighbors import CellList, pad3
+from ..core.box import Box, pad3
+from ..neighbors import CellList
 from . import _fields
 
 

@@ -64,3 +64,11 @@ class Box:
         per = self.periodic.tolist()
         per = per[0] if len(set(per)) == 1 else per
         return f"Box(lengths={self.lengths.tolist()}, periodic={per})"
+
+
+def pad3(a: np.ndarray) -> np.ndarray:
+    """(N, dim) -> C-contiguous (N, 3) float64 with zeros in the absent columns (the layout of
+    GIZMO's Coordinates and of the compiled loops)."""
+    out = np.zeros((a.shape[0], 3))
+    out[:, : a.shape[1]] = a
+    return out

@@ -21,7 +21,7 @@ import h5py
 import numpy as np
 
 from ..core import validate
-from ..core.box import Box
+from ..core.box import Box, pad3
 from .atomic import atomic_path
 
 #: GIZMO snapshot format revision we follow (``GIZMO_version`` in the header: year of the code).
@@ -95,12 +95,6 @@ class Snapshot:
         return replace(self, time=float(self.time), **out)
 
 
-def _pad3(a: np.ndarray) -> np.ndarray:
-    out = np.zeros((a.shape[0], 3))
-    out[:, : a.shape[1]] = a
-    return out
-
-
 def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
     """Write ``snap`` as a GIZMO-format HDF5 file, atomically; ``H`` and ``rho`` are required."""
     from .. import __version__
@@ -134,8 +128,8 @@ def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
             if k is not None and k.gizmo_id is not None:
                 h.attrs["Kernel_Function_ID"] = k.gizmo_id
         g = f.create_group("PartType0")
-        g["Coordinates"] = _pad3(snap.x)
-        g["Velocities"] = _pad3(snap.v)
+        g["Coordinates"] = pad3(snap.x)
+        g["Velocities"] = pad3(snap.v)
         g["Masses"] = snap.m
         g["Density"] = snap.rho
         g["SmoothingLength"] = snap.H
@@ -143,7 +137,7 @@ def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
         if snap.p is not None:
             g["Pressure"] = snap.p
         if snap.a is not None:
-            g["Acceleration"] = _pad3(snap.a)
+            g["Acceleration"] = pad3(snap.a)
         ms = f.create_group(GROUP)
         ms.attrs.update({
             "dim": box.dim, "box_lengths": box.lengths, "periodic": box.periodic.astype(np.int8),

@@ -12,14 +12,7 @@ import numba as nb
 @nb.njit(cache=True, inline="always")
 def shape(q, breaks, coef):
     """f(q) (dimensionless, unnormalised); 0 for q >= the last break."""
-    for k in range(breaks.shape[0]):
-        if q < breaks[k]:
-            t = breaks[k] - q
-            acc = 0.0
-            for n in range(coef.shape[1] - 1, -1, -1):
-                acc = acc * t + coef[k, n]
-            return acc
-    return 0.0
+    return shape_and_slope(q, breaks, coef)[0]   # the unused slope is dead code once inlined
 
 
 @nb.njit(cache=True, inline="always")

@@ -11,15 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core import validate
-from ..core.box import Box
+from ..core.box import Box, pad3
 from . import _cells
-
-
-def pad3(a: np.ndarray) -> np.ndarray:
-    """(N, dim) -> C-contiguous (N, 3) float64 with zeros in the absent columns."""
-    out = np.zeros((a.shape[0], 3))
-    out[:, : a.shape[1]] = a
-    return out
 
 
 @dataclass(frozen=True)
