@@ -1,4 +1,5 @@
-"""Command line: ``molstress {analyze,nozzle,demo,kernels}`` (thin: parse, call, exit code)."""
+"""Command line: ``molstress {run,check,analyze,nozzle,demo,kernels}`` (thin: parse, call,
+exit code)."""
 
 from __future__ import annotations
 
@@ -42,6 +43,20 @@ def _parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="nozzle example and analysis of a synthetic snapshot")
     d.add_argument("--out", default="demo-output")
 
+    r = sub.add_parser("run", help="run a built-in case (kolmogorov, kolmogorov-laminar, "
+                       "taylor-green) or a case file")
+    r.add_argument("case", nargs="?", help="built-in case name or CASE.toml")
+    r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override one configuration value (repeatable)")
+    r.add_argument("--out", default=None, help="output directory (default: output.dir)")
+    r.add_argument("--resume", metavar="DIR", default=None,
+                   help="continue the run in DIR from its checkpoint")
+    r.add_argument("--quiet", action="store_true", help="no progress output")
+
+    c = sub.add_parser("check", help="print the resolved configuration of a case")
+    c.add_argument("case")
+    c.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+
     sub.add_parser("kernels", help="list the registered kernels")
     return p
 
@@ -69,17 +84,53 @@ def _run(args) -> None:
     elif args.command == "demo":
         for line in commands.demo(args.out):
             print(line)
+    elif args.command == "check":
+        from . import config
+
+        print(config.format_config(config.load(args.case, args.set)))
+    elif args.command == "run":
+        _run_case(args)
     elif args.command == "kernels":
         for name in kernels.names():
             print(f"{name:16s} {kernels.get(name).reference}")
+
+
+def _run_case(args) -> None:
+    from . import config
+    from .simulation import Simulation
+
+    if (args.case is None) == (args.resume is None):
+        raise ValueError("give a case or --resume DIR (not both)")
+    if args.resume is not None:
+        if args.set or args.out:
+            raise ValueError("--resume continues a run as configured; --set/--out do not apply")
+        sim = Simulation.resume(args.resume)
+    else:
+        sets = list(args.set) + ([f"output.dir={_toml_str(args.out)}"] if args.out else [])
+        cfg = config.load(args.case, sets)
+        sim = Simulation(cfg, cfg.output.dir)
+    res = sim.run(progress=False if args.quiet else None)
+    print(f"done: t = {res.state.t:.6g} s after {res.state.step} steps "
+          f"({res.steps} in this run, {res.wall_s:.1f} s wall); output in {res.out}")
+
+
+def _toml_str(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         _run(args)
-    except (ValueError, OSError) as exc:
+    except Exception as exc:  # noqa: BLE001 - the CLI's one-line contract
+        from .simulation import Interrupted, SimulationError
+
+        if not isinstance(exc, (ValueError, OSError, SimulationError, Interrupted)):
+            raise
         msg = " ".join(str(exc).split())
+        if isinstance(exc, Interrupted):
+            print(f"molstress: {msg}", file=sys.stderr)
+            return 130
         print(f"molstress: error: {msg}", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt:

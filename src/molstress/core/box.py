@@ -72,3 +72,13 @@ def pad3(a: np.ndarray) -> np.ndarray:
     out = np.zeros((a.shape[0], 3))
     out[:, : a.shape[1]] = a
     return out
+
+
+def padded_box(box: Box) -> tuple[np.ndarray, np.ndarray]:
+    """(lengths3, periodic3): the box padded to three axes for the compiled loops (absent axes
+    have length 1 and are not periodic)."""
+    lengths3 = np.ones(3)
+    lengths3[: box.dim] = box.lengths
+    periodic3 = np.zeros(3, dtype=np.bool_)
+    periodic3[: box.dim] = box.periodic
+    return lengths3, periodic3

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core import validate
-from ..core.box import Box, pad3
+from ..core.box import Box, pad3, padded_box
 from . import _cells
 
 
@@ -37,10 +37,7 @@ class CellList:
     def build(cls, x: np.ndarray, box: Box, cell_size: float) -> CellList:
         """Bin positions ``x`` (N, dim), already inside ``box``, into cells of side >= cell_size."""
         dim, n = box.dim, x.shape[0]
-        lengths3 = np.ones(3)
-        lengths3[:dim] = box.lengths
-        periodic3 = np.zeros(3, dtype=np.bool_)
-        periodic3[:dim] = box.periodic
+        lengths3, periodic3 = padded_box(box)
         ncell3 = np.ones(3, dtype=np.int64)
         ncell3[:dim] = np.maximum(1, np.floor(box.lengths / cell_size)).astype(np.int64)
         # A tiny H must not ask for more cells than there are particles to put in them.
@@ -71,10 +68,11 @@ class NeighborLists:
         return self.indices[self.offsets[i]: self.offsets[i + 1]]
 
 
-def neighbor_lists(points, x, H, box: Box) -> NeighborLists:
+def neighbor_lists(points, x, H, box: Box, sort: bool = False) -> NeighborLists:
     """All particles within H of each point.
 
-    points: (n, dim) m; x: (N, dim) m; H: scalar or (n,) m; box: Box.
+    points: (n, dim) m; x: (N, dim) m; H: scalar or (n,) m; box: Box. With ``sort`` each row
+    is in ascending particle order (else in cell order).
     """
     validate.check_box(box)
     x = validate.inside("x", validate.vectors("x", x, box.dim), box)
@@ -90,6 +88,8 @@ def neighbor_lists(points, x, H, box: Box) -> NeighborLists:
     indices = np.empty(int(offsets[-1]), dtype=np.int64)
     _cells.fill_neighbors(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
                           cells.ncell3, cells.capacity, offsets, cells.order, indices)
+    if sort:
+        _cells.sort_rows(offsets, indices)
     return NeighborLists(offsets, indices)
 
 

@@ -146,3 +146,11 @@ def fill_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity
             base = offsets[i]
             for q in range(k):
                 out[base + q] = order[buf[q]]
+
+
+@nb.njit(cache=True, parallel=True)
+def sort_rows(offsets, idx):
+    """Sort each CSR row ascending, so the summation order of a particle's neighbours does not
+    depend on when (or from which cell layout) the list was built."""
+    for i in nb.prange(offsets.shape[0] - 1):
+        idx[offsets[i]: offsets[i + 1]] = np.sort(idx[offsets[i]: offsets[i + 1]])

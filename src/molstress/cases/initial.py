@@ -1,0 +1,44 @@
+"""Initial particle states built from a configuration."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import kernels
+from ..core.box import Box
+from .synthetic import lattice
+
+
+def _taylor_green(x, box, U):
+    """u = -U cos kx sin ky, v = U sin kx cos ky with k = 2π/L (2D, on the first two axes)."""
+    if box.dim != 2:
+        raise ValueError("initial.velocity = taylor_green needs dim = 2")
+    k = 2 * np.pi / box.lengths[0]
+    v = np.zeros_like(x)
+    v[:, 0] = -U * np.cos(k * x[:, 0]) * np.sin(k * x[:, 1])
+    v[:, 1] = U * np.sin(k * x[:, 0]) * np.cos(k * x[:, 1])
+    return v
+
+
+VELOCITY_FIELDS = ("rest", "taylor_green", "kolmogorov")
+
+
+def initial_state(cfg):
+    """(x, v, m, H, box) for ``cfg``: a cell-centred lattice (optionally jittered), masses
+    ρ_ref Δl^dim, H from N_NGB and Δl, and the configured initial velocity."""
+    d = cfg.domain
+    box = Box(d.lengths, periodic=d.periodic)
+    dl = cfg.lattice.spacing
+    counts = [int(round(L / dl)) for L in d.lengths]
+    x = lattice(counts, box, jitter=cfg.lattice.jitter, seed=cfg.lattice.seed)
+    U = cfg.initial.amplitude
+    if cfg.initial.velocity == "rest":
+        v = np.zeros_like(x)
+    elif cfg.initial.velocity == "taylor_green":
+        v = _taylor_green(x, box, U)
+    else:  # "kolmogorov": the laminar mode u1 = U sin(k2 x2)
+        v = np.zeros_like(x)
+        v[:, 0] = U * np.sin(cfg.forcing.k2 * x[:, 1 % d.dim])
+    m = np.full(x.shape[0], cfg.fluid.rho_ref * dl**d.dim)
+    H = kernels.support_radius(cfg.kernel.n_ngb, dl, d.dim)
+    return x, v, m, H, box

@@ -1,0 +1,191 @@
+"""Case configuration: defaults (``schema``) -> case file (TOML) -> ``--set`` overrides.
+
+Unknown sections or keys, wrong types and impossible values raise ``ValueError`` with a
+did-you-mean, before anything is compiled.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import fields, replace
+from importlib import resources
+from pathlib import Path
+
+from .._errors import did_you_mean
+from .schema import SECTIONS, Config
+
+BUILTIN = ("kolmogorov", "kolmogorov-laminar", "taylor-green")
+
+
+def _builtin_text(name: str) -> str:
+    return resources.files("molstress.cases.builtin").joinpath(f"{name}.toml").read_text()
+
+
+def _coerce(section: str, key: str, value, default):
+    where = f"{section}.{key}"
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ValueError(f"{where} must be true or false, not {value!r}")
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{where} must be an integer, not {value!r}")
+        return value
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{where} must be a number, not {value!r}")
+        if not math.isfinite(value):
+            raise ValueError(f"{where} must be finite, not {value!r}")
+        return float(value)
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ValueError(f"{where} must be a string, not {value!r}")
+        return value
+    if isinstance(default, list):
+        if not isinstance(value, list) or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            raise ValueError(f"{where} must be a list of numbers, not {value!r}")
+        return [float(v) for v in value]
+    raise TypeError(where)  # pragma: no cover - schema types are the ones above
+
+
+def _merge(cfg: Config, tree: dict, origin: str) -> Config:
+    for section, table in tree.items():
+        if section == "case":
+            if not isinstance(table, str):
+                raise ValueError(f"{origin}: case must be a string")
+            cfg = replace(cfg, case=table)
+            continue
+        if section not in SECTIONS:
+            raise ValueError(f"{origin}: unknown section [{section}]"
+                             f"{did_you_mean(section, SECTIONS)}")
+        if not isinstance(table, dict):
+            raise ValueError(f"{origin}: [{section}] must be a table")
+        sec = getattr(cfg, section)
+        known = {f.name: getattr(sec, f.name) for f in fields(sec)}
+        changes = {}
+        for key, value in table.items():
+            if key not in known:
+                raise ValueError(f"{origin}: unknown key {section}.{key}"
+                                 f"{did_you_mean(key, known)}")
+            changes[key] = _coerce(section, key, value, known[key])
+        cfg = replace(cfg, **{section: replace(sec, **changes)})
+    return cfg
+
+
+def _parse_set(item: str) -> dict:
+    """'section.key=value' (value in TOML syntax; bare words are strings) -> nested dict."""
+    if "=" not in item or "." not in item.split("=", 1)[0]:
+        raise ValueError(f"--set expects section.key=value, got {item!r}")
+    lhs, rhs = item.split("=", 1)
+    section, key = lhs.strip().split(".", 1)
+    try:
+        value = tomllib.loads(f"v = {rhs.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = rhs.strip()
+    return {section: {key: value}}
+
+
+def load(case: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """Resolve a built-in case name or a TOML file, then apply ``--set`` overrides."""
+    case_s = str(case)
+    if case_s in BUILTIN:
+        text, origin = _builtin_text(case_s), f"built-in case {case_s}"
+    else:
+        path = Path(case_s)
+        if path.suffix != ".toml" and not path.exists():
+            raise ValueError(f"unknown case {case_s!r}{did_you_mean(case_s, BUILTIN)}; "
+                             f"built-in cases: {', '.join(BUILTIN)}, or give a .toml file")
+        if not path.is_file():
+            raise ValueError(f"{path}: no such case file")
+        text, origin = path.read_text(), str(path)
+    try:
+        tree = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{origin}: not valid TOML ({exc})") from None
+    cfg = _merge(Config(), tree, origin)
+    for item in overrides:
+        cfg = _merge(cfg, _parse_set(item), f"--set {item}")
+    return check(cfg)
+
+
+def from_dict(tree: dict, origin: str = "configuration") -> Config:
+    """A Config from ``Config.as_dict()`` output (e.g. stored in a checkpoint)."""
+    return check(_merge(Config(), tree, origin))
+
+
+def check(cfg: Config) -> Config:
+    """Physical and numerical sanity of a resolved configuration (raises ValueError)."""
+    from .. import kernels
+
+    d = cfg.domain
+    if d.dim not in (1, 2, 3):
+        raise ValueError(f"domain.dim must be 1, 2 or 3, not {d.dim}")
+    if len(d.lengths) != d.dim:
+        raise ValueError(f"domain.lengths needs {d.dim} entries, got {len(d.lengths)}")
+    positive = [("domain.lengths", min(d.lengths)), ("lattice.spacing", cfg.lattice.spacing),
+                ("fluid.rho_ref", cfg.fluid.rho_ref), ("fluid.c_s", cfg.fluid.c_s),
+                ("kernel.n_ngb", cfg.kernel.n_ngb), ("time.t_end", cfg.time.t_end),
+                ("time.cfl", cfg.time.cfl), ("time.cfl_visc", cfg.time.cfl_visc),
+                ("output.checkpoint_interval", cfg.output.checkpoint_interval),
+                ("output.timeseries_interval", cfg.output.timeseries_interval)]
+    for name, value in positive:
+        if not value > 0:
+            raise ValueError(f"{name} must be > 0, got {value!r}")
+    nonneg = [("fluid.nu", cfg.fluid.nu), ("forcing.mu", cfg.forcing.mu),
+              ("lattice.jitter", cfg.lattice.jitter), ("time.dt", cfg.time.dt),
+              ("scheme.skin", cfg.scheme.skin), ("fluid.p_ref", cfg.fluid.p_ref),
+              ("output.snapshot_interval", cfg.output.snapshot_interval)]
+    for name, value in nonneg:
+        if value < 0:
+            raise ValueError(f"{name} must be >= 0, got {value!r}")
+    kernels.get(cfg.kernel.name)
+    from ..schemes import SCHEMES, VISCOSITIES
+    if cfg.scheme.name not in SCHEMES:
+        raise ValueError(f"unknown scheme {cfg.scheme.name!r}"
+                         f"{did_you_mean(cfg.scheme.name, SCHEMES)}; choose from "
+                         f"{', '.join(SCHEMES)}")
+    if cfg.scheme.viscosity not in VISCOSITIES:
+        raise ValueError(f"unknown viscosity {cfg.scheme.viscosity!r}"
+                         f"{did_you_mean(cfg.scheme.viscosity, VISCOSITIES)}; choose from "
+                         f"{', '.join(VISCOSITIES)}")
+    from ..cases.initial import VELOCITY_FIELDS
+    if cfg.initial.velocity not in VELOCITY_FIELDS:
+        raise ValueError(f"unknown initial.velocity {cfg.initial.velocity!r}"
+                         f"{did_you_mean(cfg.initial.velocity, VELOCITY_FIELDS)}")
+    for a, L in enumerate(d.lengths):
+        n = L / cfg.lattice.spacing
+        if abs(n - round(n)) > 1e-6 * n:
+            raise ValueError(f"domain.lengths[{a}] = {L} m is not a whole number of "
+                             f"lattice.spacing = {cfg.lattice.spacing} m")
+    H = kernels.support_radius(cfg.kernel.n_ngb, cfg.lattice.spacing, d.dim)
+    if d.periodic and (1 + cfg.scheme.skin) * H > 0.5 * min(d.lengths):
+        raise ValueError(f"H = {H:.4g} m (with skin {cfg.scheme.skin}) is larger than half the "
+                         f"smallest box length {min(d.lengths):g} m")
+    if not d.periodic:
+        raise ValueError("domain.periodic = false needs walls, which no scheme has yet")
+    return cfg
+
+
+def format_config(cfg: Config) -> str:
+    """The resolved configuration as commented TOML (what ``molstress check`` prints)."""
+    lines = [f'case = "{cfg.case}"']
+    for name in SECTIONS:
+        sec = getattr(cfg, name)
+        lines += ["", f"[{name}]"]
+        for f in fields(sec):
+            v = getattr(sec, f.name)
+            if isinstance(v, bool):
+                text = "true" if v else "false"
+            elif isinstance(v, str):
+                text = f'"{v}"'
+            elif isinstance(v, list):
+                text = "[" + ", ".join(repr(x) for x in v) + "]"
+            else:
+                text = repr(v)
+            lines.append(f"{f.name} = {text}".ljust(40) + f"# {f.metadata['doc']}")
+    return "\n".join(lines)
+
+
+__all__ = ["BUILTIN", "Config", "check", "format_config", "from_dict", "load"]

@@ -1,0 +1,110 @@
+"""The one source of defaults: typed, frozen sections with a doc string (and unit) per field.
+
+Defaults are Table I of Okraschevski et al. (2021): the forced Kolmogorov flow at Δl = 125 µm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+
+def F(default, doc: str):
+    """A config field: its default and the one-line description ``molstress check`` prints."""
+    if isinstance(default, list):
+        return field(default_factory=lambda: list(default), metadata={"doc": doc})
+    return field(default=default, metadata={"doc": doc})
+
+
+@dataclass(frozen=True)
+class Domain:
+    dim: int = F(2, "number of dimensions (1, 2 or 3)")
+    lengths: list = F([0.042, 0.042], "box side lengths L_a [m] (Table I: L = 0.042 m)")
+    periodic: bool = F(True, "periodic on every axis")
+
+
+@dataclass(frozen=True)
+class Lattice:
+    spacing: float = F(125e-6, "initial Cartesian lattice spacing Δl [m] (Table I: 125 µm)")
+    jitter: float = F(0.0, "random displacement of each particle, in units of Δl per axis")
+    seed: int = F(0, "seed of the jitter")
+
+
+@dataclass(frozen=True)
+class Initial:
+    velocity: str = F("rest", "initial velocity: rest | taylor_green | kolmogorov")
+    amplitude: float = F(0.0, "amplitude U of the initial velocity field [m/s]")
+
+
+@dataclass(frozen=True)
+class Fluid:
+    rho_ref: float = F(1000.0, "reference density ρ_ref [kg/m^dim] (Eq. 17)")
+    p_ref: float = F(400.0, "background pressure p_ref [Pa] (Eq. 17)")
+    c_s: float = F(2.0, "artificial speed of sound c_s [m/s] (Eq. 17)")
+    nu: float = F(1.6e-6, "kinematic viscosity ν [m²/s]")
+
+
+@dataclass(frozen=True)
+class Forcing:
+    chi: float = F(1.75, "forcing amplitude χ [m/s²]: f = χ sin(k2 x2) e1 (Eq. 16)")
+    k2: float = F(1047.2, "forcing wavenumber k2 [1/m] (Eq. 16)")
+    mu: float = F(0.7, "Rayleigh drag coefficient μ [1/s]: f = -μ v (Eq. 16)")
+
+
+@dataclass(frozen=True)
+class Kernel:
+    name: str = F("wendland_c4", "smoothing kernel (molstress kernels lists them)")
+    n_ngb: float = F(32.0, "effective neighbour number N_NGB = C_d H^d n")
+
+
+@dataclass(frozen=True)
+class Scheme:
+    name: str = F("wcsph", "discretisation scheme: wcsph")
+    viscosity: str = F("morris", "laminar viscosity: morris (Morris 1997) | mcg "
+                                 "(Monaghan–Cleary–Gingold)")
+    transport_velocity: bool = F(False, "transport-velocity formulation (Adami, Hu & Adams "
+                                        "2013): p_ref acts only on the particle transport")
+    skin: float = F(0.15, "neighbour-list skin as a fraction of H (lists are reused until a "
+                          "particle moved half of it)")
+
+
+@dataclass(frozen=True)
+class Time:
+    t_end: float = F(8.4, "simulated time T_sim [s] (Table I: 8.4 s)")
+    cfl: float = F(0.1, "CFL factor C: Δt = C H / (c_s + max|v|)")
+    cfl_visc: float = F(0.05, "viscous factor C_ν: Δt <= C_ν H² / ν")
+    dt: float = F(0.0, "fixed time step [s]; 0 selects the CFL and viscous limits")
+
+
+@dataclass(frozen=True)
+class Output:
+    dir: str = F("runs/kolmogorov", "output directory (relative to the working directory)")
+    snapshot_interval: float = F(0.1, "simulated time between GIZMO-format snapshots [s]; 0: none")
+    checkpoint_interval: float = F(0.5, "simulated time between checkpoints [s]")
+    timeseries_interval: float = F(0.005, "simulated time between time-series rows [s]")
+    progress: bool = F(True, "show a progress bar on a terminal (plain lines otherwise)")
+
+
+SECTIONS = {"domain": Domain, "lattice": Lattice, "initial": Initial, "fluid": Fluid,
+            "forcing": Forcing, "kernel": Kernel, "scheme": Scheme, "time": Time,
+            "output": Output}
+
+
+@dataclass(frozen=True)
+class Config:
+    domain: Domain = field(default_factory=Domain)
+    lattice: Lattice = field(default_factory=Lattice)
+    initial: Initial = field(default_factory=Initial)
+    fluid: Fluid = field(default_factory=Fluid)
+    forcing: Forcing = field(default_factory=Forcing)
+    kernel: Kernel = field(default_factory=Kernel)
+    scheme: Scheme = field(default_factory=Scheme)
+    time: Time = field(default_factory=Time)
+    output: Output = field(default_factory=Output)
+    case: str = "default"
+
+    def as_dict(self) -> dict:
+        out = {"case": self.case}
+        for name in SECTIONS:
+            sec = getattr(self, name)
+            out[name] = {f.name: getattr(sec, f.name) for f in fields(sec)}
+        return out

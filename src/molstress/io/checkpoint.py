@@ -1,0 +1,60 @@
+"""Checkpoints: the complete state of a run (HDF5, written atomically), enough to continue it
+bit for bit."""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .atomic import atomic_path
+
+MAGIC = "molstress-checkpoint-1"
+
+
+@dataclass
+class Checkpoint:
+    """x3, v3, a3, ab3 (N, 3); rho, p, m (N,); t, step; schedule counters; the resolved config.
+    ab3 is the transport-velocity acceleration (zeros when the scheme has none)."""
+
+    x3: np.ndarray
+    v3: np.ndarray
+    a3: np.ndarray
+    ab3: np.ndarray
+    rho: np.ndarray
+    p: np.ndarray
+    m: np.ndarray
+    t: float
+    step: int
+    counters: dict
+    config: dict
+
+
+def write_checkpoint(path: str | os.PathLike, ck: Checkpoint) -> Path:
+    path = Path(path)
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        for name in ("x3", "v3", "a3", "ab3", "rho", "p", "m"):
+            f[name] = getattr(ck, name)
+        f.attrs.update({"format": MAGIC, "t": ck.t, "step": ck.step,
+                        "counters": json.dumps(ck.counters),
+                        "config": json.dumps(ck.config, sort_keys=True)})
+    return path
+
+
+def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: no checkpoint there")
+    if not h5py.is_hdf5(path):
+        raise ValueError(f"{path}: not an HDF5 file, so not a checkpoint")
+    with h5py.File(path, "r") as f:
+        if f.attrs.get("format") != MAGIC:
+            raise ValueError(f"{path}: not a molstress checkpoint")
+        arrays = {name: f[name][()] for name in ("x3", "v3", "a3", "ab3", "rho", "p", "m")}
+        return Checkpoint(**arrays, t=float(f.attrs["t"]), step=int(f.attrs["step"]),
+                          counters=json.loads(f.attrs["counters"]),
+                          config=json.loads(f.attrs["config"]))

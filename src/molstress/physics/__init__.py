@@ -1,0 +1,1 @@
+"""Physical terms: EOS, body forcing and drag, viscosity (pair functions in ``_terms``)."""

@@ -1,0 +1,62 @@
+"""Weakly compressible SPH (Monaghan 1994; Morris, Fox & Zhu 1997) with the Cole EOS (Eq. 17).
+
+Summation density with constant H from N_NGB and Δl (the paper's choice); symmetric,
+momentum-conserving pressure force; laminar viscosity after Morris et al. (1997, default:
+accurate for the shear flows studied here and the standard of PySPH's and DualSPHysics' laminar
+schemes) or Monaghan–Cleary–Gingold (``mcg``: also conserves angular momentum).
+
+With ``transport_velocity`` the scheme is the transport-velocity formulation of Adami, Hu &
+Adams (JCP 241, 292, 2013): the momentum equation sees p - p_ref with the density-weighted pair
+pressure and the extra stress ρ v (ṽ - v)^T, and the background pressure p_ref only pushes the
+transport velocity ṽ that moves the particles, which keeps them evenly spread (Morris viscosity).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ... import kernels
+from ...core.box import padded_box
+from . import _loops
+
+
+class WCSPH:
+    """Rates of the WCSPH equations for a state held in padded (N, 3) arrays."""
+
+    name = "wcsph"
+
+    def __init__(self, cfg):
+        k = kernels.get(cfg.kernel.name)
+        self.dim = cfg.domain.dim
+        self.sigma, self.breaks, self.coef = k.tables(self.dim)
+        self.H = kernels.support_radius(cfg.kernel.n_ngb, cfg.lattice.spacing, self.dim)
+        f = cfg.fluid
+        self.rho_ref, self.p_ref, self.c_s, self.nu = f.rho_ref, f.p_ref, f.c_s, f.nu
+        self.viscosity = {"morris": _loops.MORRIS, "mcg": _loops.MCG}[cfg.scheme.viscosity]
+        self.transport_velocity = cfg.scheme.transport_velocity
+
+    def signal_speed(self, vmax: float) -> float:
+        """The speed in the CFL condition Δt = C H / (c_s + max|v|)   [m/s]."""
+        return self.c_s + vmax
+
+    def rates(self, x3, v3, dv3, m, nl, box):
+        """(rho (N,), p (N,), a3 (N, 3), ab3 (N, 3) or None): density, Cole pressure, internal
+        acceleration and, with the transport velocity, the background acceleration of ṽ
+        (dv3 = ṽ - v at the half step)."""
+        n = x3.shape[0]
+        lengths3, periodic3 = padded_box(box)
+        rho, p = np.empty(n), np.empty(n)
+        _loops.density_pressure(x3, m, self.H, nl.offsets, nl.indices, lengths3, periodic3,
+                                self.dim, self.sigma, self.breaks, self.coef, self.rho_ref,
+                                self.p_ref, self.c_s, rho, p)
+        a3 = np.empty((n, 3))
+        if not self.transport_velocity:
+            _loops.accelerations(x3, v3, m, rho, p, self.H, nl.offsets, nl.indices, lengths3,
+                                 periodic3, self.dim, self.sigma, self.breaks, self.coef,
+                                 self.nu, self.viscosity, a3)
+            return rho, p, a3, None
+        ab3 = np.empty((n, 3))
+        _loops.accelerations_tvf(x3, v3, dv3, m, rho, p - self.p_ref, self.H, nl.offsets,
+                                 nl.indices, lengths3, periodic3, self.dim, self.sigma,
+                                 self.breaks, self.coef, self.nu, self.p_ref, a3, ab3)
+        return rho, p, a3, ab3

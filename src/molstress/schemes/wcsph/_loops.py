@@ -1,0 +1,126 @@
+"""WCSPH particle loops over CSR neighbour lists (compiled; arrays and scalars only).
+
+Gather form: each particle sums over its own list, so results do not depend on the thread
+count. Lists may hold particles beyond H (a skin); they are skipped on r² >= H² before any
+square root.
+"""
+
+import math
+
+import numba as nb
+
+from ...kernels._eval import shape, shape_and_slope
+from ...neighbors._cells import min_image
+from ...physics._terms import (background_pair, cole_pressure, mcg_pair, morris_pair,
+                               pressure_pair, tvf_pressure_pair)
+
+MORRIS = 0
+MCG = 1
+
+
+@nb.njit(cache=True, parallel=True)
+def density_pressure(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, breaks, coef,
+                     rho_ref, p_ref, c_s, rho, p):
+    """Summation density ρ_i = Σ_j m_j W(r_ij, H) (Eq. 1/2, self included) and Cole p (Eq. 17)."""
+    n = x3.shape[0]
+    H2 = H * H
+    inv_h = 1.0 / H
+    wnorm = sigma / H**dim
+    for i in nb.prange(n):
+        acc = 0.0
+        for q in range(offsets[i], offsets[i + 1]):
+            j = idx[q]
+            d0 = min_image(x3[i, 0] - x3[j, 0], lengths3[0], periodic3[0])
+            d1 = min_image(x3[i, 1] - x3[j, 1], lengths3[1], periodic3[1])
+            d2 = min_image(x3[i, 2] - x3[j, 2], lengths3[2], periodic3[2])
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 < H2:
+                acc += m[j] * shape(math.sqrt(r2) * inv_h, breaks, coef)
+        rho[i] = wnorm * acc
+        p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)
+
+
+@nb.njit(cache=True, parallel=True)
+def accelerations(x3, v3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, breaks,
+                  coef, nu, viscosity, a3):
+    """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms)."""
+    n = x3.shape[0]
+    H2 = H * H
+    inv_h = 1.0 / H
+    gnorm = sigma / H ** (dim + 1)
+    eta2 = 0.01 * H2 / 4.0      # 0.01 h² with h = H/2 (Morris 1997)
+    for i in nb.prange(n):
+        a0 = 0.0; a1 = 0.0; a2 = 0.0
+        pi = p[i]; ri = rho[i]
+        for q in range(offsets[i], offsets[i + 1]):
+            j = idx[q]
+            if j == i:
+                continue
+            d0 = min_image(x3[i, 0] - x3[j, 0], lengths3[0], periodic3[0])
+            d1 = min_image(x3[i, 1] - x3[j, 1], lengths3[1], periodic3[1])
+            d2 = min_image(x3[i, 2] - x3[j, 2], lengths3[2], periodic3[2])
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 >= H2:
+                continue
+            r = math.sqrt(r2)
+            f, df = shape_and_slope(r * inv_h, breaks, coef)
+            dWr = gnorm * df / r
+            s = pressure_pair(pi, ri, p[j], rho[j], m[j], dWr)
+            a0 += s * d0; a1 += s * d1; a2 += s * d2
+            w0 = v3[i, 0] - v3[j, 0]; w1 = v3[i, 1] - v3[j, 1]; w2 = v3[i, 2] - v3[j, 2]
+            if viscosity == MORRIS:
+                c = morris_pair(ri, rho[j], m[j], nu, dWr, r2, eta2)
+                a0 += c * w0; a1 += c * w1; a2 += c * w2
+            else:
+                c = mcg_pair(ri, rho[j], m[j], nu, dWr, w0 * d0 + w1 * d1 + w2 * d2, r2, eta2, dim)
+                a0 += c * d0; a1 += c * d1; a2 += c * d2
+        a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
+
+
+
+@nb.njit(cache=True, parallel=True)
+def accelerations_tvf(x3, v3, dv3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma,
+                      breaks, coef, nu, p_b, a3, ab3):
+    """Transport-velocity formulation (Adami, Hu & Adams 2013): momentum a3 with the pair
+    pressure, the extra stress A = ρ v (ṽ - v)^T (dv3 = ṽ - v) and Morris viscosity; ab3 is
+    the background-pressure acceleration of the transport velocity ṽ. p excludes p_b."""
+    n = x3.shape[0]
+    H2 = H * H
+    inv_h = 1.0 / H
+    gnorm = sigma / H ** (dim + 1)
+    eta2 = 0.01 * H2 / 4.0
+    for i in nb.prange(n):
+        a0 = 0.0; a1 = 0.0; a2 = 0.0
+        b0 = 0.0; b1 = 0.0; b2 = 0.0
+        ri = rho[i]; Vi = m[i] / ri
+        for q in range(offsets[i], offsets[i + 1]):
+            j = idx[q]
+            if j == i:
+                continue
+            d0 = min_image(x3[i, 0] - x3[j, 0], lengths3[0], periodic3[0])
+            d1 = min_image(x3[i, 1] - x3[j, 1], lengths3[1], periodic3[1])
+            d2 = min_image(x3[i, 2] - x3[j, 2], lengths3[2], periodic3[2])
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 >= H2:
+                continue
+            r = math.sqrt(r2)
+            f, df = shape_and_slope(r * inv_h, breaks, coef)
+            dWr = gnorm * df / r
+            rj = rho[j]; Vj = m[j] / rj
+            s = tvf_pressure_pair(p[i], ri, Vi, p[j], rj, Vj, m[i], dWr)
+            a0 += s * d0; a1 += s * d1; a2 += s * d2
+            # ½ (A_i + A_j) · ∇W with A_ab = ρ v_a (ṽ - v)_b
+            g = 0.5 * (Vi * Vi + Vj * Vj) / m[i] * dWr
+            ei = ri * (dv3[i, 0] * d0 + dv3[i, 1] * d1 + dv3[i, 2] * d2)
+            ej = rj * (dv3[j, 0] * d0 + dv3[j, 1] * d1 + dv3[j, 2] * d2)
+            a0 += g * (ei * v3[i, 0] + ej * v3[j, 0])
+            a1 += g * (ei * v3[i, 1] + ej * v3[j, 1])
+            a2 += g * (ei * v3[i, 2] + ej * v3[j, 2])
+            cv = morris_pair(ri, rj, m[j], nu, dWr, r2, eta2)
+            a0 += cv * (v3[i, 0] - v3[j, 0])
+            a1 += cv * (v3[i, 1] - v3[j, 1])
+            a2 += cv * (v3[i, 2] - v3[j, 2])
+            sb = background_pair(p_b, Vi, Vj, m[i], dWr)
+            b0 += sb * d0; b1 += sb * d1; b2 += sb * d2
+        a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
+        ab3[i, 0] = b0; ab3[i, 1] = b1; ab3[i, 2] = b2

@@ -1,0 +1,289 @@
+"""The run loop: state, neighbour lists with a skin, outputs on schedules, checkpoints, restart,
+signals and blow-up detection. The scheme computes rates, the integrator advances, writers
+write; this module only decides when."""
+
+from __future__ import annotations
+
+import math
+import signal
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import config as _config
+from .. import schemes
+from ..cases.initial import initial_state
+from ..core.box import Box, pad3
+from ..integrators import kick_drift_kick, time_step
+from ..io.atomic import atomic_path
+from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
+from ..io.gizmo import Snapshot, write_snapshot
+from ..io.timeseries import TimeSeriesWriter
+from ..neighbors import neighbor_lists
+from ..physics.forcing import body_acceleration, forcing
+from .progress import Progress, _hms
+from .schedules import TimeInterval
+
+CHECKPOINT = "checkpoint.hdf5"
+#: A run has blown up when a particle moves faster than this many sound speeds ...
+RUNAWAY_MACH = 5.0
+#: ... or a density departs from rho_ref by more than this fraction (a weakly compressible
+#: scheme is meant to stay within about 1 %).
+RUNAWAY_DENSITY = 0.5
+TIMESERIES = "timeseries.csv"
+
+
+class SimulationError(RuntimeError):
+    """A run that cannot go on (blow-up); the message names step, time and cause."""
+
+
+class Interrupted(RuntimeError):
+    """SIGINT/SIGTERM: a checkpoint was written and the run stopped."""
+
+
+@dataclass
+class State:
+    """x3, v3, a3 (N, 3) padded; ab3 (N, 3) transport-velocity acceleration or None;
+    m, rho, p (N,); t s; step."""
+
+    x3: np.ndarray
+    v3: np.ndarray
+    a3: np.ndarray
+    ab3: np.ndarray | None
+    m: np.ndarray
+    rho: np.ndarray
+    p: np.ndarray
+    t: float = 0.0
+    step: int = 0
+
+
+@dataclass(frozen=True)
+class RunResult:
+    state: State
+    out: Path
+    finished: bool
+    wall_s: float
+    steps: int
+
+
+class _Lists:
+    """Neighbour lists of radius H (1 + skin), rebuilt once a particle has moved skin H / 2."""
+
+    def __init__(self, H: float, skin: float, box: Box):
+        self.radius = H * (1.0 + skin)
+        self.limit2 = (0.5 * skin * H) ** 2
+        self.box = box
+        self.nl = None
+        self.x_ref = None
+        self.builds = 0
+
+    def get(self, x3: np.ndarray):
+        dim = self.box.dim
+        if self.nl is not None:
+            d = self.box.minimum_image(x3[:, :dim] - self.x_ref)
+            if np.max(np.einsum("ij,ij->i", d, d)) <= self.limit2:
+                return self.nl
+        x = x3[:, :dim]
+        self.nl = neighbor_lists(x, x, self.radius, self.box, sort=True)
+        self.x_ref = x.copy()
+        self.builds += 1
+        return self.nl
+
+
+class Simulation:
+    """A configured run writing into ``out``. ``Simulation.resume(out)`` continues one."""
+
+    def __init__(self, cfg: _config.Config, out: str | Path, state: State | None = None,
+                 counters: dict | None = None):
+        self.cfg = cfg
+        self.out = Path(out)
+        self.scheme = schemes.make(cfg)
+        x, v, m, H, self.box = initial_state(cfg)
+        self.H = H
+        self.lists = _Lists(H, cfg.scheme.skin, self.box)
+        o = cfg.output
+        counters = counters or {}
+        self.schedules = {
+            "snapshot": TimeInterval(o.snapshot_interval, counters.get("snapshot", 0)),
+            "checkpoint": TimeInterval(o.checkpoint_interval, counters.get("checkpoint", 0)),
+            "timeseries": TimeInterval(o.timeseries_interval, counters.get("timeseries", 0)),
+        }
+        self.fresh = state is None
+        self.m = m if state is None else state.m
+        if state is None:
+            x3, v3 = pad3(x), pad3(v)
+            rho, p, a3, ab3 = self._rates(x3, v3)
+            state = State(x3, v3, a3, ab3, m, rho, p)
+        self.state = state
+        self._series_step = None
+        self.dt0 = self._dt()
+        self._signal = None
+
+    # -- physics -------------------------------------------------------------------------------
+    def _rates(self, x3, v3, dv3=None):
+        nl = self.lists.get(x3)
+        rho, p, a3, ab3 = self.scheme.rates(x3, v3, dv3 if dv3 is not None else np.zeros_like(x3),
+                                            self.m, nl, self.box)
+        f = self.cfg.forcing
+        d = self.box.dim
+        a3[:, :d] += body_acceleration(x3[:, :d], v3[:, :d], f.chi, f.k2, f.mu)
+        return rho, p, a3, ab3
+
+    def _wrap(self, x3):
+        d = self.box.dim
+        x3[:, :d] = self.box.wrap(x3[:, :d])
+
+    def _dt(self) -> float:
+        vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", self.state.v3, self.state.v3))))
+        t = self.cfg.time
+        return time_step(self.H, self.scheme.signal_speed(vmax), self.cfg.fluid.nu, t.cfl,
+                         t.cfl_visc, t.dt)
+
+    # -- outputs -------------------------------------------------------------------------------
+    def diagnostics(self, dt: float) -> dict:
+        s, d = self.state, self.box.dim
+        v = s.v3[:, :d]
+        v2 = np.einsum("ij,ij->i", v, v)
+        M = float(s.m.sum())
+        f = self.cfg.forcing
+        mom = (s.m[:, None] * v).sum(axis=0)
+        row = {"step": s.step, "t": s.t, "dt": dt, "kinetic_energy": 0.5 * float(s.m @ v2),
+               "u_rms": math.sqrt(float(s.m @ v2) / M), "max_v": math.sqrt(float(v2.max())),
+               "max_drho": float(np.max(np.abs(s.rho / self.cfg.fluid.rho_ref - 1))),
+               "total_mass": M,
+               "injected_power": float(s.m @ np.einsum(
+                   "ij,ij->i", forcing(s.x3[:, :d], f.chi, f.k2), v)) / M,
+               "drag_power": f.mu * float(s.m @ v2) / M}
+        for k, c in enumerate("xyz"[:d]):
+            row[f"momentum_{c}"] = float(mom[k])
+        return row
+
+    def _snapshot(self) -> Path:
+        s, d = self.state, self.box.dim
+        k = self.schedules["snapshot"].count
+        snap = Snapshot(x=s.x3[:, :d], v=s.v3[:, :d], m=s.m, box=self.box, time=s.t,
+                        H=np.full(len(s.m), self.H), rho=s.rho, p=s.p, a=s.a3[:, :d],
+                        config=self.cfg.as_dict())
+        return write_snapshot(self.out / f"snapshot_{k:03d}.hdf5", snap)
+
+    def checkpoint(self) -> Path:
+        s = self.state
+        counters = {k: v.count for k, v in self.schedules.items()}
+        ab3 = s.ab3 if s.ab3 is not None else np.zeros_like(s.a3)
+        return write_checkpoint(self.out / CHECKPOINT, Checkpoint(
+            s.x3, s.v3, s.a3, ab3, s.rho, s.p, s.m, s.t, s.step, counters, self.cfg.as_dict()))
+
+    def _outputs(self, dt: float, series: TimeSeriesWriter, final: bool = False,
+                 finished: bool = False) -> None:
+        """Write what is due at the current time; at the end of a run (final) always a
+        checkpoint and, when t_end was reached, the last time-series row (a run stopped
+        early leaves the series as an uninterrupted run would have it at that step)."""
+        t = self.state.t
+        due = self.schedules["timeseries"].due(t)
+        if due or (finished and self._series_step != self.state.step):
+            series.write(self.diagnostics(dt))
+            self._series_step = self.state.step
+            if due:
+                self.schedules["timeseries"].advance(t)
+        if self.schedules["snapshot"].due(t):
+            self._snapshot()
+            self.schedules["snapshot"].advance(t)
+        if self.schedules["checkpoint"].due(t) or final:
+            if self.schedules["checkpoint"].due(t):
+                self.schedules["checkpoint"].advance(t)
+            self.checkpoint()
+
+    # -- the loop ------------------------------------------------------------------------------
+    @classmethod
+    def resume(cls, out: str | Path) -> Simulation:
+        ck = read_checkpoint(Path(out) / CHECKPOINT)
+        cfg = _config.from_dict(ck.config, f"{out}/{CHECKPOINT}")
+        ab3 = ck.ab3 if cfg.scheme.transport_velocity else None
+        state = State(ck.x3, ck.v3, ck.a3, ab3, ck.m, ck.rho, ck.p, ck.t, ck.step)
+        return cls(cfg, out, state=state, counters=ck.counters)
+
+    def _check(self, dt: float) -> None:
+        s = self.state
+        cause = None
+        if not (np.all(np.isfinite(s.v3)) and np.all(np.isfinite(s.x3))):
+            cause = "NaN or inf in positions or velocities"
+        elif not np.all(s.rho > 0) or not np.all(np.isfinite(s.rho)):
+            cause = "non-positive or non-finite density"
+        elif np.max(np.abs(s.v3)) > RUNAWAY_MACH * self.cfg.fluid.c_s:
+            cause = (f"runaway velocity {np.max(np.abs(s.v3)):.3g} m/s, more than "
+                     f"{RUNAWAY_MACH:g} c_s")
+        elif np.max(np.abs(s.rho / self.cfg.fluid.rho_ref - 1)) > RUNAWAY_DENSITY:
+            cause = (f"density deviation {np.max(np.abs(s.rho / self.cfg.fluid.rho_ref - 1)):.3g}"
+                     f" of rho_ref, far from weakly compressible")
+        elif dt < 1e-3 * self.dt0:
+            cause = f"time step collapsed to {dt:.3g} s (started at {self.dt0:.3g} s)"
+        if cause:
+            raise SimulationError(
+                f"blow-up at step {s.step}, t = {s.t:.6g} s: {cause}; the last good checkpoint "
+                f"is {self.out / CHECKPOINT}")
+
+    def run(self, max_steps: int | None = None, progress: bool | None = None,
+            estimate_after: int = 20) -> RunResult:
+        """Advance to time.t_end (or ``max_steps`` more steps, then checkpoint and stop)."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        cfg_path = self.out / "config.toml"
+        with atomic_path(cfg_path) as tmp:
+            tmp.write_text(_config.format_config(self.cfg) + "\n")
+        series = TimeSeriesWriter(self.out / TIMESERIES, self.box.dim)
+        s = self.state
+        if self.fresh:
+            self._outputs(self.dt0, series)
+        else:
+            series.truncate(s.step)
+            self._series_step = s.step
+        t_end = self.cfg.time.t_end
+        show = self.cfg.output.progress if progress is None else progress
+        prog = Progress(s.t, t_end, enabled=show)
+        prog.message(f"{self.cfg.case}: {len(s.m)} particles, scheme {self.scheme.name}, "
+                     f"H = {self.H:.4g} m, dt = {self.dt0:.3g} s, t = {s.t:.4g} -> {t_end:g} s, "
+                     f"output in {self.out}")
+        stop = {"sig": None}
+
+        def handler(signum, frame):
+            stop["sig"] = signum
+
+        old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+        start = time.perf_counter()
+        steps = 0
+        finished = False
+        try:
+            while True:
+                if s.t >= t_end * (1 - 1e-12):
+                    finished = True
+                    break
+                if max_steps is not None and steps >= max_steps:
+                    break
+                if stop["sig"] is not None:
+                    self.checkpoint()
+                    raise Interrupted(
+                        f"interrupted at step {s.step}, t = {s.t:.6g} s; checkpoint written: "
+                        f"continue with molstress run --resume {self.out}")
+                dt = min(self._dt(), t_end - s.t)
+                s.rho, s.p = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap,
+                                             self._rates)
+                s.t += dt
+                s.step += 1
+                steps += 1
+                self._check(dt)
+                self._outputs(dt, series)
+                prog.update(s.t, s.step, dt)
+                if steps == estimate_after:
+                    rate = steps / (time.perf_counter() - start)
+                    left = (t_end - s.t) / dt
+                    prog.message(f"estimate: about {left:.3g} more steps "
+                                 f"({left * len(s.m):.2g} particle-updates) at {rate:.3g} steps/s"
+                                 f" ({rate * len(s.m):.3g} particle-updates/s): "
+                                 f"{_hms(left / rate)} of wall time")
+            self._outputs(dt if steps else self.dt0, series, final=True, finished=finished)
+        finally:
+            for sig, h in old.items():
+                signal.signal(sig, h)
+            prog.close()
+        return RunResult(s, self.out, finished, time.perf_counter() - start, steps)

@@ -1,0 +1,27 @@
+"""When things happen: output schedules in simulated time (Oceananigans-style)."""
+
+from __future__ import annotations
+
+import math
+
+
+class TimeInterval:
+    """Fires at t = 0, interval, 2 interval, ...: at the first step with t >= k interval.
+
+    ``count`` (the next k) is the whole state, saved in checkpoints so a resumed run fires at
+    the same steps. interval = 0 never fires.
+    """
+
+    def __init__(self, interval: float, count: int = 0):
+        self.interval = float(interval)
+        self.count = int(count)
+
+    def due(self, t: float) -> bool:
+        if self.interval <= 0.0:
+            return False
+        # tolerance: accumulated t may fall a few ulps short of k * interval
+        return t >= self.count * self.interval * (1.0 - 1e-12)
+
+    def advance(self, t: float) -> None:
+        """Mark fired at t: the next firing is the first multiple of interval beyond t."""
+        self.count = max(self.count + 1, int(math.floor(t / self.interval * (1 + 1e-12))) + 1)

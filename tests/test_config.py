@@ -1,0 +1,106 @@
+"""Case files: one source of defaults, overrides, and one-line errors before any compilation."""
+
+import subprocess
+import sys
+
+import pytest
+
+from molstress import config
+from molstress.config.schema import Config
+
+
+@pytest.mark.nojit
+def test_builtin_kolmogorov_is_table_1():
+    cfg = config.load("kolmogorov")
+    assert cfg.domain.lengths == [0.042, 0.042] and cfg.lattice.spacing == 125e-6
+    f, fo = cfg.fluid, cfg.forcing
+    assert (f.rho_ref, f.p_ref, f.c_s, f.nu) == (1000.0, 400.0, 2.0, 1.6e-6)
+    assert (fo.chi, fo.k2, fo.mu) == (1.75, 1047.2, 0.7)
+    assert cfg.time.t_end == 8.4 and cfg.initial.velocity == "rest"
+    assert cfg.kernel.name == "wendland_c4" and cfg.kernel.n_ngb == 32
+    # the defaults are Table I as well: the case file and the schema agree
+    d = Config()
+    assert (d.fluid, d.forcing, d.kernel) == (cfg.fluid, cfg.forcing, cfg.kernel)
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("name", config.BUILTIN)
+def test_builtin_cases_resolve_and_round_trip(name, tmp_path):
+    cfg = config.load(name)
+    text = config.format_config(cfg)
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    assert config.load(path) == cfg
+    assert config.from_dict(cfg.as_dict()) == cfg
+
+
+@pytest.mark.nojit
+def test_overrides():
+    cfg = config.load("kolmogorov", ["time.t_end=1.5", "scheme.viscosity=mcg",
+                                      "domain.lengths=[0.021, 0.021]", "output.progress=false"])
+    assert cfg.time.t_end == 1.5 and cfg.scheme.viscosity == "mcg"
+    assert cfg.domain.lengths == [0.021, 0.021] and cfg.output.progress is False
+    assert isinstance(config.load("kolmogorov", ["time.t_end=2"]).time.t_end, float)
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("sets,msg", [
+    (["time.t_ed=1"], "unknown key time.t_ed (did you mean 't_end'?)"),
+    (["tme.t_end=1"], "unknown section [tme] (did you mean 'time'?)"),
+    (["time.t_end=soon"], "time.t_end must be a number"),
+    (["output.progress=1"], "output.progress must be true or false"),
+    (["lattice.spacing=-1e-4"], "lattice.spacing must be > 0"),
+    (["kernel.n_ngb=2e6"], "larger than half the smallest box length"),
+    (["kernel.name=wendland_c3"], "unknown kernel 'wendland_c3'"),
+    (["scheme.name=sph"], "unknown scheme 'sph'"),
+    (["lattice.spacing=1.1e-4"], "not a whole number of lattice.spacing"),
+    (["time.t_end"], "--set expects section.key=value"),
+])
+def test_bad_values(sets, msg):
+    with pytest.raises(ValueError) as err:
+        config.load("kolmogorov", sets)
+    assert msg in str(err.value)
+
+
+@pytest.mark.nojit
+def test_bad_files(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[fluid]\nrho_rf = 1000.0\n')
+    with pytest.raises(ValueError, match=r"unknown key fluid.rho_rf \(did you mean 'rho_ref'\?\)"):
+        config.load(bad)
+    bad.write_text('[fluid\n')
+    with pytest.raises(ValueError, match="not valid TOML"):
+        config.load(bad)
+    with pytest.raises(ValueError, match="no such case file"):
+        config.load(tmp_path / "missing.toml")
+    with pytest.raises(ValueError, match="did you mean 'taylor-green'"):
+        config.load("taylor-gren")
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("args,msg", [
+    (["run", "kolmogorov", "--set", "fluid.c_ss=1"], "did you mean 'c_s'"),
+    (["run", "kolmogorov", "--set", "fluid.nu=fast"], "fluid.nu must be a number"),
+    (["run", "kolmogorov", "--set", "lattice.spacing=-0.1"], "lattice.spacing must be > 0"),
+    (["run", "kolmogorov", "--set", "kernel.n_ngb=1e7"], "larger than half"),
+    (["run", "/no/such/case.toml"], "no such case file"),
+    (["check", "kolmogorov", "--set", "time.cfl=0"], "time.cfl must be > 0"),
+    (["run", "--resume", "/no/such/run"], "no checkpoint there"),
+])
+def test_cli_errors_are_one_line_and_quick(args, msg):
+    # no numba compilation happens before the check: these return in well under a second of
+    # compute (a compile would take several)
+    r = subprocess.run([sys.executable, "-m", "molstress", *args], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 1
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and msg in lines[0], r.stderr
+
+
+@pytest.mark.nojit
+def test_check_prints_the_resolved_configuration():
+    r = subprocess.run([sys.executable, "-m", "molstress", "check", "taylor-green", "--set",
+                        "time.t_end=0.5"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0
+    assert "t_end = 0.5" in r.stdout and "# simulated time" in r.stdout
+    assert 'velocity = "taylor_green"' in r.stdout

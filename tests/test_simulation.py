@@ -1,0 +1,163 @@
+"""The engine and WCSPH: analytic laminar flow, conservation, restart, threads, blow-up."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from molstress import config
+from molstress.io import read_snapshot
+from molstress.io.checkpoint import read_checkpoint
+from molstress.io.timeseries import read_timeseries
+from molstress.simulation import CHECKPOINT, Simulation, SimulationError
+
+from .conftest import JIT_DISABLED
+
+pytestmark = pytest.mark.skipif(JIT_DISABLED, reason="runs need compiled loops")
+
+
+def small_tgv(tmp_path, *sets, name="run"):
+    """20 x 20 Taylor–Green, jittered so that every pair term is exercised."""
+    return config.load("taylor-green", ["lattice.spacing=0.05", "lattice.jitter=0.2",
+                                        f"output.dir={str(tmp_path / name)!r}".replace("'", '"'),
+                                        "output.progress=false", "time.t_end=0.05", *sets])
+
+
+@pytest.mark.parametrize("tvf", [False, True])
+def test_laminar_kolmogorov_follows_the_analytic_spin_up(tmp_path, tvf):
+    """From rest, u1 = χ/(νk²+μ)(1 - e^{-(νk²+μ)t}) sin(k x2). Table I fluid, forcing and k2 in a
+    box of one wavelength on a 24 x 24 lattice; μ = 8 1/s so that spin-up takes 0.5 s (with the
+    drag of Table I it would take 2 s). The square lattice turns unstable under the background
+    pressure after about 0.6 s (see the closing note of this commit), hence t_end = 0.5 s."""
+    cfg = config.load("kolmogorov-laminar", [
+        "forcing.chi=1.75", "forcing.mu=8", "lattice.spacing=250e-6", "time.t_end=0.5",
+        f'output.dir="{tmp_path}"', "output.progress=false", "output.snapshot_interval=0.25",
+        f"scheme.transport_velocity={'true' if tvf else 'false'}"])
+    sim = Simulation(cfg, tmp_path)
+    k, chi = cfg.forcing.k2, cfg.forcing.chi
+    lam = cfg.fluid.nu * k * k + cfg.forcing.mu
+    for t in (0.1, 0.2, 0.3, 0.4, 0.5):
+        while sim.state.t < t * (1 - 1e-12):
+            sim.run(max_steps=50, progress=False)
+        s = sim.state
+        A = 2 * np.mean(s.v3[:, 0] * np.sin(k * s.x3[:, 1]))
+        assert A == pytest.approx(chi / lam * (1 - np.exp(-lam * s.t)), rel=0.01), s.t
+    assert A == pytest.approx(chi / lam, rel=0.02)
+    # a fitted profile, not just a projection: residual of the sine fit and no cross flow.
+    # WCSPH flattens the crests by about 4 % (where the shear vanishes the lattice rows stop
+    # sliding and move as a plug): the rms residual is about 2 % of A at this resolution.
+    fit = A * np.sin(k * s.x3[:, 1])
+    assert np.sqrt(np.mean((s.v3[:, 0] - fit) ** 2)) < 0.03 * abs(A)
+    assert np.sqrt(np.mean(s.v3[:, 1] ** 2)) < 0.01 * abs(A)
+
+
+def test_mass_and_momentum_are_conserved_without_forcing(tmp_path):
+    cfg = small_tgv(tmp_path, "time.t_end=0.1")
+    sim = Simulation(cfg, cfg.output.dir)
+    rng = np.random.default_rng(3)
+    sim.state.v3[:, :2] += 0.3 * rng.normal(size=(len(sim.state.m), 2))
+    p0 = (sim.state.m[:, None] * sim.state.v3).sum(0)
+    M0 = sim.state.m.sum()
+    res = sim.run()
+    assert res.finished and res.steps > 20
+    ts = read_timeseries(tmp_path / "run" / "timeseries.csv")
+    np.testing.assert_array_equal(ts["total_mass"], M0)
+    scale = float((sim.state.m[:, None] * np.abs(sim.state.v3)).sum())
+    np.testing.assert_allclose((sim.state.m[:, None] * sim.state.v3).sum(0), p0, atol=1e-14 * scale)
+
+
+@pytest.mark.parametrize("tvf", [False, True])
+def test_resume_is_bit_identical(tmp_path, tvf):
+    sets = [f"scheme.transport_velocity={'true' if tvf else 'false'}", "output.snapshot_interval=0.02",
+            "output.checkpoint_interval=0.01", "output.timeseries_interval=0.005"]
+    a = Simulation(small_tgv(tmp_path, *sets, name="a"), tmp_path / "a").run()
+    part = Simulation(small_tgv(tmp_path, *sets, name="b"), tmp_path / "b").run(max_steps=17)
+    assert not part.finished
+    b = Simulation.resume(tmp_path / "b").run()
+    assert b.finished and b.state.step == a.state.step
+    for name in ("x3", "v3", "a3", "rho", "p"):
+        np.testing.assert_array_equal(getattr(b.state, name), getattr(a.state, name))
+    ta = (tmp_path / "a" / "timeseries.csv").read_text()
+    tb = (tmp_path / "b" / "timeseries.csv").read_text()
+    assert ta == tb
+    for snap in sorted((tmp_path / "a").glob("snapshot_*.hdf5")):
+        sa, sb = read_snapshot(snap), read_snapshot(tmp_path / "b" / snap.name)
+        np.testing.assert_array_equal(sa.x, sb.x)
+        np.testing.assert_array_equal(sa.a, sb.a)
+
+
+def test_results_do_not_depend_on_thread_count(tmp_path):
+    import numba
+
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = Simulation(small_tgv(tmp_path, name="one"), tmp_path / "one").run()
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        many = Simulation(small_tgv(tmp_path, name="many"), tmp_path / "many").run()
+    finally:
+        numba.set_num_threads(before)
+    np.testing.assert_array_equal(one.state.x3, many.state.x3)
+    np.testing.assert_array_equal(one.state.v3, many.state.v3)
+
+
+def test_snapshots_carry_accelerations_and_analyse(tmp_path):
+    cfg = small_tgv(tmp_path, "output.snapshot_interval=0.025")
+    Simulation(cfg, cfg.output.dir).run()
+    snaps = sorted((tmp_path / "run").glob("snapshot_*.hdf5"))
+    assert [p.name for p in snaps] == ["snapshot_000.hdf5", "snapshot_001.hdf5",
+                                      "snapshot_002.hdf5"]
+    s = read_snapshot(snaps[-1])
+    assert s.a is not None and s.a.shape == s.x.shape and s.time == pytest.approx(0.05)
+    assert s.config["case"] == "taylor-green"
+    with h5py.File(snaps[-1]) as f:
+        np.testing.assert_allclose(f["PartType0/SmoothingLength"][()],
+                                   0.05 * np.sqrt(32 / np.pi))
+    from molstress.commands import analyze
+    out = analyze(snaps[-1], tmp_path / "ana", figures=False)
+    with h5py.File(out.fields_path) as f:
+        assert "a_avg" in f and np.all(np.isfinite(f["tau"][()]))
+
+
+def test_blow_up_stops_with_step_time_and_cause(tmp_path):
+    """A fixed time step far above the CFL limit blows up; the error names step, time and
+    cause, and the last good checkpoint is kept."""
+    cfg = small_tgv(tmp_path, "time.dt=0.1", "time.t_end=50", "output.checkpoint_interval=0.2")
+    sim = Simulation(cfg, cfg.output.dir)
+    with pytest.raises(SimulationError) as err:
+        sim.run()
+    msg = str(err.value)
+    assert "blow-up at step" in msg and "t = " in msg and "checkpoint" in msg
+    ck = read_checkpoint(tmp_path / "run" / CHECKPOINT)
+    assert ck.t < sim.state.t
+    assert np.all(np.isfinite(ck.v3)) and np.all(ck.rho > 0)
+
+
+def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "molstress", "run", "taylor-green", "--out", str(out),
+           "--set", "lattice.spacing=0.05", "--set", "time.t_end=50", "--quiet"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    series = out / "timeseries.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if series.exists() and len(series.read_text().splitlines()) > 5:
+            break
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130
+    assert len(err.strip().splitlines()) == 1 and "checkpoint written" in err
+    ck = read_checkpoint(out / CHECKPOINT)
+    assert 0 < ck.t < 50
+    # the resumed run continues from there (stop it early by shortening nothing: just a few
+    # steps through the library)
+    sim = Simulation.resume(out)
+    assert sim.state.step == ck.step
+    res = sim.run(max_steps=3, progress=False)
+    assert res.state.step == ck.step + 3
