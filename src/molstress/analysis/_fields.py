@@ -16,19 +16,19 @@ from ..neighbors._cells import CHUNK, gather, min_image
 
 
 @nb.njit(cache=True, inline="always")
-def _pair(p0, p1, p2, j, xs3, lengths3, periodic3, inv_h, breaks, coef):
+def _pair(p0, p1, p2, j, xs3, lengths3, periodic3, inv_h, table):
     """Minimum-image separation p - x_j, kernel shape f(q) and f'(q) / r (0 at r = 0)."""
     d0 = min_image(p0 - xs3[j, 0], lengths3[0], periodic3[0])
     d1 = min_image(p1 - xs3[j, 1], lengths3[1], periodic3[1])
     d2 = min_image(p2 - xs3[j, 2], lengths3[2], periodic3[2])
     r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-    f, df = shape_and_slope(r * inv_h, breaks, coef)
+    f, df = shape_and_slope(r * inv_h, table)
     return d0, d1, d2, f, (df / r if r > 0.0 else 0.0)
 
 
 @nb.njit(cache=True, parallel=True)
 def kernel_fields(points3, H, xs3, vs3, ms, as3, has_a, start, lengths3, periodic3, ncell3,
-                  capacity, dim, sigma, breaks, coef,
+                  capacity, dim, sigma, table,
                   rho, sumW, U, gradU, tau, div_tau, f_sph, a_avg):
     """Fill the per-point outputs (n,), (n, 3), (n, 3, 3); particles in cell order.
 
@@ -61,7 +61,7 @@ def kernel_fields(points3, H, xs3, vs3, ms, as3, has_a, start, lengths3, periodi
             for q in range(k):
                 j = buf[q]
                 d0, d1, d2, f, dfr = _pair(p0, p1, p2, j, xs3, lengths3, periodic3, inv_h,
-                                           breaks, coef)
+                                           table)
                 W = wnorm * f
                 dWr = gnorm * dfr                          # ∇W = (dW/dr / r) (x - x_j)
                 mj = ms[j]
@@ -107,7 +107,7 @@ def kernel_fields(points3, H, xs3, vs3, ms, as3, has_a, start, lengths3, periodi
             for q in range(k):
                 j = buf[q]
                 d0, d1, d2, f, dfr = _pair(p0, p1, p2, j, xs3, lengths3, periodic3, inv_h,
-                                           breaks, coef)
+                                           table)
                 mW = ms[j] * wnorm * f
                 mdWr = ms[j] * gnorm * dfr
                 w0 = vs3[j, 0] - u0; w1 = vs3[j, 1] - u1; w2 = vs3[j, 2] - u2

@@ -101,10 +101,10 @@ def kernel_fields(x, v, m, H, box: Box, kernel: str = "wendland_c4", points=None
     sumW = np.empty(n)
     U, div_tau, f_sph, a_avg = (np.empty((n, 3)) for _ in range(4))
     gradU, tau = np.empty((n, 3, 3)), np.empty((n, 3, 3))
-    sigma, breaks, coef = k.tables(dim)
+    sigma, table = k.tables(dim)
     _fields.kernel_fields(pad3(pts), H, cells.x3, vs3, np.ascontiguousarray(m[order]), as3,
                           acc is not None, cells.start, cells.lengths3, cells.periodic3,
-                          cells.ncell3, cells.capacity, dim, sigma, breaks, coef,
+                          cells.ncell3, cells.capacity, dim, sigma, table,
                           rho, sumW, U, gradU, tau, div_tau, f_sph, a_avg)
     s, t = np.s_[:, :dim], np.s_[:, :dim, :dim]
     U = np.ascontiguousarray(U[s])

@@ -29,21 +29,25 @@ SPHERE_AREA = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}
 Piece = tuple[float, Callable[[Polynomial], Polynomial]]
 
 
-def _table(pieces: list[Piece]) -> tuple[np.ndarray, np.ndarray]:
-    """Breaks and coefficients in t = b_k - q for pieces given as (b_k, f as a function of q)."""
-    polys = []
+def _table(pieces: list[Piece]) -> np.ndarray:
+    """The evaluator's table (see ``_eval``) for pieces given as (b_k, f as a function of q)."""
+    rows = []
     for b, f in pieces:
-        polys.append(f(Polynomial([b, -1.0])).coef)  # q = b - t, a polynomial in t
-    ncoef = max(len(c) for c in polys)
-    coef = np.zeros((len(pieces), ncoef))
-    for k, c in enumerate(polys):
-        coef[k, : len(c)] = c
-    return np.array([b for b, _ in pieces], dtype=np.float64), coef
+        c = f(Polynomial([b, -1.0])).coef          # q = b - t: a polynomial in t
+        nz = np.flatnonzero(c)
+        lead = int(nz[0]) if nz.size else 0         # exact zeros: t^lead factors out
+        rows.append((b, lead, c[lead: nz[-1] + 1] if nz.size else c[:1]))
+    width = max(len(c) for _, _, c in rows)
+    table = np.zeros((len(rows), _eval.COEF0 + width))
+    for k, (b, lead, c) in enumerate(rows):
+        table[k, _eval.BREAK], table[k, _eval.LEAD], table[k, _eval.NCOEF] = b, lead, len(c)
+        table[k, _eval.COEF0: _eval.COEF0 + len(c)] = c
+    return table
 
 
 @dataclass(frozen=True, eq=False)
 class Kernel:
-    """A registered kernel: ``sigma[dim]``, ``breaks[dim]`` (n,), ``coef[dim]`` (n, ncoef).
+    """A registered kernel: ``sigma[dim]`` and ``table[dim]`` (one row per piece, see ``_eval``).
 
     ``w(r, H, dim)`` and ``dwdr(r, H, dim)`` broadcast ``r`` [m] against ``H`` [m] and return
     W [1/m^dim] and dW/dr [1/m^(dim+1)].
@@ -52,32 +56,33 @@ class Kernel:
     name: str
     reference: str
     sigma: dict[int, float]
-    breaks: dict[int, np.ndarray] = field(repr=False)
-    coef: dict[int, np.ndarray] = field(repr=False)
+    table: dict[int, np.ndarray] = field(repr=False)
     gizmo_id: int | None = None  # GIZMO's KERNEL_FUNCTION for the same kernel (kernel.h)
 
     @classmethod
     def from_pieces(cls, name: str, reference: str, sigma: dict[int, float],
                     pieces: dict[int, list[Piece]], gizmo_id: int | None = None) -> Kernel:
-        tables = {d: _table(p) for d, p in pieces.items()}
-        return cls(name, reference, sigma, {d: t[0] for d, t in tables.items()},
-                   {d: t[1] for d, t in tables.items()}, gizmo_id)
+        return cls(name, reference, sigma, {d: _table(p) for d, p in pieces.items()}, gizmo_id)
 
-    def tables(self, dim: int) -> tuple[float, np.ndarray, np.ndarray]:
-        """(sigma_d, breaks, coef) for the compiled loops."""
+    def tables(self, dim: int) -> tuple[float, np.ndarray]:
+        """(sigma_d, table) for the compiled loops."""
         _check_dim(dim)
-        return self.sigma[dim], self.breaks[dim], self.coef[dim]
+        return self.sigma[dim], self.table[dim]
+
+    @property
+    def breaks(self) -> dict[int, np.ndarray]:
+        """Upper break b_k of each piece, per dimension (the last one is 1: W = 0 for r >= H)."""
+        return {d: t[:, _eval.BREAK].copy() for d, t in self.table.items()}
 
     def _evaluate(self, fn, r, H, dim: int) -> np.ndarray:
-        sigma, breaks, coef = self.tables(dim)
+        sigma, table = self.tables(dim)
         r, H = np.broadcast_arrays(np.asarray(r, dtype=np.float64), np.asarray(H, dtype=np.float64))
         if not (np.all(np.isfinite(r)) and np.all(r >= 0)):
             raise ValueError("kernel: r must be finite and >= 0")
         if not (np.all(np.isfinite(H)) and np.all(H > 0)):
             raise ValueError("kernel: H must be finite and > 0")
         out = np.empty(r.size)
-        fn(np.ascontiguousarray(r).ravel(), np.ascontiguousarray(H).ravel(), dim, sigma, breaks,
-           coef, out)
+        fn(np.ascontiguousarray(r).ravel(), np.ascontiguousarray(H).ravel(), dim, sigma, table, out)
         return out.reshape(r.shape)
 
     def w(self, r, H, dim: int) -> np.ndarray:
@@ -94,12 +99,14 @@ class Kernel:
         power = 0 is the normalisation (1); power = 2 gives dim * sigma^2 / H^2, the trace of the
         second moment ∫ s s^T W ds (per axis: ``second_moment``).
         """
-        sigma, breaks, coef = self.tables(dim)
+        sigma, table = self.tables(dim)
         nodes, weights = np.polynomial.legendre.leggauss(16)
         total, lo = 0.0, 0.0
-        for k, hi in enumerate(breaks):
+        for row in table:
+            hi, lead, n = row[_eval.BREAK], int(row[_eval.LEAD]), int(row[_eval.NCOEF])
             q = 0.5 * (hi - lo) * nodes + 0.5 * (hi + lo)
-            f = np.polynomial.polynomial.polyval(hi - q, coef[k])
+            t = hi - q
+            f = t**lead * np.polynomial.polynomial.polyval(t, row[_eval.COEF0: _eval.COEF0 + n])
             total += 0.5 * (hi - lo) * np.sum(weights * q ** (dim - 1 + power) * f)
             lo = hi
         return SPHERE_AREA[dim] * sigma * total

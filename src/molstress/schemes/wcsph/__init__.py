@@ -28,7 +28,7 @@ class WCSPH:
     def __init__(self, cfg):
         k = kernels.get(cfg.kernel.name)
         self.dim = cfg.domain.dim
-        self.sigma, self.breaks, self.coef = k.tables(self.dim)
+        self.sigma, self.table = k.tables(self.dim)
         self.H = kernels.support_radius(cfg.kernel.n_ngb, cfg.lattice.spacing, self.dim)
         f = cfg.fluid
         self.rho_ref, self.p_ref, self.c_s, self.nu = f.rho_ref, f.p_ref, f.c_s, f.nu
@@ -47,16 +47,16 @@ class WCSPH:
         lengths3, periodic3 = padded_box(box)
         rho, p = np.empty(n), np.empty(n)
         _loops.density_pressure(x3, m, self.H, nl.offsets, nl.indices, lengths3, periodic3,
-                                self.dim, self.sigma, self.breaks, self.coef, self.rho_ref,
+                                self.dim, self.sigma, self.table, self.rho_ref,
                                 self.p_ref, self.c_s, rho, p)
         a3 = np.empty((n, 3))
         if not self.transport_velocity:
             _loops.accelerations(x3, v3, m, rho, p, self.H, nl.offsets, nl.indices, lengths3,
-                                 periodic3, self.dim, self.sigma, self.breaks, self.coef,
+                                 periodic3, self.dim, self.sigma, self.table,
                                  self.nu, self.viscosity, a3)
             return rho, p, a3, None
         ab3 = np.empty((n, 3))
         _loops.accelerations_tvf(x3, v3, dv3, m, rho, p - self.p_ref, self.H, nl.offsets,
                                  nl.indices, lengths3, periodic3, self.dim, self.sigma,
-                                 self.breaks, self.coef, self.nu, self.p_ref, a3, ab3)
+                                 self.table, self.nu, self.p_ref, a3, ab3)
         return rho, p, a3, ab3

@@ -19,7 +19,7 @@ MCG = 1
 
 
 @nb.njit(cache=True, parallel=True)
-def density_pressure(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, breaks, coef,
+def density_pressure(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, table,
                      rho_ref, p_ref, c_s, rho, p):
     """Summation density ρ_i = Σ_j m_j W(r_ij, H) (Eq. 1/2, self included) and Cole p (Eq. 17)."""
     n = x3.shape[0]
@@ -35,14 +35,13 @@ def density_pressure(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, br
             d2 = min_image(x3[i, 2] - x3[j, 2], lengths3[2], periodic3[2])
             r2 = d0 * d0 + d1 * d1 + d2 * d2
             if r2 < H2:
-                acc += m[j] * shape(math.sqrt(r2) * inv_h, breaks, coef)
+                acc += m[j] * shape(math.sqrt(r2) * inv_h, table)
         rho[i] = wnorm * acc
         p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)
 
 
 @nb.njit(cache=True, parallel=True)
-def accelerations(x3, v3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, breaks,
-                  coef, nu, viscosity, a3):
+def accelerations(x3, v3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, table, nu, viscosity, a3):
     """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms)."""
     n = x3.shape[0]
     H2 = H * H
@@ -63,7 +62,7 @@ def accelerations(x3, v3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, 
             if r2 >= H2:
                 continue
             r = math.sqrt(r2)
-            f, df = shape_and_slope(r * inv_h, breaks, coef)
+            f, df = shape_and_slope(r * inv_h, table)
             dWr = gnorm * df / r
             s = pressure_pair(pi, ri, p[j], rho[j], m[j], dWr)
             a0 += s * d0; a1 += s * d1; a2 += s * d2
@@ -80,7 +79,7 @@ def accelerations(x3, v3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, 
 
 @nb.njit(cache=True, parallel=True)
 def accelerations_tvf(x3, v3, dv3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma,
-                      breaks, coef, nu, p_b, a3, ab3):
+                      table, nu, p_b, a3, ab3):
     """Transport-velocity formulation (Adami, Hu & Adams 2013): momentum a3 with the pair
     pressure, the extra stress A = ρ v (ṽ - v)^T (dv3 = ṽ - v) and Morris viscosity; ab3 is
     the background-pressure acceleration of the transport velocity ṽ. p excludes p_b."""
@@ -104,7 +103,7 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, H, offsets, idx, lengths3, periodi
             if r2 >= H2:
                 continue
             r = math.sqrt(r2)
-            f, df = shape_and_slope(r * inv_h, breaks, coef)
+            f, df = shape_and_slope(r * inv_h, table)
             dWr = gnorm * df / r
             rj = rho[j]; Vj = m[j] / rj
             s = tvf_pressure_pair(p[i], ri, Vi, p[j], rj, Vj, m[i], dWr)
