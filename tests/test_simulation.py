@@ -161,3 +161,19 @@ def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):
     assert sim.state.step == ck.step
     res = sim.run(max_steps=3, progress=False)
     assert res.state.step == ck.step + 3
+
+
+@pytest.mark.slow
+def test_laminar_kolmogorov_at_the_paper_resolution(tmp_path):
+    """The same check at Δl = 125 µm (48 x 48, the kolmogorov-laminar lattice): make validate.
+    The lattice instability comes sooner at this resolution (about 0.45 s with μ = 8), so the
+    drag is raised to μ = 12 1/s to finish spinning up (e^{-λt} = 0.4 % at t = 0.4 s) before it."""
+    cfg = config.load("kolmogorov-laminar", [
+        "forcing.chi=1.75", "forcing.mu=12", "time.t_end=0.4", f'output.dir="{tmp_path}"',
+        "output.progress=false", "output.snapshot_interval=0"])
+    res = Simulation(cfg, tmp_path).run(progress=False)
+    k, lam = cfg.forcing.k2, cfg.fluid.nu * cfg.forcing.k2**2 + cfg.forcing.mu
+    A = 2 * np.mean(res.state.v3[:, 0] * np.sin(k * res.state.x3[:, 1]))
+    assert A == pytest.approx(cfg.forcing.chi / lam * (1 - np.exp(-lam * 0.4)), rel=0.015)
+    assert A == pytest.approx(cfg.forcing.chi / lam, rel=0.02)
+    assert np.sqrt(np.mean(res.state.v3[:, 1] ** 2)) < 0.01 * abs(A)

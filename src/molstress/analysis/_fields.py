@@ -21,7 +21,7 @@ def _pair(p0, p1, p2, j, xs3, lengths3, periodic3, inv_h, table):
     d0 = min_image(p0 - xs3[j, 0], lengths3[0], periodic3[0])
     d1 = min_image(p1 - xs3[j, 1], lengths3[1], periodic3[1])
     d2 = min_image(p2 - xs3[j, 2], lengths3[2], periodic3[2])
-    r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)   # points are scalars here, not rows
     f, df = shape_and_slope(r * inv_h, table)
     return d0, d1, d2, f, (df / r if r > 0.0 else 0.0)
 

@@ -82,6 +82,15 @@ def min_image(d, L, periodic):
 
 
 @nb.njit(cache=True, inline="always")
+def separation(x3, i, y3, j, lengths3, periodic3):
+    """Minimum-image separation x_i - y_j of two padded positions and its square."""
+    d0 = min_image(x3[i, 0] - y3[j, 0], lengths3[0], periodic3[0])
+    d1 = min_image(x3[i, 1] - y3[j, 1], lengths3[1], periodic3[1])
+    d2 = min_image(x3[i, 2] - y3[j, 2], lengths3[2], periodic3[2])
+    return d0, d1, d2, d0 * d0 + d1 * d1 + d2 * d2
+
+
+@nb.njit(cache=True, inline="always")
 def gather(p0, p1, p2, H, xs3, start, lengths3, periodic3, ncell3, buf):
     """Fill buf with the sorted indices j of particles with |p - x_j| < H; return their count."""
     c0 = _home(p0, lengths3[0], ncell3[0])

@@ -10,12 +10,19 @@ import math
 import numba as nb
 
 from ...kernels._eval import shape, shape_and_slope
-from ...neighbors._cells import min_image
+from ...neighbors._cells import separation
 from ...physics._terms import (background_pair, cole_pressure, mcg_pair, morris_pair,
                                pressure_pair, tvf_pressure_pair)
 
 MORRIS = 0
 MCG = 1
+
+
+@nb.njit(cache=True, inline="always")
+def _grad_factor(r2, inv_h, gnorm, table):
+    """(dW/dr)/r at 0 < r < H, so that ∇_i W_ij = factor · x_ij."""
+    r = math.sqrt(r2)
+    return gnorm * shape_and_slope(r * inv_h, table)[1] / r
 
 
 @nb.njit(cache=True, parallel=True)
@@ -30,10 +37,7 @@ def density_pressure(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, ta
         acc = 0.0
         for q in range(offsets[i], offsets[i + 1]):
             j = idx[q]
-            d0 = min_image(x3[i, 0] - x3[j, 0], lengths3[0], periodic3[0])
-            d1 = min_image(x3[i, 1] - x3[j, 1], lengths3[1], periodic3[1])
-            d2 = min_image(x3[i, 2] - x3[j, 2], lengths3[2], periodic3[2])
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
             if r2 < H2:
                 acc += m[j] * shape(math.sqrt(r2) * inv_h, table)
         rho[i] = wnorm * acc
@@ -55,15 +59,10 @@ def accelerations(x3, v3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, 
             j = idx[q]
             if j == i:
                 continue
-            d0 = min_image(x3[i, 0] - x3[j, 0], lengths3[0], periodic3[0])
-            d1 = min_image(x3[i, 1] - x3[j, 1], lengths3[1], periodic3[1])
-            d2 = min_image(x3[i, 2] - x3[j, 2], lengths3[2], periodic3[2])
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
             if r2 >= H2:
                 continue
-            r = math.sqrt(r2)
-            f, df = shape_and_slope(r * inv_h, table)
-            dWr = gnorm * df / r
+            dWr = _grad_factor(r2, inv_h, gnorm, table)
             s = pressure_pair(pi, ri, p[j], rho[j], m[j], dWr)
             a0 += s * d0; a1 += s * d1; a2 += s * d2
             w0 = v3[i, 0] - v3[j, 0]; w1 = v3[i, 1] - v3[j, 1]; w2 = v3[i, 2] - v3[j, 2]
@@ -96,15 +95,10 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, H, offsets, idx, lengths3, periodi
             j = idx[q]
             if j == i:
                 continue
-            d0 = min_image(x3[i, 0] - x3[j, 0], lengths3[0], periodic3[0])
-            d1 = min_image(x3[i, 1] - x3[j, 1], lengths3[1], periodic3[1])
-            d2 = min_image(x3[i, 2] - x3[j, 2], lengths3[2], periodic3[2])
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
             if r2 >= H2:
                 continue
-            r = math.sqrt(r2)
-            f, df = shape_and_slope(r * inv_h, table)
-            dWr = gnorm * df / r
+            dWr = _grad_factor(r2, inv_h, gnorm, table)
             rj = rho[j]; Vj = m[j] / rj
             s = tvf_pressure_pair(p[i], ri, Vi, p[j], rj, Vj, m[i], dWr)
             a0 += s * d0; a1 += s * d1; a2 += s * d2
