@@ -1,5 +1,5 @@
-"""Command line: ``molstress {run,check,analyze,nozzle,demo,kernels}`` (thin: parse, call,
-exit code)."""
+"""Command line: ``molstress {run,check,report,analyze,nozzle,demo,kernels}`` (thin: parse,
+call, exit code)."""
 
 from __future__ import annotations
 
@@ -40,8 +40,16 @@ def _parser() -> argparse.ArgumentParser:
     n.add_argument("--n-ngb", type=float, default=32.0)
     n.add_argument("--kernel", default="wendland_c4")
 
-    d = sub.add_parser("demo", help="nozzle example and analysis of a synthetic snapshot")
+    d = sub.add_parser("demo", help="nozzle example, a reduced turbulent Kolmogorov run and its "
+                       "report")
     d.add_argument("--out", default="demo-output")
+
+    rp = sub.add_parser("report", help="paper-style report of a run directory (HTML + JSON)")
+    rp.add_argument("run_dir")
+    rp.add_argument("--out", default=None, help="output directory (default RUN_DIR/report)")
+    rp.add_argument("--interval", type=float, nargs=2, default=(3.0, 8.4), metavar=("T0", "T1"),
+                    help="averaging interval I_T in s (default 3 8.4, clipped to the run)")
+    rp.add_argument("--t-star", type=float, default=4.1, help="time of the snapshot figures")
 
     r = sub.add_parser("run", help="run a built-in case (kolmogorov, kolmogorov-laminar, "
                        "taylor-green) or a case file")
@@ -84,6 +92,18 @@ def _run(args) -> None:
     elif args.command == "demo":
         for line in commands.demo(args.out):
             print(line)
+    elif args.command == "report":
+        from .report import build_report
+
+        out = args.out or str(Path(args.run_dir) / "report")
+        summary = build_report(args.run_dir, out, interval=tuple(args.interval),
+                               t_star=args.t_star)
+        if not summary["reached_interval"]:
+            print(summary["not_reached"])
+        else:
+            print(f"u_rms = {summary['u_rms']:.4g} m/s, Omega = {summary['enstrophy']:.4g} 1/s^2 "
+                  f"over [{summary['interval'][0]:.3g}, {summary['interval'][1]:.3g}] s")
+        print(f"report: {Path(out) / 'index.html'}")
     elif args.command == "check":
         from . import config
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -98,17 +99,26 @@ def nozzle(out: str | Path, a: float = 1.0, spacing: float = 0.01, n_ngb: float 
     return res, plot_nozzle(res, Path(out) / "nozzle.png")
 
 
-def demo(out: str | Path = "demo-output") -> list[str]:
-    """What ``make demo`` runs until the solvers land: the nozzle example and an analysis of a
-    synthetic snapshot. Returns the lines to print."""
-    from .cases import synthetic_flow
+def demo(out: str | Path = "demo-output", progress: bool | None = None) -> list[str]:
+    """What ``make demo`` runs: the nozzle example, then the reduced Kolmogorov flow
+    ``kolmogorov-demo`` (Table I physics, 48 x 48 particles, 3 s) and its report, averaged over
+    [1.5, 3] s (the paper's [3, 8.4] s is beyond this short run). Returns the lines to print."""
+    from . import config
+    from .report import build_report
+    from .simulation import Simulation
 
     out = Path(out)
     res, fig = nozzle(out / "nozzle")
     lines = ["nozzle example (Sec. III):", *("  " + c for c in res.conclusions()),
              f"  figure: {fig}"]
-    snap_path = write_snapshot(out / "synthetic.hdf5", synthetic_flow())
-    ana = analyze(snap_path, out / "analysis")
-    lines += [f"synthetic snapshot: {snap_path}", *("  " + s for s in ana.summary),
-              f"  fields: {ana.fields_path}", *(f"  figure: {p}" for p in ana.figure_paths)]
+    run_dir = out / "kolmogorov-demo"
+    cfg = config.load("kolmogorov-demo", [f"output.dir={json.dumps(str(run_dir))}"])
+    run = Simulation(cfg, run_dir).run(progress=progress)
+    lines.append(f"kolmogorov-demo: {len(run.state.m)} particles, {run.state.step} steps to "
+                 f"t = {run.state.t:.3g} s in {run.wall_s:.0f} s")
+    summary = build_report(run_dir, run_dir / "report", interval=(1.5, 3.0), t_star=2.5)
+    if summary["reached_interval"]:
+        lines.append(f"  u_rms = {summary['u_rms']:.3g} m/s, Omega = {summary['enstrophy']:.4g} "
+                     f"1/s^2 over [{summary['interval'][0]:.3g}, {summary['interval'][1]:.3g}] s")
+    lines.append(f"  report: {run_dir / 'report' / 'index.html'}")
     return lines

@@ -15,7 +15,7 @@ from pathlib import Path
 from .._errors import did_you_mean
 from .schema import SECTIONS, Config
 
-BUILTIN = ("kolmogorov", "kolmogorov-laminar", "taylor-green")
+BUILTIN = ("kolmogorov", "kolmogorov-laminar", "kolmogorov-demo", "taylor-green")
 
 
 def _builtin_text(name: str) -> str:

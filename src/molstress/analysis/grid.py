@@ -1,0 +1,114 @@
+"""Particle data on a Cartesian grid, and grid diagnostics (paper Sec. IV.B, Eqs. 18–20)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..core import validate
+from ..core.box import Box
+
+
+def grid_points(box: Box, shape) -> tuple[list[np.ndarray], np.ndarray]:
+    """Cell-centred grid: per-axis coordinates and the points (prod(shape), dim) in C order."""
+    shape = tuple(int(n) for n in np.broadcast_to(np.asarray(shape), (box.dim,)))
+    if any(n < 2 for n in shape):
+        raise ValueError(f"grid shape must have at least 2 cells per axis, got {shape}")
+    axes = [(np.arange(n) + 0.5) * (L / n) for n, L in zip(shape, box.lengths)]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, box.dim)
+    return axes, pts
+
+
+def sample_grid(x, v, box: Box, shape, method: str = "nearest", m=None, H=None,
+                kernel: str = "wendland_c4") -> np.ndarray:
+    """Velocities (or any per-particle vectors) ``v`` sampled on a cell-centred grid.
+
+    x: (N, dim) m; v: (N, dim) (or (N,)); shape: cells per axis. method "nearest" takes the
+    value of the nearest particle (periodic wrap-around; the paper's choice on a grid twice as
+    fine as Δl); "kernel" is the mass-weighted Shepard average Σ m v W / Σ m W (the kernel
+    velocity of Eq. 4), which needs the masses m and the support radius H.
+    Returns an array of shape (*shape, dim) (or (*shape,) for scalar input), indexed [i1, i2, ...].
+    """
+    validate.check_box(box)
+    x = validate.inside("x", validate.vectors("x", x, box.dim), box)
+    vals = np.asarray(v, dtype=np.float64)
+    scalar = vals.ndim == 1
+    vals2 = vals[:, None] if scalar else vals
+    if vals2.shape[0] != x.shape[0] or not np.all(np.isfinite(vals2)):
+        raise ValueError(f"values must be finite with {x.shape[0]} rows, got shape {vals.shape}")
+    axes, pts = grid_points(box, shape)
+    gshape = tuple(a.size for a in axes)
+    if method == "nearest":
+        if np.all(box.periodic):
+            tree = cKDTree(x, boxsize=box.lengths)
+        elif not np.any(box.periodic):
+            tree = cKDTree(x)
+        else:
+            raise ValueError("nearest sampling needs a box periodic on all axes or on none")
+        _, idx = tree.query(pts, k=1)
+        out = vals2[idx]
+    elif method == "kernel":
+        from .fields import kernel_fields
+
+        if m is None or H is None:
+            raise ValueError("kernel sampling needs the masses m and the support radius H")
+        if vals2.shape[1] != box.dim:
+            raise ValueError("kernel sampling averages velocity vectors (N, dim)")
+        out = kernel_fields(x, vals2, m, H, box, kernel=kernel, points=pts).U
+    else:
+        raise ValueError(f"unknown sampling method {method!r}; choose nearest or kernel")
+    out = out.reshape(*gshape, vals2.shape[1])
+    return out[..., 0] if scalar else out
+
+
+def vorticity(u: np.ndarray, v: np.ndarray, lengths) -> np.ndarray:
+    """ω = ∂1 v2 - ∂2 v1 on a doubly periodic grid by second-order central differences   [1/s].
+
+    u, v: (n1, n2) velocity components indexed [i1, i2]; lengths (L1, L2) m.
+    """
+    u, v = np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64)
+    if u.ndim != 2 or u.shape != v.shape:
+        raise ValueError(f"u and v must be 2D arrays of one shape, got {u.shape} and {v.shape}")
+    d1 = lengths[0] / u.shape[0]
+    d2 = lengths[1] / u.shape[1]
+    dv1 = (np.roll(v, -1, axis=0) - np.roll(v, 1, axis=0)) / (2 * d1)
+    du2 = (np.roll(u, -1, axis=1) - np.roll(u, 1, axis=1)) / (2 * d2)
+    return dv1 - du2
+
+
+def u_rms(u: np.ndarray, v: np.ndarray) -> float:
+    """sqrt of the area mean of |v|² on a uniform grid (Eq. 18, before the time average)  [m/s]."""
+    return float(np.sqrt(np.mean(np.asarray(u) ** 2 + np.asarray(v) ** 2)))
+
+
+def enstrophy(omega: np.ndarray) -> float:
+    """Area mean of ω² on a uniform grid (Eq. 20, before the time average)   [1/s²]."""
+    return float(np.mean(np.asarray(omega) ** 2))
+
+
+def time_average(t, values, interval=(3.0, 8.4)) -> tuple[float, tuple[float, float]] | None:
+    """Trapezoidal time average of ``values`` over ``interval`` clipped to the samples.
+
+    Returns (average, (t_start, t_end)) or None when the samples do not reach into the interval
+    (fewer than two samples inside it).
+    """
+    t = np.asarray(t, dtype=np.float64)
+    y = np.asarray(values, dtype=np.float64)
+    if t.shape != y.shape or t.ndim != 1:
+        raise ValueError("t and values must be 1D arrays of one length")
+    lo, hi = float(interval[0]), float(interval[1])
+    inside = (t >= lo) & (t <= hi)
+    if np.count_nonzero(inside) < 2:
+        return None
+    ts, ys = t[inside], y[inside]
+    area = float(np.sum(0.5 * (ys[1:] + ys[:-1]) * np.diff(ts)))
+    return area / (ts[-1] - ts[0]), (float(ts[0]), float(ts[-1]))
+
+
+def energy_balance(eps_inj: float, nu: float, Omega: float, mu: float, urms: float) -> dict:
+    """Eq. (19): ε_inj = ν Ω + μ u_rms²; returns the three terms and the residual   [W/kg]."""
+    eps_nu = nu * Omega
+    eps_r = mu * urms**2
+    return {"eps_inj": eps_inj, "eps_nu": eps_nu, "eps_rayleigh": eps_r,
+            "residual": eps_inj - eps_nu - eps_r,
+            "relative_residual": (eps_inj - eps_nu - eps_r) / eps_inj if eps_inj else float("nan")}

@@ -1,0 +1,74 @@
+"""Kinetic-energy spectra of doubly periodic grid data (Durran, Weyn & Menchaca 2017)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """k (n,) 1/m bin centres p Δk; E (n,) m³/s² with Σ E Δk = ½⟨|v|²⟩ over all bins;
+    dk = 2π/L; nyquist = π/Δx (bins beyond it are corners of the square wavenumber grid)."""
+
+    k: np.ndarray
+    E: np.ndarray
+    dk: float
+    nyquist: float
+
+    def resolved(self) -> Spectrum:
+        """Bins 1 .. Nyquist (the part to report and fit)."""
+        keep = (self.k > 0) & (self.k <= self.nyquist * (1 + 1e-12))
+        return Spectrum(self.k[keep], self.E[keep], self.dk, self.nyquist)
+
+    def compensated(self, exponent: float) -> np.ndarray:
+        """E(k) k^-exponent (flat for E ∝ k^exponent)."""
+        return self.E * self.k ** (-exponent)
+
+
+def energy_spectrum(u, v, L: float) -> Spectrum:
+    """Isotropic spectrum of the velocity field (u, v) on an n x n grid of side L [m].
+
+    Mean removed; û = FFT; Δk = 2π/L; bin p holds p Δk - Δk/2 <= |k| < p Δk + Δk/2;
+    E(k_p) = Σ_bin (|û|² + |v̂|²) / (2 N⁴ Δk) (methods.md), so that Σ_p E(k_p) Δk = ½⟨|u|²⟩.
+    """
+    u, v = np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64)
+    if u.ndim != 2 or u.shape != v.shape or u.shape[0] != u.shape[1]:
+        raise ValueError(f"u and v must be square 2D arrays of one shape, got {u.shape}, {v.shape}")
+    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(v))):
+        raise ValueError("u and v must be finite")
+    n = u.shape[0]
+    uh = np.fft.fft2(u - u.mean())
+    vh = np.fft.fft2(v - v.mean())
+    dk = 2 * np.pi / L
+    kk = np.fft.fftfreq(n, d=1.0 / n)          # integer wavenumbers
+    kmag = np.hypot(kk[:, None], kk[None, :])
+    p = np.floor(kmag + 0.5).astype(np.int64)
+    power = (np.abs(uh) ** 2 + np.abs(vh) ** 2) / (2.0 * n**4 * dk)
+    E = np.bincount(p.ravel(), weights=power.ravel())
+    return Spectrum(np.arange(E.size) * dk, E, dk, np.pi * n / L)
+
+
+def mean_spectrum(spectra: list[Spectrum]) -> Spectrum:
+    """Average of spectra of one grid (a time average over snapshots)."""
+    if not spectra:
+        raise ValueError("no spectra to average")
+    E = np.mean([s.E for s in spectra], axis=0)
+    return Spectrum(spectra[0].k, E, spectra[0].dk, spectra[0].nyquist)
+
+
+def fit_power_law(k, E, kmin: float, kmax: float) -> tuple[float, float]:
+    """Least-squares fit of log E = a log k + b over kmin <= k <= kmax: (a, standard error of a)."""
+    k, E = np.asarray(k, dtype=np.float64), np.asarray(E, dtype=np.float64)
+    sel = (k >= kmin) & (k <= kmax) & (E > 0)
+    if np.count_nonzero(sel) < 3:
+        raise ValueError(f"fewer than 3 positive bins between {kmin:g} and {kmax:g} 1/m")
+    X, Y = np.log(k[sel]), np.log(E[sel])
+    A = np.column_stack([X, np.ones_like(X)])
+    coef, res, *_ = np.linalg.lstsq(A, Y, rcond=None)
+    dof = X.size - 2
+    resid = Y - A @ coef
+    s2 = float(resid @ resid) / dof if dof > 0 else 0.0
+    cov = s2 * np.linalg.inv(A.T @ A)
+    return float(coef[0]), float(np.sqrt(cov[0, 0]))

@@ -1,0 +1,227 @@
+"""The paper-style report of a run (Sec. IV.B–C, Figs. 3–6): ``molstress report RUN_DIR``.
+
+For every 2D snapshot of the run: nearest-particle sampling on a grid twice as fine as the
+particle spacing, vorticity, u_rms (Eq. 18), enstrophy (Eq. 20) and the spectrum (Durran et al.
+2017); time averages over I_T (default [3, 8.4] s, clipped to the run), the energy balance
+(Eq. 19) with ε_inj from the time series, fitted cascade slopes, and the molecular-stress maps of
+Figs. 5–6 at t* (default 4.1 s, or the snapshot nearest to it). Writes ``index.html``,
+``summary.json`` and PNG figures.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import kernels
+from .analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law, grid_points,
+                       kernel_fields, mean_spectrum, principal_stresses, sample_grid,
+                       time_average, u_rms, vorticity)
+from .io import read_snapshot
+from .io.atomic import atomic_path
+from .io.timeseries import read_timeseries
+
+#: The paper's MFM run at Δl = 125 µm (Sec. IV.B) and the experiment of Rivera & Wu (2000).
+PAPER = {"u_rms": 0.11, "enstrophy": 8200.0, "enstrophy_ratio": 2.7, "slope_inverse": -1.2,
+         "slope_direct": -5.7, "saturation_k": 6000.0}
+EXPERIMENT = {"u_rms": 0.11, "enstrophy": 3000.0, "enstrophy_ratio": 1.0}
+
+
+@dataclass(frozen=True)
+class GridState:
+    """One snapshot on its grid: t s; X, Y (n, n) m; u, v, omega (n, n); snapshot."""
+
+    t: float
+    X: np.ndarray
+    Y: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    snap: object
+
+
+def grid_state(snap, refine: int = 2) -> GridState:
+    """Nearest-particle sampling on a grid ``refine`` times as fine as the mean spacing."""
+    if snap.dim != 2:
+        raise ValueError(f"the report needs 2D snapshots, this one is {snap.dim}D")
+    if snap.box.lengths[0] != snap.box.lengths[1]:
+        raise ValueError("the report needs a square box (isotropic spectrum)")
+    spacing = (snap.box.volume / snap.n) ** 0.5
+    n = refine * int(round(snap.box.lengths[0] / spacing))
+    axes, _ = grid_points(snap.box, (n, n))
+    X, Y = np.meshgrid(*axes, indexing="ij")
+    g = sample_grid(snap.x, snap.v, snap.box, (n, n))
+    w = vorticity(g[..., 0], g[..., 1], snap.box.lengths)
+    return GridState(snap.time, X, Y, g[..., 0], g[..., 1], w, snap)
+
+
+def _fits(spec, k2: float, k_kernel: float) -> dict:
+    r = spec.resolved()
+    fits = {}
+    for name, lo, hi in (("inverse cascade", 2 * spec.dk, 0.8 * k2),
+                         ("direct cascade", 1.2 * k2, min(k_kernel, spec.nyquist))):
+        try:
+            slope, err = fit_power_law(r.k, r.E, lo, hi)
+            fits[name] = (slope, err, lo, hi)
+        except ValueError:
+            pass
+    return fits
+
+
+def _saturation_k(spec, k2: float) -> float | None:
+    """Where the spectrum stops falling: the wavenumber of its minimum beyond the forcing."""
+    r = spec.resolved()
+    sel = r.k > k2
+    if np.count_nonzero(sel) < 3:
+        return None
+    return float(r.k[sel][np.argmin(r.E[sel])])
+
+
+def build_report(run_dir: str | Path, out: str | Path | None = None,
+                 interval=(3.0, 8.4), t_star: float = 4.1) -> dict:
+    """Build the report of ``run_dir`` in ``out`` (default RUN_DIR/report); returns the summary."""
+    from .plots import plot_stress_maps
+    from .plots.turbulence import (plot_fields, plot_juxtaposition, plot_spectrum,
+                                   plot_timeseries)
+
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise ValueError(f"{run_dir}: no such run directory")
+    paths = sorted(run_dir.glob("snapshot_*.hdf5"))
+    if not paths:
+        raise ValueError(f"{run_dir}: no snapshot_*.hdf5 in the run directory")
+    out = Path(out) if out is not None else run_dir / "report"
+    states = [grid_state(read_snapshot(p)) for p in paths]
+    cfg = states[0].snap.config or {}
+    fluid, forcing, kern = cfg.get("fluid", {}), cfg.get("forcing", {}), cfg.get("kernel", {})
+    nu, mu = float(fluid.get("nu", 1.6e-6)), float(forcing.get("mu", 0.7))
+    k2 = float(forcing.get("k2", 1047.2))
+    L = float(states[0].snap.box.lengths[0])
+
+    t = np.array([s.t for s in states])
+    urms = np.array([u_rms(s.u, s.v) for s in states])
+    omega2 = np.array([enstrophy(s.omega) for s in states])
+    spectra = [energy_spectrum(s.u, s.v, L) for s in states]
+    series = read_timeseries(run_dir / "timeseries.csv") \
+        if (run_dir / "timeseries.csv").exists() else None
+
+    u_avg = time_average(t, urms, interval)
+    o_avg = time_average(t, omega2, interval)
+    reached = u_avg is not None and o_avg is not None
+    summary: dict = {"run": str(run_dir), "snapshots": len(states), "t_last": float(t[-1]),
+                     "interval_requested": list(interval), "reached_interval": reached,
+                     "per_snapshot": {"t": t.tolist(), "u_rms": urms.tolist(),
+                                      "enstrophy": omega2.tolist()}}
+    if reached:
+        span = u_avg[1]
+        inside = (t >= span[0]) & (t <= span[1])
+        spec = mean_spectrum([s for s, keep in zip(spectra, inside) if keep])
+        summary.update({"interval": list(span), "u_rms": u_avg[0], "enstrophy": o_avg[0],
+                        "enstrophy_ratio": o_avg[0] / EXPERIMENT["enstrophy"]})
+        if series is not None:
+            e = time_average(series["t"], series["injected_power"], span)
+            if e is not None:
+                summary["energy_balance"] = energy_balance(e[0], nu, o_avg[0], mu, u_avg[0])
+    else:
+        summary["not_reached"] = (f"the run ends at t = {t[-1]:.4g} s and has not reached the "
+                                  f"averaging interval [{interval[0]:g}, {interval[1]:g}] s")
+        spec = None
+
+    # t*: the snapshot nearest to it
+    i_star = int(np.argmin(np.abs(t - t_star)))
+    st = states[i_star]
+    summary["t_star"] = float(st.t)
+    H = kernels.support_radius(float(kern.get("n_ngb", 32)), (st.snap.box.volume / st.snap.n)
+                               ** 0.5, 2)
+    k_kernel = 2 * np.pi / (2 * H)
+    shown = spec if spec is not None else spectra[i_star]
+    fits = _fits(shown, k2, k_kernel)
+    summary["spectrum"] = {"averaged": spec is not None, "k_kernel": k_kernel,
+                           "fits": {n: {"slope": f[0], "error": f[1], "kmin": f[2], "kmax": f[3]}
+                                    for n, f in fits.items()},
+                           "saturation_k": _saturation_k(shown, k2)}
+    if reached:
+        summary["slope_inverse"] = fits.get("inverse cascade", (None,))[0]
+        summary["slope_direct"] = fits.get("direct cascade", (None,))[0]
+        summary["saturation_k"] = summary["spectrum"]["saturation_k"]
+
+    figs = {}
+    interval_shade = tuple(summary["interval"]) if reached else None
+    figs["timeseries"] = plot_timeseries(
+        series["t"] if series is not None else t, series["u_rms"] if series is not None else urms,
+        t, urms, omega2, interval_shade, out / "timeseries.png")
+    figs["fields"] = plot_fields(st.X, st.Y, np.hypot(st.u, st.v), st.omega, st.t,
+                                 out / "fig3_fields.png")
+    r = shown.resolved()
+    figs["spectrum"] = plot_spectrum(r.k, r.E, fits, k2, k_kernel, out / "fig4_spectrum.png",
+                                     title="time-averaged" if spec is not None
+                                     else f"t = {st.t:.3g} s")
+    # Figs. 5–6: kernel fields at grid points (twice as fine as the particles)
+    pts = np.column_stack([st.X.ravel(), st.Y.ravel()])
+    f = kernel_fields(st.snap.x, st.snap.v, st.snap.m, H, st.snap.box,
+                      kernel=kern.get("name", "wendland_c4"), points=pts)
+    pr = principal_stresses(f.tau)
+    shape = st.X.shape
+    vals, scaled = pr.values.reshape(*shape, 2), pr.scaled.reshape(*shape, 2, 2)
+    figs["stress"] = plot_stress_maps(st.X, st.Y, vals, scaled, st.omega,
+                                      out / "fig5_molecular_stress.png",
+                                      title=f"molecular stress, t = {st.t:.3g} s")
+    i = np.unravel_index(np.argmin(vals[..., 1]), shape)
+    half = max(4, shape[0] // 12)
+    sub = np.s_[max(0, i[0] - half): i[0] + half, max(0, i[1] - half): i[1] + half]
+    figs["juxtaposition"] = plot_juxtaposition(st.X, st.Y, scaled[..., :, 1],
+                                               np.stack([st.u, st.v], -1), st.omega, sub,
+                                               out / "fig6_tII_vs_velocity.png")
+    summary["tau_II_min"] = float(vals[..., 1].min())
+    summary["figures"] = {k: str(v.name) for k, v in figs.items()}
+    with atomic_path(out / "summary.json") as tmp:
+        tmp.write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    with atomic_path(out / "index.html") as tmp:
+        tmp.write_text(_html(summary))
+    return summary
+
+
+def _row(name, key, fmt, summary):
+    ours = summary.get(key)
+    cell = (fmt.format(ours) if ours is not None else "–") if summary["reached_interval"] \
+        else "not reached"
+    paper = fmt.format(PAPER[key]) if key in PAPER else "–"
+    exp = fmt.format(EXPERIMENT[key]) if key in EXPERIMENT else "–"
+    return f"<tr><td>{name}</td><td>{cell}</td><td>{paper}</td><td>{exp}</td></tr>"
+
+
+def _html(s: dict) -> str:
+    rows = "".join([
+        _row("u<sub>rms</sub> [m/s] (Eq. 18)", "u_rms", "{:.3g}", s),
+        _row("Ω [1/s²] (Eq. 20)", "enstrophy", "{:.4g}", s),
+        _row("Ω / Ω<sub>exp</sub>", "enstrophy_ratio", "{:.3g}", s),
+        _row("inverse-cascade slope", "slope_inverse", "{:.2f}", s),
+        _row("direct-cascade slope", "slope_direct", "{:.2f}", s),
+        _row("spectrum saturation k [1/m]", "saturation_k", "{:.0f}", s),
+    ])
+    note = f"<p><b>{html.escape(s['not_reached'])}</b>: no averaged numbers.</p>" \
+        if not s["reached_interval"] else \
+        f"<p>Averages over [{s['interval'][0]:.3g}, {s['interval'][1]:.3g}] s.</p>"
+    bal = ""
+    if "energy_balance" in s:
+        b = s["energy_balance"]
+        bal = ("<h2>Energy balance (Eq. 19)</h2><table><tr><th>ε<sub>inj</sub></th>"
+               "<th>ν Ω</th><th>μ u<sub>rms</sub>²</th><th>residual</th></tr>"
+               f"<tr><td>{b['eps_inj']:.4g}</td><td>{b['eps_nu']:.4g}</td>"
+               f"<td>{b['eps_rayleigh']:.4g}</td><td>{b['residual']:.3g} "
+               f"({100 * b['relative_residual']:.1f} %)</td></tr></table>")
+    figs = "".join(f'<figure><img src="{html.escape(v)}" style="max-width:100%">'
+                   f"<figcaption>{html.escape(k)}</figcaption></figure>"
+                   for k, v in s["figures"].items())
+    return (f"<!doctype html><html><head><meta charset='utf-8'><title>molstress report</title>"
+            f"<style>body{{font-family:sans-serif;max-width:1100px;margin:auto}}"
+            f"td,th{{border:1px solid #aaa;padding:4px 8px}}table{{border-collapse:collapse}}"
+            f"</style></head><body><h1>molstress report: {html.escape(s['run'])}</h1>"
+            f"<p>{s['snapshots']} snapshots up to t = {s['t_last']:.4g} s; t* = "
+            f"{s['t_star']:.4g} s.</p>{note}<table><tr><th>quantity</th><th>this run</th>"
+            f"<th>paper (MFM, Δl = 125 µm)</th><th>experiment</th></tr>{rows}</table>{bal}"
+            f"{figs}</body></html>\n")

@@ -1,0 +1,166 @@
+"""Grid sampling, vorticity, statistics, energy balance and spectra (paper Sec. IV.B)."""
+
+import numpy as np
+import pytest
+
+from molstress import Box, kernels
+from molstress.analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law,
+                                sample_grid, time_average, u_rms, vorticity)
+from molstress.cases import lattice
+
+
+@pytest.mark.nojit
+def test_nearest_sampling_of_a_lattice_is_exact(rng):
+    box = Box([0.042, 0.042])
+    x = lattice(42, box)
+    v = rng.normal(size=x.shape)
+    g = sample_grid(x, v, box, (42, 42))
+    np.testing.assert_array_equal(g.reshape(-1, 2), v)
+    # twice as fine (the paper's choice): every cell takes one of its four nearest particles
+    g2 = sample_grid(x, v, box, 84)
+    np.testing.assert_array_equal(g2[::2, ::2].reshape(-1, 2), v)
+    np.testing.assert_array_equal(g2[1::2, 1::2].reshape(-1, 2), v)
+
+
+@pytest.mark.nojit
+def test_nearest_sampling_wraps_around(rng):
+    box = Box([1.0, 1.0])
+    x = np.array([[0.99, 0.5], [0.5, 0.5]])
+    g = sample_grid(x, np.array([1.0, 2.0]), box, (10, 10))
+    assert g[0, 5] == 1.0          # cell centre 0.05 is closer to 0.99 across the face
+
+
+def test_kernel_sampling_reproduces_a_linear_field():
+    box = Box([1.0, 1.0], periodic=False)
+    x = lattice(60, box, jitter=0.3, seed=4)
+    G = np.array([[0.2, -0.5], [0.7, 0.1]])
+    H = kernels.support_radius(32, 1 / 60, 2)
+    g = sample_grid(x, x @ G.T, box, 20, method="kernel", m=1.0, H=H)
+    c = (np.arange(20) + 0.5) / 20
+    X, Y = np.meshgrid(c, c, indexing="ij")
+    inner = (X > H) & (X < 1 - H) & (Y > H) & (Y < 1 - H)
+    # the Shepard average of a linear field is linear up to the kernel-centroid offset
+    np.testing.assert_allclose(g[..., 0][inner], (G[0, 0] * X + G[0, 1] * Y)[inner], atol=2e-3)
+
+
+@pytest.mark.nojit
+def test_vorticity_is_second_order():
+    """Taylor–Green: ω = 2 k U cos kx cos ky; the central-difference error falls as Δx²."""
+    errs = []
+    for n in (32, 64):
+        c = (np.arange(n) + 0.5) / n
+        X, Y = np.meshgrid(c, c, indexing="ij")
+        k = 2 * np.pi
+        u, v = -np.cos(k * X) * np.sin(k * Y), np.sin(k * X) * np.cos(k * Y)
+        w = vorticity(u, v, (1.0, 1.0))
+        errs.append(np.abs(w - 2 * k * np.cos(k * X) * np.cos(k * Y)).max())
+    order = np.log2(errs[0] / errs[1])
+    assert order == pytest.approx(2.0, abs=0.05)
+
+
+@pytest.mark.nojit
+def test_vorticity_of_sampled_taylor_green_particles():
+    box = Box([1.0, 1.0])
+    errs = []
+    for n in (40, 80):
+        x = lattice(n, box)
+        k = 2 * np.pi
+        v = np.column_stack([-np.cos(k * x[:, 0]) * np.sin(k * x[:, 1]),
+                             np.sin(k * x[:, 0]) * np.cos(k * x[:, 1])])
+        g = sample_grid(x, v, box, n)
+        c = (np.arange(n) + 0.5) / n
+        X, Y = np.meshgrid(c, c, indexing="ij")
+        w = vorticity(g[..., 0], g[..., 1], box.lengths)
+        errs.append(np.abs(w - 2 * k * np.cos(k * X) * np.cos(k * Y)).max())
+    assert np.log2(errs[0] / errs[1]) == pytest.approx(2.0, abs=0.1)
+
+
+@pytest.mark.nojit
+def test_energy_balance_of_the_laminar_state():
+    """u1 = χ/(νk²+μ) sin(k x2): <f·v> = ν Ω + μ u_rms² (Eq. 19) up to the O((kΔ)²) error of
+    the central-difference vorticity."""
+    chi, k, nu, mu, L = 1.75, 1047.2, 1.6e-6, 0.7, 0.042
+    n = 672                                   # the paper's grid: twice as fine as Δl
+    c = (np.arange(n) + 0.5) * L / n
+    X, Y = np.meshgrid(c, c, indexing="ij")
+    U = chi / (nu * k * k + mu)
+    u, v = U * np.sin(k * Y), np.zeros_like(Y)
+    eps_inj = float(np.mean(chi * np.sin(k * Y) * u))
+    w = vorticity(u, v, (L, L))
+    bal = energy_balance(eps_inj, nu, enstrophy(w), mu, u_rms(u, v))
+    dx = L / n
+    assert abs(bal["relative_residual"]) < 0.6 * (k * dx) ** 2 * nu * k * k / (nu * k * k + mu)
+    assert abs(bal["relative_residual"]) < 2e-3
+    # <sin²> = 1/2 up to k2 L = 43.982 not being exactly 14π
+    assert bal["eps_inj"] == pytest.approx(chi * U / 2, rel=1e-5)
+
+
+@pytest.mark.nojit
+def test_time_average():
+    t = np.linspace(0, 10, 101)
+    avg, span = time_average(t, 2 * t, (3.0, 8.4))
+    assert span == (3.0, 8.4) and avg == pytest.approx(2 * (3 + 8.4) / 2)
+    assert time_average(t[:20], t[:20], (3.0, 8.4)) is None          # run too short
+    avg, span = time_average(t[:60], t[:60], (3.0, 8.4))               # clipped to the run
+    assert span == (3.0, pytest.approx(5.9)) and avg == pytest.approx((3 + 5.9) / 2)
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("m", [1, 5, 17])
+def test_single_mode_puts_a_squared_over_four_in_its_bin(m):
+    n, L, A = 64, 0.042, 0.3
+    c = np.arange(n) * L / n
+    X, Y = np.meshgrid(c, c, indexing="ij")
+    s = energy_spectrum(A * np.cos(2 * np.pi * m * X / L), np.zeros((n, n)), L)
+    assert s.E[m] * s.dk == pytest.approx(A**2 / 4, rel=1e-12)
+    others = np.delete(s.E, m)
+    assert np.all(np.abs(others) < 1e-12 * s.E[m])
+
+
+@pytest.mark.nojit
+def test_parseval(rng):
+    n, L = 48, 2.0
+    u, v = rng.normal(size=(n, n)), rng.normal(size=(n, n))
+    s = energy_spectrum(u, v, L)
+    ke = 0.5 * np.mean((u - u.mean()) ** 2 + (v - v.mean()) ** 2)
+    assert np.sum(s.E) * s.dk == pytest.approx(ke, rel=1e-12)
+    r = s.resolved()
+    assert r.k.max() <= s.nyquist and r.k.min() == s.dk
+
+
+def isotropic_field(rng, n, L, slope):
+    """A divergence-free random field with E(k) ∝ k^slope (random phases, stream function)."""
+    kk = np.fft.fftfreq(n, d=1.0 / n) * 2 * np.pi / L
+    KX, KY = np.meshgrid(kk, kk, indexing="ij")
+    K = np.hypot(KX, KY)
+    K[0, 0] = 1.0
+    # E(k) ~ |û|² k (annulus) and |û| = k |ψ̂|, so |ψ̂| ∝ k^((slope - 3)/2)
+    psi_h = K ** ((slope - 3) / 2) * np.exp(2j * np.pi * rng.uniform(size=K.shape))
+    psi_h[0, 0] = 0
+    psi = np.real(np.fft.ifft2(psi_h))
+    # u = -∂2 ψ, v = ∂1 ψ by spectral derivatives (they keep the slope exact)
+    u = np.real(np.fft.ifft2(-1j * KY * np.fft.fft2(psi)))
+    v = np.real(np.fft.ifft2(1j * KX * np.fft.fft2(psi)))
+    return u, v
+
+
+@pytest.mark.nojit
+def test_fit_of_a_k_minus_3_field(rng):
+    n, L = 256, 1.0
+    u, v = isotropic_field(rng, n, L, -3.0)
+    s = energy_spectrum(u, v, L).resolved()
+    slope, err = fit_power_law(s.k, s.E, 4 * s.dk, 60 * s.dk)
+    assert slope == pytest.approx(-3.0, abs=0.1)
+    assert 0 < err < 0.1
+    with pytest.raises(ValueError, match="fewer than 3"):
+        fit_power_law(s.k, s.E, 1e9, 2e9)
+
+
+@pytest.mark.nojit
+def test_bad_grids():
+    with pytest.raises(ValueError, match="square"):
+        energy_spectrum(np.zeros((4, 5)), np.zeros((4, 5)), 1.0)
+    with pytest.raises(ValueError, match="one shape"):
+        vorticity(np.zeros((4, 4)), np.zeros((4, 5)), (1, 1))
+    with pytest.raises(ValueError, match="unknown sampling method"):
+        sample_grid(np.zeros((3, 2)) + 0.5, np.zeros((3, 2)), Box([1, 1]), 4, method="cubic")

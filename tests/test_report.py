@@ -1,0 +1,87 @@
+"""The report of a short run: it builds, and its numbers are those of the API functions."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from molstress import config
+from molstress.analysis import (energy_spectrum, enstrophy, sample_grid, time_average, u_rms,
+                                vorticity)
+from molstress.io import read_snapshot
+from molstress.io.timeseries import read_timeseries
+from molstress.report import build_report
+from molstress.simulation import Simulation
+
+from .conftest import JIT_DISABLED
+
+needs_jit = pytest.mark.skipif(JIT_DISABLED, reason="runs need compiled loops")
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run")
+    cfg = config.load("kolmogorov-demo", [f'output.dir="{out}"', "time.t_end=0.06",
+                                          "output.snapshot_interval=0.02",
+                                          "output.timeseries_interval=0.005",
+                                          "output.progress=false"])
+    Simulation(cfg, out).run(progress=False)
+    return out
+
+
+@needs_jit
+def test_numbers_equal_the_api(short_run, tmp_path):
+    s = build_report(short_run, tmp_path, interval=(0.02, 0.06), t_star=0.04)
+    assert s["reached_interval"] and s["snapshots"] == 4
+    t, ur, om = [], [], []
+    for p in sorted(short_run.glob("snapshot_*.hdf5")):
+        snap = read_snapshot(p)
+        n = 2 * 48
+        g = sample_grid(snap.x, snap.v, snap.box, (n, n))
+        w = vorticity(g[..., 0], g[..., 1], snap.box.lengths)
+        t.append(snap.time)
+        ur.append(u_rms(g[..., 0], g[..., 1]))
+        om.append(enstrophy(w))
+    np.testing.assert_allclose(s["per_snapshot"]["u_rms"], ur, rtol=1e-12)
+    np.testing.assert_allclose(s["per_snapshot"]["enstrophy"], om, rtol=1e-12)
+    assert s["u_rms"] == pytest.approx(time_average(t, ur, (0.02, 0.06))[0], rel=1e-12)
+    assert s["enstrophy"] == pytest.approx(time_average(t, om, (0.02, 0.06))[0], rel=1e-12)
+    ts = read_timeseries(short_run / "timeseries.csv")
+    eps = time_average(ts["t"], ts["injected_power"], s["interval"])[0]
+    b = s["energy_balance"]
+    assert b["eps_inj"] == pytest.approx(eps, rel=1e-12)
+    assert b["eps_nu"] == pytest.approx(1.6e-6 * s["enstrophy"], rel=1e-12)
+    assert b["eps_rayleigh"] == pytest.approx(0.7 * s["u_rms"] ** 2, rel=1e-12)
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk["u_rms"] == s["u_rms"] and on_disk["enstrophy"] == s["enstrophy"]
+    for name in s["figures"].values():
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+    page = (tmp_path / "index.html").read_text()
+    assert f"{s['u_rms']:.3g}" in page and "fig4_spectrum.png" in page
+    # the spectrum the report fits is the API's spectrum of the same grid
+    snap = read_snapshot(sorted(short_run.glob("snapshot_*.hdf5"))[-1])
+    g = sample_grid(snap.x, snap.v, snap.box, (96, 96))
+    spec = energy_spectrum(g[..., 0], g[..., 1], snap.box.lengths[0])
+    assert np.sum(spec.E) * spec.dk == pytest.approx(0.5 * np.mean(
+        (g[..., 0] - g[..., 0].mean()) ** 2 + (g[..., 1] - g[..., 1].mean()) ** 2), rel=1e-12)
+
+
+@needs_jit
+def test_a_run_short_of_the_interval_says_so(short_run, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "molstress", "report", str(short_run), "--out",
+                        str(tmp_path)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "has not reached the averaging interval [3, 8.4] s" in r.stdout
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["reached_interval"] is False and "u_rms" not in s and "enstrophy" not in s
+    assert "not reached" in (tmp_path / "index.html").read_text()
+
+
+@pytest.mark.nojit
+def test_report_errors(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "molstress", "report", str(tmp_path)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1 and "no snapshot_" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
