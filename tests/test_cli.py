@@ -40,6 +40,15 @@ def test_analyze_with_the_snapshot_H(tmp_path, capsys):
         np.testing.assert_allclose(f["rho"][()], g["PartType0/Density"][()], rtol=2e-7)
 
 
+def test_analyze_with_adaptive_H(tmp_path, capsys):
+    out = tmp_path / "a"
+    assert main(["analyze", str(gizmo_snapshot("snapshot_002.hdf5")), "--out", str(out),
+                 "--H", "adaptive", "--no-figures"]) == 0
+    assert "GIZMO's convention" in capsys.readouterr().out
+    with h5py.File(out / "fields.hdf5") as f:
+        np.testing.assert_allclose(f["n_eff"][()], 32.0, rtol=1e-9)
+
+
 def test_nozzle_command(tmp_path, capsys):
     assert main(["nozzle", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
@@ -54,7 +63,7 @@ def test_nozzle_command(tmp_path, capsys):
     (["analyze", "TEXT"], "not an HDF5 file"),
     (["analyze", "SNAP", "--kernel", "wendland_c5"], "did you mean 'wendland_c6'"),
     (["analyze", "SNAP", "--H", "-1"], "--H must be finite and > 0"),
-    (["analyze", "SNAP", "--H", "big"], "--H must be a number"),
+    (["analyze", "SNAP", "--H", "big"], "--H must be a number, 'snapshot' or 'adaptive'"),
     (["analyze", "SNAP", "--H", "1.0"], "larger than half the periodic box"),
     (["analyze", "SNAP", "--n-ngb", "32", "--H", "0.001"], "not allowed with argument"),
     (["nozzle", "--spacing", "0"], "spacing must be finite and > 0"),

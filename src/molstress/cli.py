@@ -29,7 +29,8 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--n-ngb", type=float, default=None,
                    help="constant H from this N_NGB and the mean spacing (default 32)")
     g.add_argument("--H", default=None,
-                   help="constant support radius H in m, or 'snapshot' for the file's SmoothingLength")
+                   help="constant support radius H in m, 'snapshot' for the file's SmoothingLength"
+                        " or 'adaptive' for H per particle from N_NGB = 32 (GIZMO's rule)")
     a.add_argument("--kernel", default="wendland_c4")
     a.add_argument("--no-figures", action="store_true")
 

@@ -27,15 +27,22 @@ class AnalysisOutput:
 
 def resolve_H(snap, n_ngb: float | None, H: float | str | None) -> tuple[np.ndarray | float, str]:
     """The support radius for an analysis: a constant from N_NGB and the mean spacing (the
-    paper's choice, default N_NGB = 32), a given constant, or ``"snapshot"`` (per-particle H)."""
+    paper's choice, default N_NGB = 32), a given constant, ``"snapshot"`` (the file's
+    per-particle H) or ``"adaptive"`` (per-particle H solved from N_NGB = 32, as GIZMO does)."""
     if H is not None and n_ngb is not None:
         raise ValueError("give either --n-ngb or --H, not both")
     if isinstance(H, str):
+        if H == "adaptive":
+            from .analysis import adaptive_H
+
+            return (adaptive_H(snap.x, snap.box, 32.0 if n_ngb is None else n_ngb),
+                    "per-particle H from N_NGB (GIZMO's convention)")
         if H != "snapshot":
             try:
                 H = float(H)
             except ValueError:
-                raise ValueError(f"--H must be a number or 'snapshot', not {H!r}") from None
+                raise ValueError(f"--H must be a number, 'snapshot' or 'adaptive', not {H!r}") \
+                    from None
         elif snap.H is None:
             raise ValueError("the snapshot has no SmoothingLength, so --H snapshot is impossible")
         else:
