@@ -15,10 +15,11 @@ def cole_pressure(rho, rho_ref, p_ref, c_s):
 
 
 @nb.njit(cache=True, inline="always")
-def pressure_pair(p_i, rho_i, p_j, rho_j, m_j, dWr):
-    """Symmetric pressure term: dv_i/dt = -Σ_j m_j (p_i/ρ_i² + p_j/ρ_j²) ∇_i W_ij; returns the
-    scalar s with dv_i/dt += s x_ij (antisymmetric in i, j: momentum is conserved)."""
-    return -m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)) * dWr
+def pressure_pair(P_i, P_j, m_j, dWr):
+    """Symmetric pressure term: dv_i/dt = -Σ_j m_j (p_i/ρ_i² + p_j/ρ_j²) ∇_i W_ij, with
+    P = p/ρ² computed once per particle; returns the scalar s with dv_i/dt += s x_ij
+    (antisymmetric in i, j: momentum is conserved)."""
+    return -m_j * (P_i + P_j) * dWr
 
 
 @nb.njit(cache=True, inline="always")
@@ -26,7 +27,7 @@ def morris_pair(rho_i, rho_j, m_j, nu, dWr, r2, eta2):
     """Morris, Fox & Zhu (1997) laminar viscosity, constant ν:
     dv_i/dt += Σ_j m_j 4ν/(ρ_i + ρ_j) (x_ij · ∇_i W_ij)/(r² + η²) v_ij; returns the scalar
     multiplying v_ij."""
-    return m_j * 4.0 * nu / (rho_i + rho_j) * dWr * r2 / (r2 + eta2)
+    return m_j * 4.0 * nu * dWr * r2 / ((rho_i + rho_j) * (r2 + eta2))   # one division
 
 
 @nb.njit(cache=True, inline="always")

@@ -51,7 +51,7 @@ class WCSPH:
                                 self.p_ref, self.c_s, rho, p)
         a3 = np.empty((n, 3))
         if not self.transport_velocity:
-            _loops.accelerations(x3, v3, m, rho, p, self.H, nl.offsets, nl.indices, lengths3,
+            _loops.accelerations(x3, v3, m, rho, p / (rho * rho), self.H, nl.offsets, nl.indices, lengths3,
                                  periodic3, self.dim, self.sigma, self.table,
                                  self.nu, self.viscosity, a3)
             return rho, p, a3, None

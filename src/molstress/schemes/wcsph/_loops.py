@@ -45,8 +45,10 @@ def density_pressure(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, ta
 
 
 @nb.njit(cache=True, parallel=True)
-def accelerations(x3, v3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, table, nu, viscosity, a3):
-    """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms)."""
+def accelerations(x3, v3, m, rho, P, H, offsets, idx, lengths3, periodic3, dim, sigma, table,
+                  nu, viscosity, a3):
+    """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms);
+    P = p/ρ² per particle."""
     n = x3.shape[0]
     H2 = H * H
     inv_h = 1.0 / H
@@ -54,7 +56,7 @@ def accelerations(x3, v3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, 
     eta2 = 0.01 * H2 / 4.0      # 0.01 h² with h = H/2 (Morris 1997)
     for i in nb.prange(n):
         a0 = 0.0; a1 = 0.0; a2 = 0.0
-        pi = p[i]; ri = rho[i]
+        Pi = P[i]; ri = rho[i]
         for q in range(offsets[i], offsets[i + 1]):
             j = idx[q]
             if j == i:
@@ -63,7 +65,7 @@ def accelerations(x3, v3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, 
             if r2 >= H2:
                 continue
             dWr = _grad_factor(r2, inv_h, gnorm, table)
-            s = pressure_pair(pi, ri, p[j], rho[j], m[j], dWr)
+            s = pressure_pair(Pi, P[j], m[j], dWr)
             a0 += s * d0; a1 += s * d1; a2 += s * d2
             w0 = v3[i, 0] - v3[j, 0]; w1 = v3[i, 1] - v3[j, 1]; w2 = v3[i, 2] - v3[j, 2]
             if viscosity == MORRIS:
@@ -73,7 +75,6 @@ def accelerations(x3, v3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, 
                 c = mcg_pair(ri, rho[j], m[j], nu, dWr, w0 * d0 + w1 * d1 + w2 * d2, r2, eta2, dim)
                 a0 += c * d0; a1 += c * d1; a2 += c * d2
         a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
-
 
 
 @nb.njit(cache=True, parallel=True)
