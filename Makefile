@@ -27,6 +27,8 @@ validate: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_kernel_fields.py
+	$(PY) benchmarks/bench_wcsph.py
+	$(PY) benchmarks/bench_report.py
 
 clean:
 	rm -rf $(VENV) demo-output .pytest_cache
