@@ -23,11 +23,18 @@ def _taylor_green(x, box, U):
 VELOCITY_FIELDS = ("rest", "taylor_green", "kolmogorov")
 
 
+def domain(cfg) -> tuple[Box, float]:
+    """(box, H) of a configuration: the periodic box and H from N_NGB and Δl."""
+    d = cfg.domain
+    H = kernels.support_radius(cfg.kernel.n_ngb, cfg.lattice.spacing, d.dim)
+    return Box(d.lengths, periodic=d.periodic), H
+
+
 def initial_state(cfg):
     """(x, v, m, H, box) for ``cfg``: a cell-centred lattice (optionally jittered), masses
     ρ_ref Δl^dim, H from N_NGB and Δl, and the configured initial velocity."""
     d = cfg.domain
-    box = Box(d.lengths, periodic=d.periodic)
+    box, H = domain(cfg)
     dl = cfg.lattice.spacing
     counts = [int(round(L / dl)) for L in d.lengths]
     x = lattice(counts, box, jitter=cfg.lattice.jitter, seed=cfg.lattice.seed)
@@ -40,5 +47,4 @@ def initial_state(cfg):
         v = np.zeros_like(x)
         v[:, 0] = U * np.sin(cfg.forcing.k2 * x[:, 1 % d.dim])
     m = np.full(x.shape[0], cfg.fluid.rho_ref * dl**d.dim)
-    H = kernels.support_radius(cfg.kernel.n_ngb, dl, d.dim)
     return x, v, m, H, box

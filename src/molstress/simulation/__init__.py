@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import config as _config
 from .. import schemes
-from ..cases.initial import initial_state
+from ..cases.initial import domain, initial_state
 from ..core.box import Box, pad3
 from ..integrators import kick_drift_kick, time_step
 from ..io.atomic import atomic_path
@@ -100,9 +100,8 @@ class Simulation:
         self.cfg = cfg
         self.out = Path(out)
         self.scheme = schemes.make(cfg)
-        x, v, m, H, self.box = initial_state(cfg)
-        self.H = H
-        self.lists = _Lists(H, cfg.scheme.skin, self.box)
+        self.box, self.H = domain(cfg)
+        self.lists = _Lists(self.H, cfg.scheme.skin, self.box)
         o = cfg.output
         counters = counters or {}
         self.schedules = {
@@ -111,11 +110,13 @@ class Simulation:
             "timeseries": TimeInterval(o.timeseries_interval, counters.get("timeseries", 0)),
         }
         self.fresh = state is None
-        self.m = m if state is None else state.m
         if state is None:
+            x, v, m, _, _ = initial_state(cfg)
+            self.m = m
             x3, v3 = pad3(x), pad3(v)
             rho, p, a3, ab3 = self._rates(x3, v3)
             state = State(x3, v3, a3, ab3, m, rho, p)
+        self.m = state.m
         self.state = state
         self._series_step = None
         self.dt0 = self._dt()
