@@ -94,3 +94,17 @@ def test_bad_input():
         neighbor_lists(x, np.zeros((5, 3)), 0.1, box)
     with pytest.raises(ValueError, match="outside the non-periodic box"):
         neighbor_lists(x + 1.0, x, 0.1, Box([1.0, 1.0], periodic=False))
+
+
+def test_sorted_rows(rng):
+    """sort=True gives each row in ascending particle order (what makes a list's summation order
+    independent of when it was built, and so resume bit-identical), with the same members."""
+    box = Box([1.0, 1.0])
+    x = rng.uniform(0, 1, (500, 2))
+    plain = neighbor_lists(x, x, 0.12, box)
+    tidy = neighbor_lists(x, x, 0.12, box, sort=True)
+    np.testing.assert_array_equal(plain.offsets, tidy.offsets)
+    for i in range(len(tidy)):
+        row = tidy.of(i)
+        assert np.all(np.diff(row) > 0)
+        np.testing.assert_array_equal(row, np.sort(plain.of(i)))
