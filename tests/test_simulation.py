@@ -138,6 +138,14 @@ def test_blow_up_stops_with_step_time_and_cause(tmp_path):
     assert np.all(np.isfinite(ck.v3)) and np.all(ck.rho > 0)
 
 
+def test_a_short_last_step_is_not_a_blow_up(tmp_path):
+    """The last step is shortened to land on t_end; that must not read as a collapsed Δt."""
+    cfg = small_tgv(tmp_path, "time.dt=0.001", "time.t_end=0.005000000001")
+    res = Simulation(cfg, cfg.output.dir).run()
+    assert res.finished and res.state.step == 6
+    assert res.state.t == pytest.approx(0.005000000001, rel=1e-12)
+
+
 def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "molstress", "run", "taylor-green", "--out", str(out),

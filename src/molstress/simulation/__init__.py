@@ -120,7 +120,6 @@ class Simulation:
         self.state = state
         self._series_step = None
         self.dt0 = self._dt()
-        self._signal = None
 
     # -- physics -------------------------------------------------------------------------------
     def _rates(self, x3, v3, dv3=None):
@@ -206,6 +205,7 @@ class Simulation:
         return cls(cfg, out, state=state, counters=ck.counters)
 
     def _check(self, dt: float) -> None:
+        """Raise SimulationError on a blown-up state; dt is the step the limits allowed."""
         s = self.state
         cause = None
         if not (np.all(np.isfinite(s.v3)) and np.all(np.isfinite(s.x3))):
@@ -266,13 +266,14 @@ class Simulation:
                     raise Interrupted(
                         f"interrupted at step {s.step}, t = {s.t:.6g} s; checkpoint written: "
                         f"continue with molstress run --resume {self.out}")
-                dt = min(self._dt(), t_end - s.t)
+                dt_limit = self._dt()
+                dt = min(dt_limit, t_end - s.t)      # the last step lands on t_end
                 s.rho, s.p = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap,
                                              self._rates)
                 s.t += dt
                 s.step += 1
                 steps += 1
-                self._check(dt)
+                self._check(dt_limit)                # a short last step is not a collapse
                 self._outputs(dt, series)
                 prog.update(s.t, s.step, dt)
                 if steps == estimate_after:
