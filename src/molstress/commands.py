@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from . import kernels
-from .analysis import kernel_fields, principal_stresses
+from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
 from .io import read_snapshot, write_fields, write_snapshot
 
@@ -82,9 +82,8 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
 
         spacing = (snap.box.volume / snap.n) ** 0.5
         shape = [min(MAX_GRID, max(8, int(round(L / spacing)))) for L in snap.box.lengths]
-        axes = [(np.arange(c) + 0.5) * L / c for c, L in zip(shape, snap.box.lengths)]
+        axes, pts = grid_points(snap.box, shape)
         X, Y = np.meshgrid(*axes, indexing="ij")
-        pts = np.column_stack([X.ravel(), Y.ravel()])
         hg = float(np.median(h)) if np.ndim(h) else h
         g = kernel_fields(snap.x, snap.v, snap.m, hg, snap.box, kernel=kernel, points=pts)
         gp = principal_stresses(g.tau)
