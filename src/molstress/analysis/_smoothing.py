@@ -1,8 +1,8 @@
 """GIZMO-style support radius per point from the effective neighbour number (compiled).
 
 N_eff(H) = C_d H^d Σ_j W(r_j, H) = C_d σ_d Σ_j f(r_j / H) grows monotonically with H; each point
-solves N_eff(H) = N_NGB by Newton steps kept inside a bisection bracket [H_lo, H_hi], over the
-candidates within H_max (gathered once).
+solves N_eff(H) = N_NGB (kernels._eval.solve_support) over the candidates within H_max,
+gathered once.
 """
 
 import math
@@ -10,7 +10,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ..kernels._eval import shape_and_slope
+from ..kernels._eval import solve_support
 from ..neighbors._cells import CHUNK, gather, min_image
 
 
@@ -18,7 +18,7 @@ from ..neighbors._cells import CHUNK, gather, min_image
 def solve_H(points3, H_max, xs3, start, lengths3, periodic3, ncell3, capacity, Cd_sigma, table,
             n_ngb, rtol, max_iter, H_out, n_out):
     """H_out[i] with |N_eff - n_ngb| <= rtol n_ngb (or max_iter Newton/bisection steps);
-    n_out[i] = N_eff(H_out[i]). H_out[i] = NaN when N_eff(H_max) < n_ngb."""
+    n_out[i] = N_eff(H_out[i]), short of n_ngb when N_eff(H_max) < n_ngb."""
     n = points3.shape[0]
     nchunks = (n + CHUNK - 1) // CHUNK
     for ch in nb.prange(nchunks):
@@ -33,29 +33,5 @@ def solve_H(points3, H_max, xs3, start, lengths3, periodic3, ncell3, capacity, C
                 d1 = min_image(p1 - xs3[j, 1], lengths3[1], periodic3[1])
                 d2 = min_image(p2 - xs3[j, 2], lengths3[2], periodic3[2])
                 r[q] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-            lo, hi = 0.0, H_max
-            H = H_max
-            N = 0.0
-            for it in range(max_iter):
-                N = 0.0
-                dN = 0.0
-                for q in range(k):
-                    f, df = shape_and_slope(r[q] / H, table)
-                    N += f
-                    dN -= df * r[q] / (H * H)      # d f(r/H) / dH
-                N *= Cd_sigma
-                dN *= Cd_sigma
-                if it == 0 and N < n_ngb:
-                    H = np.nan
-                    break
-                g = N - n_ngb
-                if abs(g) <= rtol * n_ngb:
-                    break
-                if g > 0:
-                    hi = H
-                else:
-                    lo = H
-                step = H - g / dN if dN > 0 else 0.5 * (lo + hi)
-                H = step if lo < step < hi else 0.5 * (lo + hi)
-            H_out[i] = H
-            n_out[i] = N
+            H_out[i], n_out[i] = solve_support(r, k, H_max, H_max, Cd_sigma, table, n_ngb,
+                                               rtol, max_iter)

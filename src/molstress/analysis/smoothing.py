@@ -41,7 +41,7 @@ def adaptive_H(x, box: Box, n_ngb: float = 32.0, kernel: str = "wendland_c4", po
     _smoothing.solve_H(pad3(pts), H_max, cells.x3, cells.start, cells.lengths3, cells.periodic3,
                        cells.ncell3, cells.capacity, _kernels.NGB_FACTOR[dim] * sigma, table,
                        float(n_ngb), rtol, 100, H, n_eff)
-    bad = ~np.isfinite(H)
+    bad = ~(np.abs(n_eff - n_ngb) <= max(rtol, 1e-6) * n_ngb)
     if np.any(bad):
         raise ValueError(f"{int(bad.sum())} points have fewer than N_NGB = {n_ngb:g} effective "
                          f"neighbours within H_max = {H_max:g} m; pass a larger H_max")

@@ -141,7 +141,7 @@ def check(cfg: Config) -> Config:
         if value < 0:
             raise ValueError(f"{name} must be >= 0, got {value!r}")
     kernels.get(cfg.kernel.name)
-    from ..schemes import SCHEMES, VISCOSITIES
+    from ..schemes import SCHEMES, SMOOTHINGS, VISCOSITIES
     if cfg.scheme.name not in SCHEMES:
         raise ValueError(f"unknown scheme {cfg.scheme.name!r}"
                          f"{did_you_mean(cfg.scheme.name, SCHEMES)}; choose from "
@@ -150,6 +150,13 @@ def check(cfg: Config) -> Config:
         raise ValueError(f"unknown viscosity {cfg.scheme.viscosity!r}"
                          f"{did_you_mean(cfg.scheme.viscosity, VISCOSITIES)}; choose from "
                          f"{', '.join(VISCOSITIES)}")
+    if cfg.kernel.smoothing not in SMOOTHINGS:
+        raise ValueError(f"unknown kernel.smoothing {cfg.kernel.smoothing!r}"
+                         f"{did_you_mean(cfg.kernel.smoothing, SMOOTHINGS)}; choose from "
+                         f"{', '.join(SMOOTHINGS)}")
+    if cfg.scheme.transport_velocity and cfg.scheme.name != "wcsph":
+        raise ValueError(f"scheme.transport_velocity is a WCSPH option; scheme "
+                         f"{cfg.scheme.name!r} has none")
     from ..cases.initial import VELOCITY_FIELDS
     if cfg.initial.velocity not in VELOCITY_FIELDS:
         raise ValueError(f"unknown initial.velocity {cfg.initial.velocity!r}"

@@ -54,13 +54,15 @@ class Forcing:
 class Kernel:
     name: str = F("wendland_c4", "smoothing kernel (molstress kernels lists them)")
     n_ngb: float = F(32.0, "effective neighbour number N_NGB = C_d H^d n")
+    smoothing: str = F("constant", "support radius H: constant (from N_NGB and Δl, the paper's "
+                                   "WCSPH) | adaptive (per particle from N_NGB, as GIZMO)")
 
 
 @dataclass(frozen=True)
 class Scheme:
-    name: str = F("wcsph", "discretisation scheme: wcsph")
-    viscosity: str = F("morris", "laminar viscosity: morris (Morris 1997) | mcg "
-                                 "(Monaghan–Cleary–Gingold)")
+    name: str = F("wcsph", "discretisation scheme: wcsph | mfm (meshless finite mass, GIZMO)")
+    viscosity: str = F("morris", "WCSPH laminar viscosity: morris (Morris 1997) | mcg "
+                                 "(Monaghan–Cleary–Gingold); MFM uses the face stress")
     transport_velocity: bool = F(False, "transport-velocity formulation (Adami, Hu & Adams "
                                         "2013): p_ref acts only on the particle transport")
     skin: float = F(0.15, "neighbour-list skin as a fraction of H (lists are reused until a "
@@ -70,7 +72,8 @@ class Scheme:
 @dataclass(frozen=True)
 class Time:
     t_end: float = F(8.4, "simulated time T_sim [s] (Table I: 8.4 s)")
-    cfl: float = F(0.1, "CFL factor C: Δt = C H / (c_s + max|v|)")
+    cfl: float = F(0.1, "CFL factor C: Δt = C H / (c_s + max|v|) (WCSPH), "
+                        "C min H / (v_sig / 2) (MFM)")
     cfl_visc: float = F(0.05, "viscous factor C_ν: Δt <= C_ν H² / ν")
     dt: float = F(0.0, "fixed time step [s]; 0 selects the CFL and viscous limits")
 

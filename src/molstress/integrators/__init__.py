@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 
-def time_step(H: float, signal_speed: float, nu: float, cfl: float, cfl_visc: float,
+def time_step(crossing: float, H: float, nu: float, cfl: float, cfl_visc: float,
               fixed: float = 0.0) -> float:
-    """Δt = min(C H / v_sig, C_ν H² / ν), or the fixed Δt when given   [s]."""
+    """Δt = min(C t_cross, C_ν H² / ν), or the fixed Δt when given   [s]. crossing: the
+    scheme's smallest signal crossing time H / v_sig [s]; H: the smallest support radius [m]."""
     if fixed > 0.0:
         return fixed
-    dt = cfl * H / signal_speed
+    dt = cfl * crossing
     if nu > 0.0:
         dt = min(dt, cfl_visc * H * H / nu)
     return dt
@@ -20,8 +21,9 @@ def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates):
     """One second-order KDK step in place: v += a dt/2; x += ṽ dt; a = rates(...); v += a dt/2.
 
     ṽ = v (plain) or, with a transport velocity, ṽ = v + ab dt/2 (ab3 not None; Adami et al.
-    2013). ``rates(x3, v_half, ṽ - v)`` returns (rho, p, a3, ab3) at the new positions;
-    velocity-dependent terms (viscosity, drag) see the half-step velocity. Returns (rho, p).
+    2013). ``rates(x3, v_half, ṽ - v)`` returns the scheme's rates (with fields a3, ab3) at the
+    new positions; velocity-dependent terms (viscosity, drag) see the half-step velocity.
+    Returns those rates.
     """
     v3 += 0.5 * dt * a3
     if ab3 is None:
@@ -31,9 +33,9 @@ def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates):
         dv3 = 0.5 * dt * ab3
         x3 += dt * (v3 + dv3)
     wrap(x3)
-    rho, p, a_new, ab_new = rates(x3, v3, dv3)
-    v3 += 0.5 * dt * a_new
-    a3[...] = a_new
+    r = rates(x3, v3, dv3)
+    v3 += 0.5 * dt * r.a3
+    a3[...] = r.a3
     if ab3 is not None:
-        ab3[...] = ab_new
-    return rho, p
+        ab3[...] = r.ab3
+    return r

@@ -13,13 +13,15 @@ import numpy as np
 
 from .atomic import atomic_path
 
-MAGIC = "molstress-checkpoint-1"
+MAGIC = "molstress-checkpoint-2"
+ARRAYS = ("x3", "v3", "a3", "ab3", "rho", "p", "m", "H")
 
 
 @dataclass
 class Checkpoint:
-    """x3, v3, a3, ab3 (N, 3); rho, p, m (N,); t, step; schedule counters; the resolved config.
-    ab3 is the transport-velocity acceleration (zeros when the scheme has none)."""
+    """x3, v3, a3, ab3 (N, 3); rho, p, m, H (N,); vsig (N,) or None; t, step; schedule
+    counters; the resolved config. ab3 is the transport-velocity acceleration (zeros when the
+    scheme has none); vsig the signal speeds of schemes whose time step needs them."""
 
     x3: np.ndarray
     v3: np.ndarray
@@ -28,6 +30,8 @@ class Checkpoint:
     rho: np.ndarray
     p: np.ndarray
     m: np.ndarray
+    H: np.ndarray
+    vsig: np.ndarray | None
     t: float
     step: int
     counters: dict
@@ -37,8 +41,10 @@ class Checkpoint:
 def write_checkpoint(path: str | os.PathLike, ck: Checkpoint) -> Path:
     path = Path(path)
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-        for name in ("x3", "v3", "a3", "ab3", "rho", "p", "m"):
+        for name in ARRAYS:
             f[name] = getattr(ck, name)
+        if ck.vsig is not None:
+            f["vsig"] = ck.vsig
         f.attrs.update({"format": MAGIC, "t": ck.t, "step": ck.step,
                         "counters": json.dumps(ck.counters),
                         "config": json.dumps(ck.config, sort_keys=True)})
@@ -53,8 +59,13 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
         raise ValueError(f"{path}: not an HDF5 file, so not a checkpoint")
     with h5py.File(path, "r") as f:
         if f.attrs.get("format") != MAGIC:
+            fmt = f.attrs.get("format")
+            if isinstance(fmt, str) and fmt.startswith("molstress-checkpoint-"):
+                raise ValueError(f"{path}: checkpoint format {fmt!r} of another molstress "
+                                 f"version; this one reads {MAGIC!r}")
             raise ValueError(f"{path}: not a molstress checkpoint")
-        arrays = {name: f[name][()] for name in ("x3", "v3", "a3", "ab3", "rho", "p", "m")}
-        return Checkpoint(**arrays, t=float(f.attrs["t"]), step=int(f.attrs["step"]),
+        arrays = {name: f[name][()] for name in ARRAYS}
+        vsig = f["vsig"][()] if "vsig" in f else None
+        return Checkpoint(**arrays, vsig=vsig, t=float(f.attrs["t"]), step=int(f.attrs["step"]),
                           counters=json.loads(f.attrs["counters"]),
                           config=json.loads(f.attrs["config"]))

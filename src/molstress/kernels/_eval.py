@@ -52,3 +52,34 @@ def dwdr_array(r, H, dim, sigma, table, out):
     for i in range(r.shape[0]):
         f, df = shape_and_slope(r[i] / H[i], table)
         out[i] = sigma / H[i] ** (dim + 1) * df
+
+
+@nb.njit(cache=True, inline="always")
+def solve_support(r, k, H, hi, Cd_sigma, table, n_ngb, rtol, max_iter):
+    """(H, N_eff): the support radius with N_eff = C_d σ_d Σ_q f(r[q]/H) = n_ngb over the
+    distances r[:k] (GIZMO's ``density.c`` rule), by Newton steps from the guess H kept inside a
+    bisection bracket (0, hi). N_eff grows monotonically with H; when N_eff(hi) < n_ngb the
+    steps pile up below hi and the returned N_eff misses n_ngb: callers check it.
+    """
+    lo = 0.0
+    H = min(H, hi)
+    N = 0.0
+    for it in range(max_iter):
+        N = 0.0
+        dN = 0.0
+        for q in range(k):
+            f, df = shape_and_slope(r[q] / H, table)
+            N += f
+            dN -= df * r[q] / (H * H)      # d f(r/H) / dH
+        N *= Cd_sigma
+        dN *= Cd_sigma
+        g = N - n_ngb
+        if abs(g) <= rtol * n_ngb:
+            break
+        if g > 0:
+            hi = H
+        else:
+            lo = H
+        step = H - g / dN if dN > 0 else 0.5 * (lo + hi)
+        H = step if lo < step < hi else 0.5 * (lo + hi)
+    return H, N

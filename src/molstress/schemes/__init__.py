@@ -1,12 +1,21 @@
 """Discretisation schemes, looked up by name. Each computes, for a particle state, the density,
-pressure and internal (pressure + viscous) accelerations over shared neighbour lists."""
+pressure and internal (pressure + viscous) accelerations over shared neighbour lists, and its
+time step.
+
+The interface (what simulation.Simulation calls):
+``rates(x3, v3, dv3, m, H, lists) -> (rho, p, a3, ab3 | None, vsig | None)`` with H (N,) the
+support radii (updated in place by adaptive schemes) and ``lists.get(x3, radius)`` returning
+(neighbour lists, the radius they are complete to); ``time_step(state, time_cfg) -> dt``.
+"""
 
 from __future__ import annotations
 
+from .mfm import MFM
 from .wcsph import WCSPH
 
-SCHEMES = {"wcsph": WCSPH}
+SCHEMES = {"wcsph": WCSPH, "mfm": MFM}
 VISCOSITIES = ("morris", "mcg")
+SMOOTHINGS = ("constant", "adaptive")
 
 
 def make(cfg):
@@ -14,4 +23,4 @@ def make(cfg):
     return SCHEMES[cfg.scheme.name](cfg)
 
 
-__all__ = ["SCHEMES", "VISCOSITIES", "WCSPH", "make"]
+__all__ = ["MFM", "SCHEMES", "SMOOTHINGS", "VISCOSITIES", "WCSPH", "make"]

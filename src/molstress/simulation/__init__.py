@@ -9,6 +9,7 @@ import signal
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -16,7 +17,7 @@ from .. import config as _config
 from .. import schemes
 from ..cases.initial import domain, initial_state
 from ..core.box import Box, pad3
-from ..integrators import kick_drift_kick, time_step
+from ..integrators import kick_drift_kick
 from ..io.atomic import atomic_path
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
 from ..io.gizmo import Snapshot, write_snapshot
@@ -46,7 +47,7 @@ class Interrupted(RuntimeError):
 @dataclass
 class State:
     """x3, v3, a3 (N, 3) padded; ab3 (N, 3) transport-velocity acceleration or None;
-    m, rho, p (N,); t s; step."""
+    m, rho, p, H (N,); vsig (N,) the scheme's signal speeds or None; t s; step."""
 
     x3: np.ndarray
     v3: np.ndarray
@@ -55,8 +56,20 @@ class State:
     m: np.ndarray
     rho: np.ndarray
     p: np.ndarray
+    H: np.ndarray
+    vsig: np.ndarray | None = None
     t: float = 0.0
     step: int = 0
+
+
+class Rates(NamedTuple):
+    """What a scheme returns for a state (see molstress.schemes)."""
+
+    rho: np.ndarray
+    p: np.ndarray
+    a3: np.ndarray
+    ab3: np.ndarray | None
+    vsig: np.ndarray | None
 
 
 @dataclass(frozen=True)
@@ -69,27 +82,31 @@ class RunResult:
 
 
 class _Lists:
-    """Neighbour lists of radius H (1 + skin), rebuilt once a particle has moved skin H / 2."""
+    """Neighbour lists built to radius R = need (1 + skin) and reused while they still hold every
+    pair closer than need: R - 2 max|x - x_built| >= need (each particle of a pair may have moved)."""
 
-    def __init__(self, H: float, skin: float, box: Box):
-        self.radius = H * (1.0 + skin)
-        self.limit2 = (0.5 * skin * H) ** 2
+    def __init__(self, skin: float, box: Box):
+        self.skin = skin
         self.box = box
         self.nl = None
         self.x_ref = None
+        self.radius = 0.0
         self.builds = 0
 
-    def get(self, x3: np.ndarray):
+    def get(self, x3: np.ndarray, need: float):
+        """(lists, cover): CSR lists complete to the radius ``cover`` >= need [m]."""
         dim = self.box.dim
         if self.nl is not None:
             d = self.box.minimum_image(x3[:, :dim] - self.x_ref)
-            if np.max(np.einsum("ij,ij->i", d, d)) <= self.limit2:
-                return self.nl
+            cover = self.radius - 2.0 * math.sqrt(float(np.max(np.einsum("ij,ij->i", d, d))))
+            if cover >= need:
+                return self.nl, cover
         x = x3[:, :dim]
+        self.radius = need * (1.0 + self.skin)
         self.nl = neighbor_lists(x, x, self.radius, self.box, sort=True)
         self.x_ref = x.copy()
         self.builds += 1
-        return self.nl
+        return self.nl, self.radius
 
 
 class Simulation:
@@ -101,7 +118,7 @@ class Simulation:
         self.out = Path(out)
         self.scheme = schemes.make(cfg)
         self.box, self.H = domain(cfg)
-        self.lists = _Lists(self.H, cfg.scheme.skin, self.box)
+        self.lists = _Lists(cfg.scheme.skin, self.box)
         o = cfg.output
         counters = counters or {}
         self.schedules = {
@@ -114,32 +131,30 @@ class Simulation:
             x, v, m, _, _ = initial_state(cfg)
             self.m = m
             x3, v3 = pad3(x), pad3(v)
-            rho, p, a3, ab3 = self._rates(x3, v3)
-            state = State(x3, v3, a3, ab3, m, rho, p)
+            self.H_now = np.full(len(m), self.H)
+            r = self._rates(x3, v3)
+            state = State(x3, v3, r.a3, r.ab3, m, r.rho, r.p, self.H_now, r.vsig)
         self.m = state.m
+        self.H_now = state.H      # adaptive schemes update it in place
         self.state = state
         self._series_step = None
         self.dt0 = self._dt()
 
     # -- physics -------------------------------------------------------------------------------
     def _rates(self, x3, v3, dv3=None):
-        nl = self.lists.get(x3)
-        rho, p, a3, ab3 = self.scheme.rates(x3, v3, dv3 if dv3 is not None else np.zeros_like(x3),
-                                            self.m, nl, self.box)
+        r = Rates(*self.scheme.rates(x3, v3, dv3 if dv3 is not None else np.zeros_like(x3),
+                                     self.m, self.H_now, self.lists))
         f = self.cfg.forcing
         d = self.box.dim
-        a3[:, :d] += body_acceleration(x3[:, :d], v3[:, :d], f.chi, f.k2, f.mu)
-        return rho, p, a3, ab3
+        r.a3[:, :d] += body_acceleration(x3[:, :d], v3[:, :d], f.chi, f.k2, f.mu)
+        return r
 
     def _wrap(self, x3):
         d = self.box.dim
         x3[:, :d] = self.box.wrap(x3[:, :d])
 
     def _dt(self) -> float:
-        vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", self.state.v3, self.state.v3))))
-        t = self.cfg.time
-        return time_step(self.H, self.scheme.signal_speed(vmax), self.cfg.fluid.nu, t.cfl,
-                         t.cfl_visc, t.dt)
+        return self.scheme.time_step(self.state, self.cfg.time)
 
     # -- outputs -------------------------------------------------------------------------------
     def diagnostics(self, dt: float) -> dict:
@@ -164,7 +179,7 @@ class Simulation:
         s, d = self.state, self.box.dim
         k = self.schedules["snapshot"].count
         snap = Snapshot(x=s.x3[:, :d], v=s.v3[:, :d], m=s.m, box=self.box, time=s.t,
-                        H=np.full(len(s.m), self.H), rho=s.rho, p=s.p, a=s.a3[:, :d],
+                        H=s.H, rho=s.rho, p=s.p, a=s.a3[:, :d],
                         config=self.cfg.as_dict())
         return write_snapshot(self.out / f"snapshot_{k:03d}.hdf5", snap)
 
@@ -173,7 +188,8 @@ class Simulation:
         counters = {k: v.count for k, v in self.schedules.items()}
         ab3 = s.ab3 if s.ab3 is not None else np.zeros_like(s.a3)
         return write_checkpoint(self.out / CHECKPOINT, Checkpoint(
-            s.x3, s.v3, s.a3, ab3, s.rho, s.p, s.m, s.t, s.step, counters, self.cfg.as_dict()))
+            s.x3, s.v3, s.a3, ab3, s.rho, s.p, s.m, s.H, s.vsig, s.t, s.step, counters,
+            self.cfg.as_dict()))
 
     def _outputs(self, dt: float, series: TimeSeriesWriter, final: bool = False,
                  finished: bool = False) -> None:
@@ -201,7 +217,7 @@ class Simulation:
         ck = read_checkpoint(Path(out) / CHECKPOINT)
         cfg = _config.from_dict(ck.config, f"{out}/{CHECKPOINT}")
         ab3 = ck.ab3 if cfg.scheme.transport_velocity else None
-        state = State(ck.x3, ck.v3, ck.a3, ab3, ck.m, ck.rho, ck.p, ck.t, ck.step)
+        state = State(ck.x3, ck.v3, ck.a3, ab3, ck.m, ck.rho, ck.p, ck.H, ck.vsig, ck.t, ck.step)
         return cls(cfg, out, state=state, counters=ck.counters)
 
     def _check(self, dt: float) -> None:
@@ -268,8 +284,8 @@ class Simulation:
                         f"continue with molstress run --resume {self.out}")
                 dt_limit = self._dt()
                 dt = min(dt_limit, t_end - s.t)      # the last step lands on t_end
-                s.rho, s.p = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap,
-                                             self._rates)
+                r = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap, self._rates)
+                s.rho, s.p, s.vsig = r.rho, r.p, r.vsig
                 s.t += dt
                 s.step += 1
                 steps += 1

@@ -17,6 +17,7 @@ import numpy as np
 
 from ... import kernels
 from ...core.box import padded_box
+from ...integrators import time_step
 from . import _loops
 
 
@@ -35,16 +36,19 @@ class WCSPH:
         self.viscosity = {"morris": _loops.MORRIS, "mcg": _loops.MCG}[cfg.scheme.viscosity]
         self.transport_velocity = cfg.scheme.transport_velocity
 
-    def signal_speed(self, vmax: float) -> float:
-        """The speed in the CFL condition Δt = C H / (c_s + max|v|)   [m/s]."""
-        return self.c_s + vmax
+    def time_step(self, state, t) -> float:
+        """Δt = C H / (c_s + max|v|), Δt <= C_ν H² / ν   [s]."""
+        vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", state.v3, state.v3))))
+        return time_step(self.H / (self.c_s + vmax), self.H, self.nu, t.cfl, t.cfl_visc, t.dt)
 
-    def rates(self, x3, v3, dv3, m, nl, box):
-        """(rho (N,), p (N,), a3 (N, 3), ab3 (N, 3) or None): density, Cole pressure, internal
-        acceleration and, with the transport velocity, the background acceleration of ṽ
-        (dv3 = ṽ - v at the half step)."""
+    def rates(self, x3, v3, dv3, m, H, lists):
+        """(rho (N,), p (N,), a3 (N, 3), ab3 (N, 3) or None, None): density, Cole pressure,
+        internal acceleration and, with the transport velocity, the background acceleration of
+        ṽ (dv3 = ṽ - v at the half step). H (N,) holds the constant H; lists.get(x3, H) gives
+        neighbour lists that hold every pair closer than H."""
         n = x3.shape[0]
-        lengths3, periodic3 = padded_box(box)
+        nl, _ = lists.get(x3, self.H)
+        lengths3, periodic3 = padded_box(lists.box)
         rho, p = np.empty(n), np.empty(n)
         _loops.density_pressure(x3, m, self.H, nl.offsets, nl.indices, lengths3, periodic3,
                                 self.dim, self.sigma, self.table, self.rho_ref,
@@ -54,9 +58,9 @@ class WCSPH:
             _loops.accelerations(x3, v3, m, rho, p / (rho * rho), self.H, nl.offsets, nl.indices, lengths3,
                                  periodic3, self.dim, self.sigma, self.table,
                                  self.nu, self.viscosity, a3)
-            return rho, p, a3, None
+            return rho, p, a3, None, None
         ab3 = np.empty((n, 3))
         _loops.accelerations_tvf(x3, v3, dv3, m, rho, p - self.p_ref, self.H, nl.offsets,
                                  nl.indices, lengths3, periodic3, self.dim, self.sigma,
                                  self.table, self.nu, self.p_ref, a3, ab3)
-        return rho, p, a3, ab3
+        return rho, p, a3, ab3, None

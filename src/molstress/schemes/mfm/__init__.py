@@ -1,0 +1,78 @@
+"""Meshless finite mass (MFM; Hopkins 2015, MNRAS 450, 53), the scheme the paper ran in GIZMO,
+here for the barotropic Cole EOS (Eq. 17) with physical Navier–Stokes viscosity.
+
+Per step: kernel number density and volume V_i = 1/Σ_j W_ij(H_i) with GIZMO's per-particle H
+from N_NGB (``kernel.smoothing = "adaptive"``) or the constant H of the lattice; least-squares
+gradients of ρ, p and v with GIZMO's cell slope limiter; for each pair the effective face
+A_ij, the states reconstructed at the midpoint with the pairwise limiter, the HLLC star pressure
+P* along A_ij and the mean viscous stress of the two particles; m_i dv_i/dt = -Σ_j (P* I - Π) A_ij.
+The faces move with the contact, so no mass crosses them: particle masses never change.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ... import kernels
+from ...core.box import padded_box
+from ...integrators import time_step
+from . import _loops
+
+#: Convergence of the adaptive H: |N_eff - N_NGB| <= RTOL N_NGB (GIZMO stops at 0.05 / 32;
+#: a tight tolerance keeps the volumes, and so the forces, smooth in time).
+RTOL = 1e-9
+
+
+class MFM:
+    """Rates of the MFM equations for a state held in padded (N, 3) arrays."""
+
+    name = "mfm"
+
+    def __init__(self, cfg):
+        k = kernels.get(cfg.kernel.name)
+        self.dim = cfg.domain.dim
+        self.sigma, self.table = k.tables(self.dim)
+        self.Cd_sigma = kernels.NGB_FACTOR[self.dim] * self.sigma
+        self.n_ngb = float(cfg.kernel.n_ngb)
+        self.H0 = kernels.support_radius(cfg.kernel.n_ngb, cfg.lattice.spacing, self.dim)
+        self.adaptive = cfg.kernel.smoothing == "adaptive"
+        f = cfg.fluid
+        self.rho_ref, self.p_ref, self.c_s, self.nu = f.rho_ref, f.p_ref, f.c_s, f.nu
+        # GIZMO's viscosity coefficient is dynamic and constant: η = ρ_ref ν.
+        self.eta = f.rho_ref * f.nu
+        self.limit = True
+
+    def time_step(self, state, t) -> float:
+        """Δt = C min_i H_i / (v_sig,i / 2) with GIZMO's pair signal speed v_sig (2 c_s at rest,
+        so C means what it means for WCSPH's C H / c_s; GIZMO's CourantFac, on Δx = V^(1/d),
+        is C H/Δx = 0.32 for C = 0.1, N_NGB = 32) and Δt <= C_ν H² / ν   [s]."""
+        return time_step(float(np.min(2.0 * state.H / state.vsig)), float(state.H.min()),
+                         self.nu, t.cfl, t.cfl_visc, t.dt)
+
+    def rates(self, x3, v3, dv3, m, H, lists):
+        """Rates at (x3, v3): H (N,) is updated in place when adaptive. Returns
+        (rho, p, a3, None, vsig)."""
+        n = x3.shape[0]
+        lengths3, periodic3 = padded_box(lists.box)
+        rho, V, n_eff = np.empty(n), np.empty(n), np.empty(n)
+        need = float(H.max())
+        while True:
+            nl, cover = lists.get(x3, need)
+            max_row = int(np.max(np.diff(nl.offsets)))
+            _loops.density(x3, m, H, cover, self.adaptive, nl.offsets, nl.indices, lengths3,
+                           periodic3, self.dim, self.sigma, self.Cd_sigma, self.table,
+                           self.n_ngb, RTOL, max_row, rho, V, n_eff)
+            if not self.adaptive or n_eff.min() >= (1.0 - 1e3 * RTOL) * self.n_ngb:
+                break
+            need = 1.25 * cover        # a particle needs more than the lists hold
+        p = np.empty(n)
+        _loops.pressure(rho, self.rho_ref, self.p_ref, self.c_s, p)
+        B, g_v, Pi = np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3))
+        g_rho, g_p, cond = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
+        _loops.gradients(x3, v3, rho, p, H, nl.offsets, nl.indices, lengths3, periodic3,
+                         self.dim, self.sigma, self.table, self.limit, self.eta, B, g_rho, g_p,
+                         g_v, Pi, cond)
+        a3, vsig = np.empty((n, 3)), np.empty(n)
+        _loops.fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, nl.offsets, nl.indices,
+                      lengths3, periodic3, self.dim, self.sigma, self.table, self.c_s, a3, vsig)
+        return rho, p, a3, None, vsig

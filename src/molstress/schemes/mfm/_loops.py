@@ -1,0 +1,287 @@
+"""Meshless finite-mass particle loops over CSR neighbour lists (compiled; arrays and scalars
+only). Gather form throughout: particle i sums over its own row, so results do not depend on the
+thread count, and the face flux of a pair is computed from both sides with the same formula
+(antisymmetric to round-off).
+
+Positions and vectors are padded to three columns; matrices are (N, 3, 3) with only the leading
+dim × dim block used. Separations follow neighbors._cells.separation: d = x_i - x_j.
+"""
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ...kernels._eval import shape, solve_support
+from ...neighbors._cells import CHUNK, separation
+from ...physics._riemann import cell_limiter, hllc_pressure, pair_limiter
+from ...physics._terms import cole_pressure
+
+#: T is regularised (T + λ I, λ = tr T / (100 d)) when cond(T) = |T|_F |T⁻¹|_F / d exceeds this.
+COND_MAX = 1000.0
+
+
+@nb.njit(cache=True, parallel=True)
+def density(x3, m, H, cover, adaptive, offsets, idx, lengths3, periodic3, dim, sigma, Cd_sigma,
+            table, n_ngb, rtol, max_row, rho, V, n_eff):
+    """Kernel number density n_i = Σ_j W(r_ij, H_i) (self included; GIZMO's ``density.c``),
+    volume V_i = 1/n_i [m^dim], density ρ_i = m_i n_i. With ``adaptive`` H_i [m] is first solved
+    (in place, from its current value) for N_eff = C_d H_i^d n_i = n_ngb inside (0, cover]; n_eff
+    returns N_eff, which misses n_ngb where the lists (radius cover) were too short."""
+    n = x3.shape[0]
+    cover2 = cover * cover
+    nchunks = (n + CHUNK - 1) // CHUNK
+    for ch in nb.prange(nchunks):
+        r = np.empty(max_row)
+        for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
+            k = 0
+            for q in range(offsets[i], offsets[i + 1]):
+                d0, d1, d2, r2 = separation(x3, i, x3, idx[q], lengths3, periodic3)
+                if r2 < cover2:
+                    r[k] = math.sqrt(r2)
+                    k += 1
+            if adaptive:
+                H[i], N = solve_support(r, k, H[i], cover, Cd_sigma, table, n_ngb, rtol, 100)
+            else:
+                inv_h = 1.0 / H[i]
+                acc = 0.0
+                for q in range(k):
+                    acc += shape(r[q] * inv_h, table)
+                N = Cd_sigma * acc
+            n_eff[i] = N
+            nd = N / Cd_sigma * sigma / H[i] ** dim
+            V[i] = 1.0 / nd
+            rho[i] = m[i] * nd
+
+
+@nb.njit(cache=True, inline="always")
+def _invert(t00, t01, t02, t11, t12, t22, dim, B, i):
+    """B[i] = T⁻¹ of the symmetric dim × dim block (left as it is when singular); returns the
+    determinant."""
+    if dim == 1:
+        if t00 != 0.0:
+            B[i, 0, 0] = 1.0 / t00
+        return t00
+    if dim == 2:
+        det = t00 * t11 - t01 * t01
+        if det == 0.0:
+            return det
+        B[i, 0, 0] = t11 / det
+        B[i, 0, 1] = -t01 / det
+        B[i, 1, 0] = -t01 / det
+        B[i, 1, 1] = t00 / det
+        return det
+    c00 = t11 * t22 - t12 * t12
+    c01 = t02 * t12 - t01 * t22
+    c02 = t01 * t12 - t02 * t11
+    det = t00 * c00 + t01 * c01 + t02 * c02
+    if det == 0.0:
+        return det
+    B[i, 0, 0] = c00 / det
+    B[i, 0, 1] = c01 / det
+    B[i, 0, 2] = c02 / det
+    B[i, 1, 0] = c01 / det
+    B[i, 1, 1] = (t00 * t22 - t02 * t02) / det
+    B[i, 1, 2] = (t01 * t02 - t00 * t12) / det
+    B[i, 2, 0] = c02 / det
+    B[i, 2, 1] = (t01 * t02 - t00 * t12) / det
+    B[i, 2, 2] = (t00 * t11 - t01 * t01) / det
+    return det
+
+
+@nb.njit(cache=True, parallel=True)
+def gradients(x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, table, limit,
+              eta, B, g_rho, g_p, g_v, Pi, cond):
+    """Least-squares gradients (Hopkins 2015, Eqs. 6–7; self excluded):
+    T_i = Σ_j W_ij(H_i) x_ji x_ji^T, B_i = T_i⁻¹, ∇f_i = B_i Σ_j (f_j - f_i) x_ji W_ij(H_i),
+    exact for linear f on any arrangement. Writes B (N,3,3) [1/m²·m^dim], g_rho (N,3), g_p (N,3),
+    g_v (N,3,3) with g_v[i, a, b] = ∂v_a/∂x_b, cond (N,) and the viscous stress
+    Pi = η (∇v + ∇v^T) - (2η/d)(∇·v) I (N,3,3) [Pa] from the limited gradients.
+
+    With ``limit`` each gradient is scaled by GIZMO's cell limiter (physics._riemann.
+    cell_limiter): reconstruction to alim H_i stays within the neighbours' range, alim = 1/4
+    (rising to 1/2 for cond > 100), overshoot 0 for ρ and 0.1 for p and v.
+    """
+    n = x3.shape[0]
+    nchunks = (n + CHUNK - 1) // CHUNK
+    for ch in nb.prange(nchunks):
+        sr = np.empty(3)
+        sp = np.empty(3)
+        sv = np.empty((3, 3))
+        lo = np.empty(5)      # smallest f_j - f_i of rho, p, v0, v1, v2 (<= 0)
+        hi = np.empty(5)      # largest (>= 0)
+        for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
+            _gradient(i, x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma,
+                      table, limit, eta, B, g_rho, g_p, g_v, Pi, cond, sr, sp, sv, lo, hi)
+
+
+@nb.njit(cache=True, inline="always")
+def _gradient(i, x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, table, limit,
+              eta, B, g_rho, g_p, g_v, Pi, cond, sr, sp, sv, lo, hi):
+    """The gradients of particle i (see ``gradients``) with scratch arrays sr, sp, sv, lo, hi."""
+    sr[:] = 0.0
+    sp[:] = 0.0
+    sv[:, :] = 0.0
+    lo[:] = 0.0
+    hi[:] = 0.0
+    Hi = H[i]
+    H2 = Hi * Hi
+    inv_h = 1.0 / Hi
+    wnorm = sigma / Hi ** dim
+    t00 = 0.0; t01 = 0.0; t02 = 0.0; t11 = 0.0; t12 = 0.0; t22 = 0.0
+    for q in range(offsets[i], offsets[i + 1]):
+        j = idx[q]
+        if j == i:
+            continue
+        d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
+        if r2 >= H2:
+            continue
+        w = wnorm * shape(math.sqrt(r2) * inv_h, table)
+        t00 += w * d0 * d0; t01 += w * d0 * d1; t02 += w * d0 * d2
+        t11 += w * d1 * d1; t12 += w * d1 * d2; t22 += w * d2 * d2
+        # x_ji = -d
+        e0 = -w * d0; e1 = -w * d1; e2 = -w * d2
+        df = rho[j] - rho[i]
+        sr[0] += df * e0; sr[1] += df * e1; sr[2] += df * e2
+        lo[0] = min(lo[0], df); hi[0] = max(hi[0], df)
+        df = p[j] - p[i]
+        sp[0] += df * e0; sp[1] += df * e1; sp[2] += df * e2
+        lo[1] = min(lo[1], df); hi[1] = max(hi[1], df)
+        for a in range(dim):
+            df = v3[j, a] - v3[i, a]
+            sv[a, 0] += df * e0; sv[a, 1] += df * e1; sv[a, 2] += df * e2
+            lo[2 + a] = min(lo[2 + a], df); hi[2 + a] = max(hi[2 + a], df)
+    for a in range(3):
+        for b in range(3):
+            B[i, a, b] = 0.0
+    tr = t00 + (t11 if dim > 1 else 0.0) + (t22 if dim > 2 else 0.0)
+    det = _invert(t00, t01, t02, t11, t12, t22, dim, B, i)
+    tn = t00 * t00 + (2 * t01 * t01 + t11 * t11 if dim > 1 else 0.0) + \
+        (2 * t02 * t02 + 2 * t12 * t12 + t22 * t22 if dim > 2 else 0.0)
+    bn = 0.0
+    for a in range(dim):
+        for b in range(dim):
+            bn += B[i, a, b] * B[i, a, b]
+    c = math.sqrt(tn * bn) / dim if det != 0.0 else math.inf
+    if not (c <= COND_MAX):            # ill-conditioned (or singular: NaN)
+        lam = tr / (100.0 * dim)
+        t00 += lam; t11 += lam; t22 += lam
+        _invert(t00, t01, t02, t11, t12, t22, dim, B, i)
+    cond[i] = c
+    for a in range(3):
+        g_rho[i, a] = 0.0; g_p[i, a] = 0.0
+        for b in range(3):
+            g_v[i, a, b] = 0.0
+    for a in range(dim):
+        for b in range(dim):
+            g_rho[i, a] += B[i, a, b] * sr[b]
+            g_p[i, a] += B[i, a, b] * sp[b]
+            for e in range(dim):
+                g_v[i, e, a] += B[i, a, b] * sv[e, b]
+    if limit:
+        alim = 0.25
+        if c > 100.0:
+            alim = min(0.5, 0.25 + 0.25 * (c - 100.0) / 100.0)
+        s = cell_limiter(math.sqrt(g_rho[i, 0] ** 2 + g_rho[i, 1] ** 2 + g_rho[i, 2] ** 2),
+                         hi[0], lo[0], alim, Hi, 0.0)
+        for a in range(3):
+            g_rho[i, a] *= s
+        s = cell_limiter(math.sqrt(g_p[i, 0] ** 2 + g_p[i, 1] ** 2 + g_p[i, 2] ** 2),
+                         hi[1], lo[1], alim, Hi, 0.1)
+        for a in range(3):
+            g_p[i, a] *= s
+        for e in range(dim):
+            s = cell_limiter(math.sqrt(g_v[i, e, 0] ** 2 + g_v[i, e, 1] ** 2
+                                       + g_v[i, e, 2] ** 2), hi[2 + e], lo[2 + e], alim,
+                             Hi, 0.1)
+            for a in range(3):
+                g_v[i, e, a] *= s
+    div = 0.0
+    for a in range(dim):
+        div += g_v[i, a, a]
+    for a in range(3):
+        for b in range(3):
+            Pi[i, a, b] = eta * (g_v[i, a, b] + g_v[i, b, a])
+        if a < dim:
+            Pi[i, a, a] -= 2.0 * eta / dim * div
+
+
+@nb.njit(cache=True, parallel=True)
+def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, lengths3, periodic3,
+           dim, sigma, table, c_s, a3, vsig):
+    """MFM accelerations (Hopkins 2015, Eqs. 10–18, zero mass flux):
+    m_i dv_i/dt = -Σ_j (P*_ij I - Π_ij) · A_ij over all pairs with r < max(H_i, H_j), with the
+    effective face A_ij = [V_i W_ij(H_i) B_i + V_j W_ij(H_j) B_j] (x_j - x_i) (= -A_ji), P* the
+    HLLC star pressure of the states reconstructed at the midpoint with the limited gradients and
+    the pairwise limiter, Π_ij = (Π_i + Π_j)/2 the viscous face stress. a3 (N, 3) [m/s²];
+    vsig (N,) the signal speed max_j (2 c_s - min(0, v_ij · x_ij / r_ij)) [m/s] of GIZMO's
+    time-step criterion."""
+    n = x3.shape[0]
+    for i in nb.prange(n):
+        Hi = H[i]
+        Hi2 = Hi * Hi
+        wni = sigma / Hi ** dim
+        Vi = V[i]
+        f0 = 0.0; f1 = 0.0; f2 = 0.0
+        vs = 2.0 * c_s
+        for q in range(offsets[i], offsets[i + 1]):
+            j = idx[q]
+            if j == i:
+                continue
+            d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
+            Hj = H[j]
+            if r2 >= Hi2 and r2 >= Hj * Hj:
+                continue
+            r = math.sqrt(r2)
+            ci = Vi * wni * shape(r / Hi, table) if r2 < Hi2 else 0.0
+            cj = V[j] * sigma / Hj ** dim * shape(r / Hj, table) if r < Hj else 0.0
+            # A = -(ci B_i + cj B_j) d
+            A0 = -((ci * B[i, 0, 0] + cj * B[j, 0, 0]) * d0 + (ci * B[i, 0, 1] + cj * B[j, 0, 1])
+                   * d1 + (ci * B[i, 0, 2] + cj * B[j, 0, 2]) * d2)
+            A1 = -((ci * B[i, 1, 0] + cj * B[j, 1, 0]) * d0 + (ci * B[i, 1, 1] + cj * B[j, 1, 1])
+                   * d1 + (ci * B[i, 1, 2] + cj * B[j, 1, 2]) * d2)
+            A2 = -((ci * B[i, 2, 0] + cj * B[j, 2, 0]) * d0 + (ci * B[i, 2, 1] + cj * B[j, 2, 1])
+                   * d1 + (ci * B[i, 2, 2] + cj * B[j, 2, 2]) * d2)
+            Amag = math.sqrt(A0 * A0 + A1 * A1 + A2 * A2)
+            if Amag == 0.0:
+                continue
+            n0 = A0 / Amag; n1 = A1 / Amag; n2 = A2 / Amag
+            # midpoint face: x_f - x_i = -d/2, x_f - x_j = +d/2
+            rho_L = pair_limiter(rho[i] - 0.5 * (g_rho[i, 0] * d0 + g_rho[i, 1] * d1
+                                                 + g_rho[i, 2] * d2), rho[i], rho[j], 0.5)
+            rho_R = pair_limiter(rho[j] + 0.5 * (g_rho[j, 0] * d0 + g_rho[j, 1] * d1
+                                                 + g_rho[j, 2] * d2), rho[j], rho[i], 0.5)
+            p_L = pair_limiter(p[i] - 0.5 * (g_p[i, 0] * d0 + g_p[i, 1] * d1 + g_p[i, 2] * d2),
+                               p[i], p[j], 0.5)
+            p_R = pair_limiter(p[j] + 0.5 * (g_p[j, 0] * d0 + g_p[j, 1] * d1 + g_p[j, 2] * d2),
+                               p[j], p[i], 0.5)
+            u_L = 0.0
+            u_R = 0.0
+            for a in range(dim):
+                vL = pair_limiter(v3[i, a] - 0.5 * (g_v[i, a, 0] * d0 + g_v[i, a, 1] * d1
+                                                    + g_v[i, a, 2] * d2), v3[i, a], v3[j, a], 0.5)
+                vR = pair_limiter(v3[j, a] + 0.5 * (g_v[j, a, 0] * d0 + g_v[j, a, 1] * d1
+                                                    + g_v[j, a, 2] * d2), v3[j, a], v3[i, a], 0.5)
+                na = n0 if a == 0 else (n1 if a == 1 else n2)
+                u_L += vL * na
+                u_R += vR * na
+            vx = (v3[i, 0] - v3[j, 0]) * d0 + (v3[i, 1] - v3[j, 1]) * d1 + \
+                (v3[i, 2] - v3[j, 2]) * d2
+            P = hllc_pressure(rho_L, p_L, u_L, rho_R, p_R, u_R, c_s)
+            f0 += P * A0 - 0.5 * ((Pi[i, 0, 0] + Pi[j, 0, 0]) * A0 + (Pi[i, 0, 1] + Pi[j, 0, 1])
+                                  * A1 + (Pi[i, 0, 2] + Pi[j, 0, 2]) * A2)
+            f1 += P * A1 - 0.5 * ((Pi[i, 1, 0] + Pi[j, 1, 0]) * A0 + (Pi[i, 1, 1] + Pi[j, 1, 1])
+                                  * A1 + (Pi[i, 1, 2] + Pi[j, 1, 2]) * A2)
+            f2 += P * A2 - 0.5 * ((Pi[i, 2, 0] + Pi[j, 2, 0]) * A0 + (Pi[i, 2, 1] + Pi[j, 2, 1])
+                                  * A1 + (Pi[i, 2, 2] + Pi[j, 2, 2]) * A2)
+            if vx < 0.0:
+                vs = max(vs, 2.0 * c_s - vx / r)
+        a3[i, 0] = -f0 / m[i]; a3[i, 1] = -f1 / m[i]; a3[i, 2] = -f2 / m[i]
+        vsig[i] = vs
+
+
+@nb.njit(cache=True, parallel=True)
+def pressure(rho, rho_ref, p_ref, c_s, p):
+    """Cole pressure (Eq. 17) per particle."""
+    for i in nb.prange(rho.shape[0]):
+        p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)
