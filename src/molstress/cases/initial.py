@@ -30,11 +30,30 @@ def domain(cfg) -> tuple[Box, float]:
     return Box(d.lengths, periodic=d.periodic), H
 
 
-def initial_state(cfg):
+def _from_snapshot(cfg, box, H):
+    """(x, v, m, H, ids) of the snapshot named by ``initial.snapshot`` (checked against the
+    box)."""
+    from ..io.gizmo import read_snapshot
+
+    snap = read_snapshot(cfg.initial.snapshot)
+    if snap.box.dim != box.dim or not np.allclose(snap.box.lengths, box.lengths, rtol=1e-6):
+        raise ValueError(f"{cfg.initial.snapshot}: its box {list(snap.box.lengths)} m "
+                         f"({snap.box.dim}D) is not domain.lengths = {list(box.lengths)} m")
+    Hs = np.full(len(snap.m), H) if snap.H is None else snap.H.astype(float)
+    return (box.wrap(snap.x.astype(float)), snap.v.astype(float), snap.m.astype(float), Hs,
+            snap.ids)
+
+
+def initial_state(cfg, with_ids: bool = False):
     """(x, v, m, H, box) for ``cfg``: a cell-centred lattice (optionally jittered), masses
-    ρ_ref Δl^dim, H from N_NGB and Δl, and the configured initial velocity."""
+    ρ_ref Δl^dim, H from N_NGB and Δl, and the configured initial velocity; or the particles of
+    ``initial.snapshot`` (then H is the snapshot's (N,) array). ``with_ids`` appends the
+    particle IDs (the snapshot's, or None for the lattice)."""
     d = cfg.domain
     box, H = domain(cfg)
+    if cfg.initial.snapshot:
+        x, v, m, Hs, ids = _from_snapshot(cfg, box, H)
+        return (x, v, m, Hs, box, ids) if with_ids else (x, v, m, Hs, box)
     dl = cfg.lattice.spacing
     counts = [int(round(L / dl)) for L in d.lengths]
     x = lattice(counts, box, jitter=cfg.lattice.jitter, seed=cfg.lattice.seed)
@@ -47,4 +66,4 @@ def initial_state(cfg):
         v = np.zeros_like(x)
         v[:, 0] = U * np.sin(cfg.forcing.k2 * x[:, 1 % d.dim])
     m = np.full(x.shape[0], cfg.fluid.rho_ref * dl**d.dim)
-    return x, v, m, H, box
+    return (x, v, m, H, box, None) if with_ids else (x, v, m, H, box)

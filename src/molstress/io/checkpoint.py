@@ -14,13 +14,13 @@ import numpy as np
 from .atomic import atomic_path
 
 MAGIC = "molstress-checkpoint-2"
-ARRAYS = ("x3", "v3", "a3", "ab3", "rho", "p", "m", "H")
+ARRAYS = ("x3", "v3", "a3", "ab3", "rho", "p", "m", "H", "ids")
 
 
 @dataclass
 class Checkpoint:
     """x3, v3, a3, ab3 (N, 3); rho, p, m, H (N,); vsig (N,) or None; t, step; schedule
-    counters; the resolved config. ab3 is the transport-velocity acceleration (zeros when the
+    counters; the resolved config; ids (N,) particle IDs. ab3 is the transport-velocity acceleration (zeros when the
     scheme has none); vsig the signal speeds of schemes whose time step needs them."""
 
     x3: np.ndarray
@@ -32,6 +32,7 @@ class Checkpoint:
     m: np.ndarray
     H: np.ndarray
     vsig: np.ndarray | None
+    ids: np.ndarray
     t: float
     step: int
     counters: dict

@@ -47,7 +47,8 @@ class Interrupted(RuntimeError):
 @dataclass
 class State:
     """x3, v3, a3 (N, 3) padded; ab3 (N, 3) transport-velocity acceleration or None;
-    m, rho, p, H (N,); vsig (N,) the scheme's signal speeds or None; t s; step."""
+    m, rho, p, H (N,); vsig (N,) the scheme's signal speeds or None; t s; step; ids (N,)
+    particle IDs (1..N unless the run started from a snapshot)."""
 
     x3: np.ndarray
     v3: np.ndarray
@@ -60,6 +61,7 @@ class State:
     vsig: np.ndarray | None = None
     t: float = 0.0
     step: int = 0
+    ids: np.ndarray | None = None
 
 
 class Rates(NamedTuple):
@@ -128,12 +130,13 @@ class Simulation:
         }
         self.fresh = state is None
         if state is None:
-            x, v, m, _, _ = initial_state(cfg)
+            x, v, m, H, _, ids = initial_state(cfg, with_ids=True)
             self.m = m
             x3, v3 = pad3(x), pad3(v)
-            self.H_now = np.full(len(m), self.H)
+            self.H_now = np.array(np.broadcast_to(H, m.shape), dtype=float)
             r = self._rates(x3, v3)
-            state = State(x3, v3, r.a3, r.ab3, m, r.rho, r.p, self.H_now, r.vsig)
+            ids = np.arange(1, len(m) + 1, dtype=np.uint64) if ids is None else ids
+            state = State(x3, v3, r.a3, r.ab3, m, r.rho, r.p, self.H_now, r.vsig, ids=ids)
         self.m = state.m
         self.H_now = state.H      # adaptive schemes update it in place
         self.state = state
@@ -179,7 +182,7 @@ class Simulation:
         s, d = self.state, self.box.dim
         k = self.schedules["snapshot"].count
         snap = Snapshot(x=s.x3[:, :d], v=s.v3[:, :d], m=s.m, box=self.box, time=s.t,
-                        H=s.H, rho=s.rho, p=s.p, a=s.a3[:, :d],
+                        H=s.H, rho=s.rho, p=s.p, a=s.a3[:, :d], ids=s.ids,
                         config=self.cfg.as_dict())
         return write_snapshot(self.out / f"snapshot_{k:03d}.hdf5", snap)
 
@@ -188,7 +191,7 @@ class Simulation:
         counters = {k: v.count for k, v in self.schedules.items()}
         ab3 = s.ab3 if s.ab3 is not None else np.zeros_like(s.a3)
         return write_checkpoint(self.out / CHECKPOINT, Checkpoint(
-            s.x3, s.v3, s.a3, ab3, s.rho, s.p, s.m, s.H, s.vsig, s.t, s.step, counters,
+            s.x3, s.v3, s.a3, ab3, s.rho, s.p, s.m, s.H, s.vsig, s.ids, s.t, s.step, counters,
             self.cfg.as_dict()))
 
     def _outputs(self, dt: float, series: TimeSeriesWriter, final: bool = False,
@@ -217,7 +220,8 @@ class Simulation:
         ck = read_checkpoint(Path(out) / CHECKPOINT)
         cfg = _config.from_dict(ck.config, f"{out}/{CHECKPOINT}")
         ab3 = ck.ab3 if cfg.scheme.transport_velocity else None
-        state = State(ck.x3, ck.v3, ck.a3, ab3, ck.m, ck.rho, ck.p, ck.H, ck.vsig, ck.t, ck.step)
+        state = State(ck.x3, ck.v3, ck.a3, ab3, ck.m, ck.rho, ck.p, ck.H, ck.vsig, ck.t, ck.step,
+                      ck.ids)
         return cls(cfg, out, state=state, counters=ck.counters)
 
     def _check(self, dt: float) -> None:

@@ -213,7 +213,7 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
     m_i dv_i/dt = -Σ_j (P*_ij I - Π_ij) · A_ij over all pairs with r < max(H_i, H_j), with the
     effective face A_ij = [V_i W_ij(H_i) B_i + V_j W_ij(H_j) B_j] (x_j - x_i) (= -A_ji), P* the
     HLLC star pressure of the states reconstructed at the midpoint with the limited gradients and
-    the pairwise limiter, Π_ij = (Π_i + Π_j)/2 the viscous face stress. a3 (N, 3) [m/s²];
+    the pairwise limiter (velocities in the face frame), Π_ij = (Π_i + Π_j)/2 the viscous face stress. a3 (N, 3) [m/s²];
     vsig (N,) the signal speed max_j (2 c_s - min(0, v_ij · x_ij / r_ij)) [m/s] of GIZMO's
     time-step criterion."""
     n = x3.shape[0]
@@ -258,10 +258,13 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
             u_L = 0.0
             u_R = 0.0
             for a in range(dim):
-                vL = pair_limiter(v3[i, a] - 0.5 * (g_v[i, a, 0] * d0 + g_v[i, a, 1] * d1
-                                                    + g_v[i, a, 2] * d2), v3[i, a], v3[j, a], 0.5)
-                vR = pair_limiter(v3[j, a] + 0.5 * (g_v[j, a, 0] * d0 + g_v[j, a, 1] * d1
-                                                    + g_v[j, a, 2] * d2), v3[j, a], v3[i, a], 0.5)
+                # boosted to the face frame v_f = (v_i + v_j)/2 before limiting, so that the
+                # limiter (which keeps signs) sees w_i = -w_j and the face is Galilean invariant
+                wi = 0.5 * (v3[i, a] - v3[j, a])
+                vL = pair_limiter(wi - 0.5 * (g_v[i, a, 0] * d0 + g_v[i, a, 1] * d1
+                                              + g_v[i, a, 2] * d2), wi, -wi, 0.5)
+                vR = pair_limiter(-wi + 0.5 * (g_v[j, a, 0] * d0 + g_v[j, a, 1] * d1
+                                               + g_v[j, a, 2] * d2), -wi, wi, 0.5)
                 na = n0 if a == 0 else (n1 if a == 1 else n2)
                 u_L += vL * na
                 u_R += vR * na

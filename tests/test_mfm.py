@@ -1,0 +1,240 @@
+"""The meshless finite-mass scheme: face terms, exact properties of the rates, laminar
+Kolmogorov and the comparison with GIZMO's own MFM on the same initial condition."""
+
+import numpy as np
+import pytest
+
+from molstress import config
+from molstress.cases.initial import initial_state
+from molstress.core.box import pad3, padded_box
+from molstress.physics._riemann import cell_limiter, hllc_pressure, pair_limiter
+from molstress.schemes import mfm
+from molstress.schemes.mfm import _loops
+from molstress.simulation import Simulation, _Lists
+
+from .conftest import JIT_DISABLED, gizmo_snapshot
+
+
+def tgv(*sets):
+    return config.load("taylor-green", ["lattice.spacing=0.05", "scheme.name=mfm",
+                                        "output.progress=false", *sets])
+
+
+def rates_of(cfg, v=None, H=None):
+    """(rho, p, a3, vsig, m, x) of the initial set of ``cfg`` with velocities v (default: its own)."""
+    x, v0, m, H0, box = initial_state(cfg)
+    scheme = mfm.MFM(cfg)
+    Hs = np.full(len(m), H0) if H is None else H
+    vv = v0 if v is None else v
+    rho, p, a3, _, vsig = scheme.rates(pad3(x), pad3(vv), np.zeros((len(m), 3)), m, Hs,
+                                       _Lists(cfg.scheme.skin, box))
+    return rho, p, a3, vsig, m, x, Hs
+
+
+# -- face terms -------------------------------------------------------------------------------
+
+def test_hllc_equal_states_and_mirror_symmetry():
+    assert hllc_pressure(1000.0, 400.0, 0.3, 1000.0, 400.0, 0.3, 2.0) == pytest.approx(400.0,
+                                                                                       rel=1e-14)
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        rL, rR = rng.uniform(990, 1010, 2)
+        pL, pR = 400 + 4 * (rL - 1000), 400 + 4 * (rR - 1000)
+        uL, uR = rng.normal(0, 0.3, 2)
+        P = hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0)
+        # the mirrored problem (R on the left, velocities reversed) has the same star pressure
+        assert hllc_pressure(rR, pR, -uR, rL, pL, -uL, 2.0) == pytest.approx(P, rel=1e-13)
+        # Galilean invariance
+        assert hllc_pressure(rL, pL, uL + 0.7, rR, pR, uR + 0.7, 2.0) == pytest.approx(P, rel=1e-12)
+        # equal densities: in expansion (u_L <= u_R) the wave speeds are u_L - c and u_R + c
+        # and P* is the linearised (acoustic) star pressure; in compression Davis' speeds are
+        # faster and P* exceeds it
+        acoustic = 0.5 * (pL + pL) - 0.5 * rL * 2.0 * (uR - uL)
+        P_eq = hllc_pressure(rL, pL, uL, rL, pL, uR, 2.0)
+        if uL <= uR:
+            assert P_eq == pytest.approx(acoustic, rel=1e-13)
+        else:
+            assert P_eq > acoustic
+
+
+def test_hllc_falls_back_on_a_negative_reconstructed_density():
+    P = hllc_pressure(-1.0, 400.0, 0.0, 1000.0, 404.0, 0.0, 2.0)
+    assert np.isfinite(P) and P == pytest.approx(402.0)
+
+
+def test_pair_limiter_keeps_the_face_value_near_the_pair():
+    # a value inside [q_i, q_j] near the linear interpolant passes
+    assert pair_limiter(1.5, 1.0, 2.0, 0.5) == 1.5
+    # an overshoot beyond the interpolant + |Δq|/4 is clipped to it
+    assert pair_limiter(3.0, 1.0, 2.0, 0.5) == pytest.approx(1.75)
+    # an undershoot below q_min - |Δq|/2 is clipped to it
+    assert pair_limiter(-5.0, 1.0, 2.0, 0.5) == pytest.approx(0.5)
+    # a positive value is not pushed through zero
+    assert pair_limiter(-5.0, 0.1, 2.0, 0.5) > 0
+    assert pair_limiter(7.0, 3.0, 3.0, 0.5) == 3.0
+
+
+def test_cell_limiter_scales_overshooting_gradients_only():
+    # reconstruction to alim H = 0.25 reaches 0.25 |g|; the neighbours span ±1
+    assert cell_limiter(2.0, 1.0, -1.0, 0.25, 1.0, 0.0) == 1.0
+    assert cell_limiter(8.0, 1.0, -0.5, 0.25, 1.0, 0.0) == pytest.approx(0.5 / 2.0)
+    assert cell_limiter(0.0, 0.0, 0.0, 0.25, 1.0, 0.0) == 1.0
+
+
+# -- exact properties of the rates --------------------------------------------------------------
+
+@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+def test_gradients_of_linear_fields_are_exact_on_an_irregular_set():
+    cfg = tgv("lattice.jitter=0.35", "lattice.seed=4")
+    x, _, m, H, box = initial_state(cfg)
+    n = len(m)
+    x3 = pad3(x)
+    nl, _ = _Lists(0.0, box).get(x3, H)
+    lengths3, periodic3 = padded_box(box)
+    scheme = mfm.MFM(cfg)
+    G = np.array([[0.3, -1.2], [2.0, 0.5]])
+    # a linear field unwrapped about each particle: f_j - f_i = g · x_ji holds for the minimum
+    # image, so use the local linear field f = g · x with x relative to the box centre and only
+    # test particles whose neighbourhoods do not straddle the periodic seam
+    c = x - 0.5
+    rho = 1.0 + c @ np.array([0.2, -0.1])
+    p = 3.0 + c @ np.array([-1.0, 4.0])
+    v3 = pad3(c @ G.T)
+    B, g_v, Pi = np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3))
+    g_rho, g_p, cond = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
+    _loops.gradients(x3, v3, rho, p, np.full(n, H), nl.offsets, nl.indices, lengths3, periodic3,
+                     2, scheme.sigma, scheme.table, False, 1.0, B, g_rho, g_p, g_v, Pi, cond)
+    inner = np.all(np.abs(c) < 0.5 - H, axis=1)
+    assert inner.sum() > 50
+    np.testing.assert_allclose(g_rho[inner, :2], np.broadcast_to([0.2, -0.1], (inner.sum(), 2)),
+                               atol=1e-12)
+    np.testing.assert_allclose(g_p[inner, :2], np.broadcast_to([-1.0, 4.0], (inner.sum(), 2)),
+                               atol=1e-12)
+    np.testing.assert_allclose(g_v[inner, :2, :2], np.broadcast_to(G, (inner.sum(), 2, 2)),
+                               atol=1e-12)
+    assert np.all(cond[inner] < 10)
+    # the viscous stress of a linear field: η (G + G^T) - η tr(G) I in 2D
+    S = (G + G.T) - np.trace(G) * np.eye(2)
+    np.testing.assert_allclose(Pi[inner, :2, :2], np.broadcast_to(S, (inner.sum(), 2, 2)),
+                               atol=1e-11)
+
+
+@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@pytest.mark.parametrize("smoothing", ["constant", "adaptive"])
+def test_faces_are_antisymmetric_so_momentum_is_conserved(smoothing):
+    """Σ_i m_i a_i = -Σ_ij F_ij = 0 to round-off for random velocities on a jittered set (any
+    asymmetry of A_ij, P* or the viscous face stress would show)."""
+    cfg = tgv("lattice.jitter=0.3", f"kernel.smoothing={smoothing}", "fluid.nu=0.05")
+    x, _, m, H, box = initial_state(cfg)
+    rng = np.random.default_rng(7)
+    v = rng.normal(0, 0.5, x.shape)
+    rho, p, a3, vsig, m, x, Hs = rates_of(cfg, v=v)
+    if smoothing == "adaptive":
+        assert np.ptp(Hs) > 0.05 * Hs.mean()
+    F = m[:, None] * a3
+    np.testing.assert_allclose(F.sum(axis=0), 0.0, atol=1e-14 * np.abs(F).sum())
+    assert np.abs(F).max() > 0.1
+
+
+@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+def test_uniform_flow_changes_nothing_on_a_perturbed_lattice(tmp_path):
+    """Galilean invariance: a uniform velocity added to a perturbed lattice changes no
+    acceleration beyond round-off (the Riemann problem sees only relative motion, the viscous
+    stress only gradients); run for 40 steps the velocity deviations stay at round-off."""
+    cfg = tgv("lattice.jitter=0.25", "initial.velocity=rest", "fluid.nu=0.05")
+    x, _, m, H, box = initial_state(cfg)
+    U = np.array([0.4, -0.25])
+    rest = rates_of(cfg, v=np.zeros_like(x))[2]
+    moving = rates_of(cfg, v=np.broadcast_to(U, x.shape).copy())[2]
+    np.testing.assert_allclose(moving, rest, atol=1e-12 * np.abs(rest).max())
+    # and over 40 steps of a run (fixed Δt, so both runs take the same steps)
+    runs = []
+    for name, u in (("rest", np.zeros(2)), ("moving", U)):
+        c = tgv("lattice.jitter=0.25", "initial.velocity=rest", "time.dt=1e-3",
+                "output.snapshot_interval=0", f'output.dir="{tmp_path / name}"')
+        sim = Simulation(c, tmp_path / name)
+        sim.state.v3[:, :2] += u
+        runs.append(sim.run(max_steps=40, progress=False).state)
+    dv = runs[1].v3[:, :2] - U - runs[0].v3[:, :2]
+    assert np.abs(dv).max() < 1e-12
+    assert np.abs(runs[0].v3).max() > 1e-6      # the perturbed lattice does move
+
+
+@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@pytest.mark.parametrize("smoothing", ["constant", "adaptive"])
+def test_uniform_pressure_gives_no_acceleration_on_the_lattice(smoothing):
+    """On the lattice the faces of each particle close (Σ_j A_ij = 0) and a uniform pressure
+    exerts no force beyond round-off. (On a 25 % perturbed lattice Σ_j A_ij does not vanish:
+    p_ref Σ_j A_ij / m_i is about 0.5 p_ref/(ρ Δl); MFM, like GIZMO's, is not zeroth-order
+    exact on irregular sets.)"""
+    cfg = tgv("fluid.c_s=1e-9", "fluid.p_ref=1.0", f"kernel.smoothing={smoothing}",
+              "fluid.nu=0")
+    rho, p, a3, vsig, m, x, Hs = rates_of(cfg, v=np.zeros((400, 2)))
+    np.testing.assert_array_equal(p, p[0])
+    assert np.abs(a3).max() < 1e-13 * p[0] / (rho[0] * 0.05)
+
+
+@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+def test_adaptive_H_meets_the_neighbour_number():
+    from molstress.analysis import adaptive_H
+
+    cfg = tgv("lattice.jitter=0.3", "kernel.smoothing=adaptive")
+    rho, p, a3, vsig, m, x, Hs = rates_of(cfg)
+    x0, _, _, _, box = initial_state(cfg)
+    np.testing.assert_allclose(Hs, adaptive_H(x0, box, 32.0), rtol=1e-7)
+    np.testing.assert_allclose(rho * (Hs**2) * np.pi / m, 32.0, rtol=1e-7)
+
+
+# -- flows ------------------------------------------------------------------------------------
+
+@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+def test_laminar_kolmogorov_amplitude(tmp_path):
+    """From rest to the laminar profile u1 = χ/(νk²+μ) sin(k x2): Table I fluid, forcing and k2
+    at Δl = 125 µm in a box of one wavelength (48 x 48). MFM's numerical viscosity at this
+    resolution (≈ 2.6e-7 m²/s, see the closing note) would be 12 % of νk² + μ with Table I's
+    drag; μ = 25 1/s makes it ≈ 1 % and spins the flow up by t = 0.25 s (e^{-λt} = 0.1 %)."""
+    cfg = config.load("kolmogorov-laminar", [
+        "scheme.name=mfm", "forcing.chi=1.75", "forcing.mu=25", "time.t_end=0.25",
+        f'output.dir="{tmp_path}"', "output.progress=false", "output.snapshot_interval=0"])
+    res = Simulation(cfg, tmp_path).run(progress=False)
+    s = res.state
+    k, lam = cfg.forcing.k2, cfg.fluid.nu * cfg.forcing.k2**2 + cfg.forcing.mu
+    A = 2 * np.mean(s.v3[:, 0] * np.sin(k * s.x3[:, 1]))
+    assert A == pytest.approx(cfg.forcing.chi / lam, rel=0.02)
+    fit = A * np.sin(k * s.x3[:, 1])
+    assert np.sqrt(np.mean((s.v3[:, 0] - fit) ** 2)) < 0.02 * abs(A)
+    assert np.sqrt(np.mean(s.v3[:, 1] ** 2)) < 0.01 * abs(A)
+    np.testing.assert_array_equal(s.m, s.m[0])            # no mass crosses a face
+
+
+@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+def test_against_gizmo_on_its_own_initial_condition(tmp_path):
+    """GIZMO's MFM (same kernel, N_NGB, EOS and ν) decays the mode of snapshot_000 from 0.7127
+    to 0.6330 m/s in 0.01 s (snapshot_002). Ours from the same particles: within 1.5 % in
+    amplitude and 2.5 % of it in the rms velocity difference, particle by particle (measured
+    -0.6 % and 1.2 %)."""
+    from molstress.io import read_snapshot
+
+    s0, s2 = gizmo_snapshot("snapshot_000.hdf5"), gizmo_snapshot("snapshot_002.hdf5")
+    cfg = config.load("kolmogorov", [
+        "lattice.spacing=420e-6", "scheme.name=mfm", "kernel.smoothing=adaptive",
+        f'initial.snapshot="{s0}"', "forcing.chi=0", "forcing.mu=0", "time.t_end=0.01",
+        f'output.dir="{tmp_path}"', "output.progress=false", "output.snapshot_interval=0.01"])
+    sim = Simulation(cfg, tmp_path)
+    g0 = read_snapshot(s0)
+    np.testing.assert_allclose(sim.state.rho, g0.rho, rtol=1e-5)   # GIZMO's density pass
+    res = sim.run(progress=False)
+    ours = read_snapshot(tmp_path / "snapshot_001.hdf5")
+    gz = read_snapshot(s2)
+    k = cfg.forcing.k2
+
+    def amp(s):
+        return 2 * np.mean(s.v[:, 0] * np.sin(k * s.x[:, 1]))
+
+    assert amp(g0) == pytest.approx(0.7127, abs=1e-4)
+    assert amp(ours) == pytest.approx(amp(gz), rel=0.015)
+    oa, og = np.argsort(ours.ids), np.argsort(gz.ids)
+    np.testing.assert_array_equal(ours.ids[oa], gz.ids[og])
+    dv = ours.v[oa] - gz.v[og]
+    assert np.sqrt(np.mean(np.sum(dv**2, axis=1))) < 0.025 * amp(gz)
+    assert res.finished
