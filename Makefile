@@ -27,7 +27,7 @@ validate: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_kernel_fields.py
-	$(PY) benchmarks/bench_wcsph.py
+	$(PY) benchmarks/bench_schemes.py
 	$(PY) benchmarks/bench_report.py
 
 clean:

@@ -8,6 +8,7 @@ from molstress import config
 from molstress.cases.initial import initial_state
 from molstress.core.box import pad3, padded_box
 from molstress.physics._riemann import cell_limiter, hllc_pressure, pair_limiter
+from molstress import schemes
 from molstress.schemes import mfm
 from molstress.schemes.mfm import _loops
 from molstress.simulation import Simulation, _Lists
@@ -23,7 +24,7 @@ def tgv(*sets):
 def rates_of(cfg, v=None, H=None):
     """(rho, p, a3, vsig, m, x) of the initial set of ``cfg`` with velocities v (default: its own)."""
     x, v0, m, H0, box = initial_state(cfg)
-    scheme = mfm.MFM(cfg)
+    scheme = schemes.make(cfg)
     Hs = np.full(len(m), H0) if H is None else H
     vv = v0 if v is None else v
     rho, p, a3, _, vsig = scheme.rates(pad3(x), pad3(vv), np.zeros((len(m), 3)), m, Hs,
@@ -65,8 +66,8 @@ def test_hllc_falls_back_on_a_negative_reconstructed_density():
 def test_pair_limiter_keeps_the_face_value_near_the_pair():
     # a value inside [q_i, q_j] near the linear interpolant passes
     assert pair_limiter(1.5, 1.0, 2.0, 0.5) == 1.5
-    # an overshoot beyond the interpolant + |Δq|/4 is clipped to it
-    assert pair_limiter(3.0, 1.0, 2.0, 0.5) == pytest.approx(1.75)
+    # an overshoot beyond the interpolant + 3/8 |Δq| is clipped to it
+    assert pair_limiter(3.0, 1.0, 2.0, 0.5) == pytest.approx(1.875)
     # an undershoot below q_min - |Δq|/2 is clipped to it
     assert pair_limiter(-5.0, 1.0, 2.0, 0.5) == pytest.approx(0.5)
     # a positive value is not pushed through zero
@@ -168,17 +169,21 @@ def test_uniform_pressure_gives_no_acceleration_on_the_lattice(smoothing):
     p_ref Σ_j A_ij / m_i is about 0.5 p_ref/(ρ Δl); MFM, like GIZMO's, is not zeroth-order
     exact on irregular sets.)"""
     cfg = tgv("fluid.c_s=1e-9", "fluid.p_ref=1.0", f"kernel.smoothing={smoothing}",
-              "fluid.nu=0")
+              "fluid.nu=0", "initial.velocity=rest")
     rho, p, a3, vsig, m, x, Hs = rates_of(cfg, v=np.zeros((400, 2)))
     np.testing.assert_array_equal(p, p[0])
     assert np.abs(a3).max() < 1e-13 * p[0] / (rho[0] * 0.05)
 
 
 @pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
-def test_adaptive_H_meets_the_neighbour_number():
+@pytest.mark.parametrize("scheme", ["mfm", "wcsph"])
+def test_adaptive_H_meets_the_neighbour_number(scheme):
+    """Both schemes' adaptive H is GIZMO's rule, as analysis.adaptive_H solves it; with equal
+    masses ρ_i = m N_eff / (π H_i²) in 2D."""
     from molstress.analysis import adaptive_H
 
-    cfg = tgv("lattice.jitter=0.3", "kernel.smoothing=adaptive")
+    cfg = tgv("lattice.jitter=0.3", "kernel.smoothing=adaptive", "initial.velocity=rest",
+              f"scheme.name={scheme}")
     rho, p, a3, vsig, m, x, Hs = rates_of(cfg)
     x0, _, _, _, box = initial_state(cfg)
     np.testing.assert_allclose(Hs, adaptive_H(x0, box, 32.0), rtol=1e-7)

@@ -1,4 +1,5 @@
-"""The engine and WCSPH: analytic laminar flow, conservation, restart, threads, blow-up."""
+"""The engine with WCSPH (and MFM where the engine is under test): analytic laminar flow,
+conservation, restart, threads, blow-up."""
 
 import os
 import signal
@@ -26,6 +27,10 @@ def small_tgv(tmp_path, *sets, name="run"):
     return config.load("taylor-green", ["lattice.spacing=0.05", "lattice.jitter=0.2",
                                         f"output.dir={str(tmp_path / name)!r}".replace("'", '"'),
                                         "output.progress=false", "time.t_end=0.05", *sets])
+
+
+SCHEMES = {"wcsph": [], "wcsph-adaptive": ["kernel.smoothing=adaptive"],
+           "mfm": ["scheme.name=mfm", "kernel.smoothing=adaptive"]}
 
 
 @pytest.mark.parametrize("tvf", [False, True])
@@ -56,8 +61,9 @@ def test_laminar_kolmogorov_follows_the_analytic_spin_up(tmp_path, tvf):
     assert np.sqrt(np.mean(s.v3[:, 1] ** 2)) < 0.01 * abs(A)
 
 
-def test_mass_and_momentum_are_conserved_without_forcing(tmp_path):
-    cfg = small_tgv(tmp_path, "time.t_end=0.1")
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_mass_and_momentum_are_conserved_without_forcing(tmp_path, scheme):
+    cfg = small_tgv(tmp_path, "time.t_end=0.1", *SCHEMES[scheme])
     sim = Simulation(cfg, cfg.output.dir)
     rng = np.random.default_rng(3)
     sim.state.v3[:, :2] += 0.3 * rng.normal(size=(len(sim.state.m), 2))
@@ -71,17 +77,22 @@ def test_mass_and_momentum_are_conserved_without_forcing(tmp_path):
     np.testing.assert_allclose((sim.state.m[:, None] * sim.state.v3).sum(0), p0, atol=1e-14 * scale)
 
 
-@pytest.mark.parametrize("tvf", [False, True])
-def test_resume_is_bit_identical(tmp_path, tvf):
-    sets = [f"scheme.transport_velocity={'true' if tvf else 'false'}", "output.snapshot_interval=0.02",
-            "output.checkpoint_interval=0.01", "output.timeseries_interval=0.005"]
+@pytest.mark.parametrize("variant", [*SCHEMES, "wcsph-tvf"])
+def test_resume_is_bit_identical(tmp_path, variant):
+    sets = ["output.snapshot_interval=0.02", "output.checkpoint_interval=0.01",
+            "output.timeseries_interval=0.005"]
+    sets += SCHEMES.get(variant, ["scheme.transport_velocity=true"])
     a = Simulation(small_tgv(tmp_path, *sets, name="a"), tmp_path / "a").run()
     part = Simulation(small_tgv(tmp_path, *sets, name="b"), tmp_path / "b").run(max_steps=17)
     assert not part.finished
     b = Simulation.resume(tmp_path / "b").run()
     assert b.finished and b.state.step == a.state.step
-    for name in ("x3", "v3", "a3", "rho", "p"):
+    for name in ("x3", "v3", "a3", "rho", "p", "H", "ids"):
         np.testing.assert_array_equal(getattr(b.state, name), getattr(a.state, name))
+    if variant == "mfm":
+        np.testing.assert_array_equal(b.state.vsig, a.state.vsig)
+    if "adaptive" in " ".join(sets):
+        assert np.ptp(a.state.H) > 0
     ta = (tmp_path / "a" / "timeseries.csv").read_text()
     tb = (tmp_path / "b" / "timeseries.csv").read_text()
     assert ta == tb
@@ -91,15 +102,17 @@ def test_resume_is_bit_identical(tmp_path, tvf):
         np.testing.assert_array_equal(sa.a, sb.a)
 
 
-def test_results_do_not_depend_on_thread_count(tmp_path):
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_results_do_not_depend_on_thread_count(tmp_path, scheme):
     import numba
 
     before = numba.get_num_threads()
     try:
         numba.set_num_threads(1)
-        one = Simulation(small_tgv(tmp_path, name="one"), tmp_path / "one").run()
+        one = Simulation(small_tgv(tmp_path, *SCHEMES[scheme], name="one"), tmp_path / "one").run()
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        many = Simulation(small_tgv(tmp_path, name="many"), tmp_path / "many").run()
+        many = Simulation(small_tgv(tmp_path, *SCHEMES[scheme], name="many"),
+                          tmp_path / "many").run()
     finally:
         numba.set_num_threads(before)
     np.testing.assert_array_equal(one.state.x3, many.state.x3)

@@ -46,7 +46,8 @@ def _from_snapshot(cfg, box, H):
 
 def initial_state(cfg, with_ids: bool = False):
     """(x, v, m, H, box) for ``cfg``: a cell-centred lattice (optionally jittered), masses
-    ρ_ref Δl^dim, H from N_NGB and Δl, and the configured initial velocity; or the particles of
+    ρ Δl^dim (ρ = ρ_ref, or for the Taylor–Green vortex the density of its analytic pressure
+    through the Cole EOS), H from N_NGB and Δl, and the configured initial velocity; or the particles of
     ``initial.snapshot`` (then H is the snapshot's (N,) array). ``with_ids`` appends the
     particle IDs (the snapshot's, or None for the lattice)."""
     d = cfg.domain
@@ -65,5 +66,13 @@ def initial_state(cfg, with_ids: bool = False):
     else:  # "kolmogorov": the laminar mode u1 = U sin(k2 x2)
         v = np.zeros_like(x)
         v[:, 0] = U * np.sin(cfg.forcing.k2 * x[:, 1 % d.dim])
-    m = np.full(x.shape[0], cfg.fluid.rho_ref * dl**d.dim)
+    rho = np.full(x.shape[0], cfg.fluid.rho_ref)
+    if cfg.initial.velocity == "taylor_green":
+        # the analytic pressure p - p_ref = -(ρU²/4)(cos 2kx + cos 2ky) through the EOS: a
+        # uniform density would start the vortex out of balance and send sound waves of
+        # velocity ~ U²/(4 c_s) through it
+        k = 2 * np.pi / box.lengths[0]
+        dp = -0.25 * cfg.fluid.rho_ref * U**2 * (np.cos(2 * k * x[:, 0]) + np.cos(2 * k * x[:, 1]))
+        rho += dp / cfg.fluid.c_s**2
+    m = rho * dl**d.dim
     return (x, v, m, H, box, None) if with_ids else (x, v, m, H, box)

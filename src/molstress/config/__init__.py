@@ -157,6 +157,8 @@ def check(cfg: Config) -> Config:
     if cfg.scheme.transport_velocity and cfg.scheme.name != "wcsph":
         raise ValueError(f"scheme.transport_velocity is a WCSPH option; scheme "
                          f"{cfg.scheme.name!r} has none")
+    if cfg.scheme.transport_velocity and cfg.kernel.smoothing != "constant":
+        raise ValueError("scheme.transport_velocity needs kernel.smoothing = \"constant\"")
     if cfg.initial.snapshot and not Path(cfg.initial.snapshot).is_file():
         raise ValueError(f"initial.snapshot: no such file {cfg.initial.snapshot!r}")
     from ..cases.initial import VELOCITY_FIELDS

@@ -13,14 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ... import kernels
 from ...core.box import padded_box
 from ...integrators import time_step
+from ..smoothing import Support
 from . import _loops
-
-#: Convergence of the adaptive H: |N_eff - N_NGB| <= RTOL N_NGB (GIZMO stops at 0.05 / 32;
-#: a tight tolerance keeps the volumes, and so the forces, smooth in time).
-RTOL = 1e-9
 
 
 class MFM:
@@ -29,13 +25,9 @@ class MFM:
     name = "mfm"
 
     def __init__(self, cfg):
-        k = kernels.get(cfg.kernel.name)
+        self.support = Support(cfg)
         self.dim = cfg.domain.dim
-        self.sigma, self.table = k.tables(self.dim)
-        self.Cd_sigma = kernels.NGB_FACTOR[self.dim] * self.sigma
-        self.n_ngb = float(cfg.kernel.n_ngb)
-        self.H0 = kernels.support_radius(cfg.kernel.n_ngb, cfg.lattice.spacing, self.dim)
-        self.adaptive = cfg.kernel.smoothing == "adaptive"
+        self.sigma, self.table = self.support.sigma, self.support.table
         f = cfg.fluid
         self.rho_ref, self.p_ref, self.c_s, self.nu = f.rho_ref, f.p_ref, f.c_s, f.nu
         # GIZMO's viscosity coefficient is dynamic and constant: η = ρ_ref ν.
@@ -54,17 +46,9 @@ class MFM:
         (rho, p, a3, None, vsig)."""
         n = x3.shape[0]
         lengths3, periodic3 = padded_box(lists.box)
-        rho, V, n_eff = np.empty(n), np.empty(n), np.empty(n)
-        need = float(H.max())
-        while True:
-            nl, cover = lists.get(x3, need)
-            max_row = int(np.max(np.diff(nl.offsets)))
-            _loops.density(x3, m, H, cover, self.adaptive, nl.offsets, nl.indices, lengths3,
-                           periodic3, self.dim, self.sigma, self.Cd_sigma, self.table,
-                           self.n_ngb, RTOL, max_row, rho, V, n_eff)
-            if not self.adaptive or n_eff.min() >= (1.0 - 1e3 * RTOL) * self.n_ngb:
-                break
-            need = 1.25 * cover        # a particle needs more than the lists hold
+        nl, nd = self.support.number_density(x3, H, lists)
+        V = 1.0 / nd
+        rho = m * nd
         p = np.empty(n)
         _loops.pressure(rho, self.rho_ref, self.p_ref, self.c_s, p)
         B, g_v, Pi = np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3))

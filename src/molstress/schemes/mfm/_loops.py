@@ -12,46 +12,13 @@ import math
 import numba as nb
 import numpy as np
 
-from ...kernels._eval import shape, solve_support
+from ...kernels._eval import shape
 from ...neighbors._cells import CHUNK, separation
 from ...physics._riemann import cell_limiter, hllc_pressure, pair_limiter
 from ...physics._terms import cole_pressure
 
 #: T is regularised (T + λ I, λ = tr T / (100 d)) when cond(T) = |T|_F |T⁻¹|_F / d exceeds this.
 COND_MAX = 1000.0
-
-
-@nb.njit(cache=True, parallel=True)
-def density(x3, m, H, cover, adaptive, offsets, idx, lengths3, periodic3, dim, sigma, Cd_sigma,
-            table, n_ngb, rtol, max_row, rho, V, n_eff):
-    """Kernel number density n_i = Σ_j W(r_ij, H_i) (self included; GIZMO's ``density.c``),
-    volume V_i = 1/n_i [m^dim], density ρ_i = m_i n_i. With ``adaptive`` H_i [m] is first solved
-    (in place, from its current value) for N_eff = C_d H_i^d n_i = n_ngb inside (0, cover]; n_eff
-    returns N_eff, which misses n_ngb where the lists (radius cover) were too short."""
-    n = x3.shape[0]
-    cover2 = cover * cover
-    nchunks = (n + CHUNK - 1) // CHUNK
-    for ch in nb.prange(nchunks):
-        r = np.empty(max_row)
-        for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
-            k = 0
-            for q in range(offsets[i], offsets[i + 1]):
-                d0, d1, d2, r2 = separation(x3, i, x3, idx[q], lengths3, periodic3)
-                if r2 < cover2:
-                    r[k] = math.sqrt(r2)
-                    k += 1
-            if adaptive:
-                H[i], N = solve_support(r, k, H[i], cover, Cd_sigma, table, n_ngb, rtol, 100)
-            else:
-                inv_h = 1.0 / H[i]
-                acc = 0.0
-                for q in range(k):
-                    acc += shape(r[q] * inv_h, table)
-                N = Cd_sigma * acc
-            n_eff[i] = N
-            nd = N / Cd_sigma * sigma / H[i] ** dim
-            V[i] = 1.0 / nd
-            rho[i] = m[i] * nd
 
 
 @nb.njit(cache=True, inline="always")

@@ -1,6 +1,8 @@
 """Weakly compressible SPH (Monaghan 1994; Morris, Fox & Zhu 1997) with the Cole EOS (Eq. 17).
 
-Summation density with constant H from N_NGB and Δl (the paper's choice); symmetric,
+Summation density with constant H from N_NGB and Δl (the paper's choice) or GIZMO-style
+adaptive H per particle (``kernel.smoothing = "adaptive"``: N_eff = N_NGB, forces with the
+symmetrised gradient [∇W(H_i) + ∇W(H_j)]/2, Hernquist & Katz 1989); symmetric,
 momentum-conserving pressure force; laminar viscosity after Morris et al. (1997, default:
 accurate for the shear flows studied here and the standard of PySPH's and DualSPHysics' laminar
 schemes) or Monaghan–Cleary–Gingold (``mcg``: also conserves angular momentum).
@@ -18,6 +20,7 @@ import numpy as np
 from ... import kernels
 from ...core.box import padded_box
 from ...integrators import time_step
+from ..smoothing import Support
 from . import _loops
 
 
@@ -27,9 +30,9 @@ class WCSPH:
     name = "wcsph"
 
     def __init__(self, cfg):
-        k = kernels.get(cfg.kernel.name)
+        self.support = Support(cfg)
         self.dim = cfg.domain.dim
-        self.sigma, self.table = k.tables(self.dim)
+        self.sigma, self.table = self.support.sigma, self.support.table
         self.H = kernels.support_radius(cfg.kernel.n_ngb, cfg.lattice.spacing, self.dim)
         f = cfg.fluid
         self.rho_ref, self.p_ref, self.c_s, self.nu = f.rho_ref, f.p_ref, f.c_s, f.nu
@@ -37,27 +40,32 @@ class WCSPH:
         self.transport_velocity = cfg.scheme.transport_velocity
 
     def time_step(self, state, t) -> float:
-        """Δt = C H / (c_s + max|v|), Δt <= C_ν H² / ν   [s]."""
+        """Δt = C min H / (c_s + max|v|), Δt <= C_ν (min H)² / ν   [s]."""
         vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", state.v3, state.v3))))
-        return time_step(self.H / (self.c_s + vmax), self.H, self.nu, t.cfl, t.cfl_visc, t.dt)
+        H = float(state.H.min())
+        return time_step(H / (self.c_s + vmax), H, self.nu, t.cfl, t.cfl_visc, t.dt)
 
     def rates(self, x3, v3, dv3, m, H, lists):
         """(rho (N,), p (N,), a3 (N, 3), ab3 (N, 3) or None, None): density, Cole pressure,
         internal acceleration and, with the transport velocity, the background acceleration of
-        ṽ (dv3 = ṽ - v at the half step). H (N,) holds the constant H; lists.get(x3, H) gives
-        neighbour lists that hold every pair closer than H."""
+        ṽ (dv3 = ṽ - v at the half step). H (N,) [m]: constant, or solved in place (adaptive);
+        lists.get(x3, R) gives neighbour lists that hold every pair closer than R."""
         n = x3.shape[0]
-        nl, _ = lists.get(x3, self.H)
+        adaptive = self.support.adaptive
+        if adaptive:
+            nl, _ = self.support.number_density(x3, H, lists)
+        else:
+            nl, _ = lists.get(x3, self.H)
         lengths3, periodic3 = padded_box(lists.box)
         rho, p = np.empty(n), np.empty(n)
-        _loops.density_pressure(x3, m, self.H, nl.offsets, nl.indices, lengths3, periodic3,
+        _loops.density_pressure(x3, m, H, nl.offsets, nl.indices, lengths3, periodic3,
                                 self.dim, self.sigma, self.table, self.rho_ref,
                                 self.p_ref, self.c_s, rho, p)
         a3 = np.empty((n, 3))
         if not self.transport_velocity:
-            _loops.accelerations(x3, v3, m, rho, p / (rho * rho), self.H, nl.offsets, nl.indices, lengths3,
-                                 periodic3, self.dim, self.sigma, self.table,
-                                 self.nu, self.viscosity, a3)
+            _loops.accelerations(x3, v3, m, rho, p / (rho * rho), H, adaptive, nl.offsets,
+                                 nl.indices, lengths3, periodic3, self.dim, self.sigma,
+                                 self.table, self.nu, self.viscosity, a3)
             return rho, p, a3, None, None
         ab3 = np.empty((n, 3))
         _loops.accelerations_tvf(x3, v3, dv3, m, rho, p - self.p_ref, self.H, nl.offsets,

@@ -25,15 +25,38 @@ def _grad_factor(r2, inv_h, gnorm, table):
     return gnorm * shape_and_slope(r * inv_h, table)[1] / r
 
 
+@nb.njit(cache=True, inline="always")
+def _pair(r2, i, j, H, adaptive, dim, sigma, table):
+    """(inside, dWr, H_ij²) of a pair: with ``adaptive`` the symmetrised kernel gradient
+    ∇W̄_ij = [∇W(r, H_i) + ∇W(r, H_j)]/2 (nonzero for r < max(H_i, H_j)) and H_ij = (H_i + H_j)/2;
+    otherwise the common H = H_i."""
+    Hi = H[i]
+    if not adaptive:
+        if r2 >= Hi * Hi:
+            return False, 0.0, 0.0
+        return True, _grad_factor(r2, 1.0 / Hi, sigma / Hi ** (dim + 1), table), Hi * Hi
+    Hj = H[j]
+    if r2 >= Hi * Hi and r2 >= Hj * Hj:
+        return False, 0.0, 0.0
+    g = 0.0
+    if r2 < Hi * Hi:
+        g += _grad_factor(r2, 1.0 / Hi, sigma / Hi ** (dim + 1), table)
+    if r2 < Hj * Hj:
+        g += _grad_factor(r2, 1.0 / Hj, sigma / Hj ** (dim + 1), table)
+    Hm = 0.5 * (Hi + Hj)
+    return True, 0.5 * g, Hm * Hm
+
+
 @nb.njit(cache=True, parallel=True)
 def density_pressure(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, table,
                      rho_ref, p_ref, c_s, rho, p):
-    """Summation density ρ_i = Σ_j m_j W(r_ij, H) (Eq. 1/2, self included) and Cole p (Eq. 17)."""
+    """Summation density ρ_i = Σ_j m_j W(r_ij, H_i) (Eq. 1/2, self included) and Cole p
+    (Eq. 17); H (N,) [m]."""
     n = x3.shape[0]
-    H2 = H * H
-    inv_h = 1.0 / H
-    wnorm = sigma / H**dim
     for i in nb.prange(n):
+        H2 = H[i] * H[i]
+        inv_h = 1.0 / H[i]
+        wnorm = sigma / H[i] ** dim
         acc = 0.0
         for q in range(offsets[i], offsets[i + 1]):
             j = idx[q]
@@ -45,15 +68,11 @@ def density_pressure(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, ta
 
 
 @nb.njit(cache=True, parallel=True)
-def accelerations(x3, v3, m, rho, P, H, offsets, idx, lengths3, periodic3, dim, sigma, table,
-                  nu, viscosity, a3):
+def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, idx, lengths3, periodic3, dim, sigma,
+                  table, nu, viscosity, a3):
     """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms);
-    P = p/ρ² per particle."""
+    P = p/ρ² per particle; H (N,) [m], per particle with ``adaptive`` (symmetrised gradient)."""
     n = x3.shape[0]
-    H2 = H * H
-    inv_h = 1.0 / H
-    gnorm = sigma / H ** (dim + 1)
-    eta2 = 0.01 * H2 / 4.0      # 0.01 h² with h = H/2 (Morris 1997)
     for i in nb.prange(n):
         a0 = 0.0; a1 = 0.0; a2 = 0.0
         Pi = P[i]; ri = rho[i]
@@ -62,9 +81,10 @@ def accelerations(x3, v3, m, rho, P, H, offsets, idx, lengths3, periodic3, dim, 
             if j == i:
                 continue
             d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-            if r2 >= H2:
+            inside, dWr, H2 = _pair(r2, i, j, H, adaptive, dim, sigma, table)
+            if not inside:
                 continue
-            dWr = _grad_factor(r2, inv_h, gnorm, table)
+            eta2 = 0.01 * H2 / 4.0      # 0.01 h² with h = H/2 (Morris 1997)
             s = pressure_pair(Pi, P[j], m[j], dWr)
             a0 += s * d0; a1 += s * d1; a2 += s * d2
             w0 = v3[i, 0] - v3[j, 0]; w1 = v3[i, 1] - v3[j, 1]; w2 = v3[i, 2] - v3[j, 2]
@@ -82,7 +102,8 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, H, offsets, idx, lengths3, periodi
                       table, nu, p_b, a3, ab3):
     """Transport-velocity formulation (Adami, Hu & Adams 2013): momentum a3 with the pair
     pressure, the extra stress A = ρ v (ṽ - v)^T (dv3 = ṽ - v) and Morris viscosity; ab3 is
-    the background-pressure acceleration of the transport velocity ṽ. p excludes p_b."""
+    the background-pressure acceleration of the transport velocity ṽ. p excludes p_b; H is the
+    common support radius [m]."""
     n = x3.shape[0]
     H2 = H * H
     inv_h = 1.0 / H
