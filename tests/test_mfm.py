@@ -34,6 +34,7 @@ def rates_of(cfg, v=None, H=None):
 
 # -- face terms -------------------------------------------------------------------------------
 
+@pytest.mark.nojit
 def test_hllc_equal_states_and_mirror_symmetry():
     assert hllc_pressure(1000.0, 400.0, 0.3, 1000.0, 400.0, 0.3, 2.0) == pytest.approx(400.0,
                                                                                        rel=1e-14)
@@ -58,11 +59,13 @@ def test_hllc_equal_states_and_mirror_symmetry():
             assert P_eq > acoustic
 
 
+@pytest.mark.nojit
 def test_hllc_falls_back_on_a_negative_reconstructed_density():
     P = hllc_pressure(-1.0, 400.0, 0.0, 1000.0, 404.0, 0.0, 2.0)
     assert np.isfinite(P) and P == pytest.approx(402.0)
 
 
+@pytest.mark.nojit
 def test_pair_limiter_keeps_the_face_value_near_the_pair():
     # a value inside [q_i, q_j] near the linear interpolant passes
     assert pair_limiter(1.5, 1.0, 2.0, 0.5) == 1.5
@@ -75,6 +78,7 @@ def test_pair_limiter_keeps_the_face_value_near_the_pair():
     assert pair_limiter(7.0, 3.0, 3.0, 0.5) == 3.0
 
 
+@pytest.mark.nojit
 def test_cell_limiter_scales_overshooting_gradients_only():
     # reconstruction to alim H = 0.25 reaches 0.25 |g|; the neighbours span ±1
     assert cell_limiter(2.0, 1.0, -1.0, 0.25, 1.0, 0.0) == 1.0
@@ -84,7 +88,7 @@ def test_cell_limiter_scales_overshooting_gradients_only():
 
 # -- exact properties of the rates --------------------------------------------------------------
 
-@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@pytest.mark.nojit
 def test_gradients_of_linear_fields_are_exact_on_an_irregular_set():
     cfg = tgv("lattice.jitter=0.35", "lattice.seed=4")
     x, _, m, H, box = initial_state(cfg)
@@ -120,7 +124,7 @@ def test_gradients_of_linear_fields_are_exact_on_an_irregular_set():
                                atol=1e-11)
 
 
-@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@pytest.mark.nojit
 @pytest.mark.parametrize("smoothing", ["constant", "adaptive"])
 def test_faces_are_antisymmetric_so_momentum_is_conserved(smoothing):
     """Σ_i m_i a_i = -Σ_ij F_ij = 0 to round-off for random velocities on a jittered set (any

@@ -33,6 +33,7 @@ class MFM:
         # GIZMO's viscosity coefficient is dynamic and constant: η = ρ_ref ν.
         self.eta = f.rho_ref * f.nu
         self.limit = True
+        self._work = None
 
     def time_step(self, state, t) -> float:
         """Δt = C min_i H_i / (v_sig,i / 2) with GIZMO's pair signal speed v_sig (2 c_s at rest,
@@ -51,8 +52,11 @@ class MFM:
         rho = m * nd
         p = np.empty(n)
         _loops.pressure(rho, self.rho_ref, self.p_ref, self.c_s, p)
-        B, g_v, Pi = np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3))
-        g_rho, g_p, cond = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
+        if self._work is None or self._work[0].shape[0] != n:
+            # per-particle work arrays, reused from step to step (every entry is rewritten)
+            self._work = (np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3)),
+                          np.empty((n, 3)), np.empty((n, 3)), np.empty(n))
+        B, g_v, Pi, g_rho, g_p, cond = self._work
         _loops.gradients(x3, v3, rho, p, H, nl.offsets, nl.indices, lengths3, periodic3,
                          self.dim, self.sigma, self.table, self.limit, self.eta, B, g_rho, g_p,
                          g_v, Pi, cond)

@@ -180,15 +180,26 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
     m_i dv_i/dt = -Σ_j (P*_ij I - Π_ij) · A_ij over all pairs with r < max(H_i, H_j), with the
     effective face A_ij = [V_i W_ij(H_i) B_i + V_j W_ij(H_j) B_j] (x_j - x_i) (= -A_ji), P* the
     HLLC star pressure of the states reconstructed at the midpoint with the limited gradients and
-    the pairwise limiter (velocities in the face frame), Π_ij = (Π_i + Π_j)/2 the viscous face stress. a3 (N, 3) [m/s²];
+    the pairwise limiter (velocities in the face frame), Π_ij = (Π_i + Π_j)/2 the viscous face
+    stress. a3 (N, 3) [m/s²];
     vsig (N,) the signal speed max_j (2 c_s - min(0, v_ij · x_ij / r_ij)) [m/s] of GIZMO's
     time-step criterion."""
     n = x3.shape[0]
     for i in nb.prange(n):
         Hi = H[i]
         Hi2 = Hi * Hi
-        wni = sigma / Hi ** dim
-        Vi = V[i]
+        inv_hi = 1.0 / Hi
+        cni = V[i] * sigma / Hi ** dim
+        rho_i = rho[i]; p_i = p[i]
+        # particle i's data, read once (numba cannot prove the arrays do not alias a3)
+        b00 = B[i, 0, 0]; b01 = B[i, 0, 1]; b02 = B[i, 0, 2]
+        b10 = B[i, 1, 0]; b11 = B[i, 1, 1]; b12 = B[i, 1, 2]
+        b20 = B[i, 2, 0]; b21 = B[i, 2, 1]; b22 = B[i, 2, 2]
+        s00 = Pi[i, 0, 0]; s01 = Pi[i, 0, 1]; s02 = Pi[i, 0, 2]
+        s10 = Pi[i, 1, 0]; s11 = Pi[i, 1, 1]; s12 = Pi[i, 1, 2]
+        s20 = Pi[i, 2, 0]; s21 = Pi[i, 2, 1]; s22 = Pi[i, 2, 2]
+        gr0 = 0.5 * g_rho[i, 0]; gr1 = 0.5 * g_rho[i, 1]; gr2 = 0.5 * g_rho[i, 2]
+        gp0 = 0.5 * g_p[i, 0]; gp1 = 0.5 * g_p[i, 1]; gp2 = 0.5 * g_p[i, 2]
         f0 = 0.0; f1 = 0.0; f2 = 0.0
         vs = 2.0 * c_s
         for q in range(offsets[i], offsets[i + 1]):
@@ -200,50 +211,53 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
             if r2 >= Hi2 and r2 >= Hj * Hj:
                 continue
             r = math.sqrt(r2)
-            ci = Vi * wni * shape(r / Hi, table) if r2 < Hi2 else 0.0
-            cj = V[j] * sigma / Hj ** dim * shape(r / Hj, table) if r < Hj else 0.0
+            wi = shape(r * inv_hi, table) if r2 < Hi2 else 0.0
+            # equal H (always so with constant H): one kernel evaluation serves both sides
+            wj = wi if Hj == Hi else shape(r / Hj, table)
+            ci = cni * wi
+            cj = V[j] * sigma / Hj ** dim * wj
             # A = -(ci B_i + cj B_j) d
-            A0 = -((ci * B[i, 0, 0] + cj * B[j, 0, 0]) * d0 + (ci * B[i, 0, 1] + cj * B[j, 0, 1])
-                   * d1 + (ci * B[i, 0, 2] + cj * B[j, 0, 2]) * d2)
-            A1 = -((ci * B[i, 1, 0] + cj * B[j, 1, 0]) * d0 + (ci * B[i, 1, 1] + cj * B[j, 1, 1])
-                   * d1 + (ci * B[i, 1, 2] + cj * B[j, 1, 2]) * d2)
-            A2 = -((ci * B[i, 2, 0] + cj * B[j, 2, 0]) * d0 + (ci * B[i, 2, 1] + cj * B[j, 2, 1])
-                   * d1 + (ci * B[i, 2, 2] + cj * B[j, 2, 2]) * d2)
+            A0 = -((ci * b00 + cj * B[j, 0, 0]) * d0 + (ci * b01 + cj * B[j, 0, 1]) * d1
+                   + (ci * b02 + cj * B[j, 0, 2]) * d2)
+            A1 = -((ci * b10 + cj * B[j, 1, 0]) * d0 + (ci * b11 + cj * B[j, 1, 1]) * d1
+                   + (ci * b12 + cj * B[j, 1, 2]) * d2)
+            A2 = -((ci * b20 + cj * B[j, 2, 0]) * d0 + (ci * b21 + cj * B[j, 2, 1]) * d1
+                   + (ci * b22 + cj * B[j, 2, 2]) * d2)
             Amag = math.sqrt(A0 * A0 + A1 * A1 + A2 * A2)
             if Amag == 0.0:
                 continue
-            n0 = A0 / Amag; n1 = A1 / Amag; n2 = A2 / Amag
+            inv_a = 1.0 / Amag
+            n0 = A0 * inv_a; n1 = A1 * inv_a; n2 = A2 * inv_a
             # midpoint face: x_f - x_i = -d/2, x_f - x_j = +d/2
-            rho_L = pair_limiter(rho[i] - 0.5 * (g_rho[i, 0] * d0 + g_rho[i, 1] * d1
-                                                 + g_rho[i, 2] * d2), rho[i], rho[j], 0.5)
-            rho_R = pair_limiter(rho[j] + 0.5 * (g_rho[j, 0] * d0 + g_rho[j, 1] * d1
-                                                 + g_rho[j, 2] * d2), rho[j], rho[i], 0.5)
-            p_L = pair_limiter(p[i] - 0.5 * (g_p[i, 0] * d0 + g_p[i, 1] * d1 + g_p[i, 2] * d2),
-                               p[i], p[j], 0.5)
-            p_R = pair_limiter(p[j] + 0.5 * (g_p[j, 0] * d0 + g_p[j, 1] * d1 + g_p[j, 2] * d2),
-                               p[j], p[i], 0.5)
+            rho_j = rho[j]; p_j = p[j]
+            rho_L = pair_limiter(rho_i - (gr0 * d0 + gr1 * d1 + gr2 * d2), rho_i, rho_j, 0.5)
+            rho_R = pair_limiter(rho_j + 0.5 * (g_rho[j, 0] * d0 + g_rho[j, 1] * d1
+                                                + g_rho[j, 2] * d2), rho_j, rho_i, 0.5)
+            p_L = pair_limiter(p_i - (gp0 * d0 + gp1 * d1 + gp2 * d2), p_i, p_j, 0.5)
+            p_R = pair_limiter(p_j + 0.5 * (g_p[j, 0] * d0 + g_p[j, 1] * d1 + g_p[j, 2] * d2),
+                               p_j, p_i, 0.5)
             u_L = 0.0
             u_R = 0.0
             for a in range(dim):
                 # boosted to the face frame v_f = (v_i + v_j)/2 before limiting, so that the
                 # limiter (which keeps signs) sees w_i = -w_j and the face is Galilean invariant
-                wi = 0.5 * (v3[i, a] - v3[j, a])
-                vL = pair_limiter(wi - 0.5 * (g_v[i, a, 0] * d0 + g_v[i, a, 1] * d1
-                                              + g_v[i, a, 2] * d2), wi, -wi, 0.5)
-                vR = pair_limiter(-wi + 0.5 * (g_v[j, a, 0] * d0 + g_v[j, a, 1] * d1
-                                               + g_v[j, a, 2] * d2), -wi, wi, 0.5)
+                w = 0.5 * (v3[i, a] - v3[j, a])
+                vL = pair_limiter(w - 0.5 * (g_v[i, a, 0] * d0 + g_v[i, a, 1] * d1
+                                             + g_v[i, a, 2] * d2), w, -w, 0.5)
+                vR = pair_limiter(-w + 0.5 * (g_v[j, a, 0] * d0 + g_v[j, a, 1] * d1
+                                              + g_v[j, a, 2] * d2), -w, w, 0.5)
                 na = n0 if a == 0 else (n1 if a == 1 else n2)
                 u_L += vL * na
                 u_R += vR * na
+            P = hllc_pressure(rho_L, p_L, u_L, rho_R, p_R, u_R, c_s)
+            f0 += P * A0 - 0.5 * ((s00 + Pi[j, 0, 0]) * A0 + (s01 + Pi[j, 0, 1]) * A1
+                                  + (s02 + Pi[j, 0, 2]) * A2)
+            f1 += P * A1 - 0.5 * ((s10 + Pi[j, 1, 0]) * A0 + (s11 + Pi[j, 1, 1]) * A1
+                                  + (s12 + Pi[j, 1, 2]) * A2)
+            f2 += P * A2 - 0.5 * ((s20 + Pi[j, 2, 0]) * A0 + (s21 + Pi[j, 2, 1]) * A1
+                                  + (s22 + Pi[j, 2, 2]) * A2)
             vx = (v3[i, 0] - v3[j, 0]) * d0 + (v3[i, 1] - v3[j, 1]) * d1 + \
                 (v3[i, 2] - v3[j, 2]) * d2
-            P = hllc_pressure(rho_L, p_L, u_L, rho_R, p_R, u_R, c_s)
-            f0 += P * A0 - 0.5 * ((Pi[i, 0, 0] + Pi[j, 0, 0]) * A0 + (Pi[i, 0, 1] + Pi[j, 0, 1])
-                                  * A1 + (Pi[i, 0, 2] + Pi[j, 0, 2]) * A2)
-            f1 += P * A1 - 0.5 * ((Pi[i, 1, 0] + Pi[j, 1, 0]) * A0 + (Pi[i, 1, 1] + Pi[j, 1, 1])
-                                  * A1 + (Pi[i, 1, 2] + Pi[j, 1, 2]) * A2)
-            f2 += P * A2 - 0.5 * ((Pi[i, 2, 0] + Pi[j, 2, 0]) * A0 + (Pi[i, 2, 1] + Pi[j, 2, 1])
-                                  * A1 + (Pi[i, 2, 2] + Pi[j, 2, 2]) * A2)
             if vx < 0.0:
                 vs = max(vs, 2.0 * c_s - vx / r)
         a3[i, 0] = -f0 / m[i]; a3[i, 1] = -f1 / m[i]; a3[i, 2] = -f2 / m[i]
