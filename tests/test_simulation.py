@@ -30,11 +30,12 @@ def small_tgv(tmp_path, *sets, name="run"):
 
 
 SCHEMES = {"wcsph": [], "wcsph-adaptive": ["kernel.smoothing=adaptive"],
+           "wcsph-delta": ["scheme.density=continuity", "scheme.delta=0.1"],
            "mfm": ["scheme.name=mfm", "kernel.smoothing=adaptive"]}
 
 
-@pytest.mark.parametrize("tvf", [False, True])
-def test_laminar_kolmogorov_follows_the_analytic_spin_up(tmp_path, tvf):
+@pytest.mark.parametrize("variant", ["plain", "tvf", "delta"])
+def test_laminar_kolmogorov_follows_the_analytic_spin_up(tmp_path, variant):
     """From rest, u1 = χ/(νk²+μ)(1 - e^{-(νk²+μ)t}) sin(k x2). Table I fluid, forcing and k2 in a
     box of one wavelength on a 24 x 24 lattice; μ = 8 1/s so that spin-up takes 0.5 s (with the
     drag of Table I it would take 2 s). The square lattice turns unstable under the background
@@ -42,7 +43,8 @@ def test_laminar_kolmogorov_follows_the_analytic_spin_up(tmp_path, tvf):
     cfg = config.load("kolmogorov-laminar", [
         "forcing.chi=1.75", "forcing.mu=8", "lattice.spacing=250e-6", "time.t_end=0.5",
         f'output.dir="{tmp_path}"', "output.progress=false", "output.snapshot_interval=0.25",
-        f"scheme.transport_velocity={'true' if tvf else 'false'}"])
+        *{"plain": [], "tvf": ["scheme.transport_velocity=true"],
+          "delta": ["scheme.density=continuity", "scheme.delta=0.1"]}[variant]])
     sim = Simulation(cfg, tmp_path)
     k, chi = cfg.forcing.k2, cfg.forcing.chi
     lam = cfg.fluid.nu * k * k + cfg.forcing.mu
@@ -198,3 +200,33 @@ def test_laminar_kolmogorov_at_the_paper_resolution(tmp_path):
     assert A == pytest.approx(cfg.forcing.chi / lam * (1 - np.exp(-lam * 0.4)), rel=0.015)
     assert A == pytest.approx(cfg.forcing.chi / lam, rel=0.02)
     assert np.sqrt(np.mean(res.state.v3[:, 1] ** 2)) < 0.01 * abs(A)
+
+
+@pytest.mark.parametrize("delta", [0.0, 0.1])
+def test_delta_sph_damps_a_sound_wave_at_its_diffusion_rate(tmp_path, delta):
+    """A standing sound wave ρ' = ε ρ0 sin(kx) at rest, continuity density, no viscosity: its
+    acoustic energy E = ½ρ0⟨v²⟩ + ½(c²/ρ0)⟨ρ'²⟩ is conserved without δ-SPH and decays as
+    exp(-D k² t), D = δ (H/2) c_s, with it (the diffusion acts on ρ' only, which holds half the
+    energy on average)."""
+    cfg = small_tgv(tmp_path, "lattice.jitter=0", "initial.velocity=rest", "fluid.nu=0",
+                    "scheme.density=continuity", f"scheme.delta={delta}", "time.t_end=0.2",
+                    "output.snapshot_interval=0", name=f"d{delta}")
+    sim = Simulation(cfg, cfg.output.dir)
+    s = sim.state
+    k, rho0, c = 2 * np.pi, cfg.fluid.rho_ref, cfg.fluid.c_s
+    s.rho[:] = rho0 * (1 + 1e-3 * np.sin(k * s.x3[:, 0]))
+    r = sim._rates(s.x3, s.v3, None, s.rho.copy(), 0.0)
+    s.p, s.a3[...] = r.p, r.a3
+
+    def energy():
+        return (0.5 * rho0 * np.mean(np.sum(s.v3**2, axis=1))
+                + 0.5 * c**2 / rho0 * np.mean((s.rho - rho0) ** 2))
+
+    E0 = energy()
+    sim.run(progress=False)
+    ratio = energy() / E0
+    if delta == 0:
+        assert ratio == pytest.approx(1.0, abs=0.02)
+    else:
+        D = delta * 0.5 * sim.H * c
+        assert np.log(ratio) / (-D * k**2 * s.t) == pytest.approx(1.0, abs=0.25)

@@ -135,13 +135,14 @@ def check(cfg: Config) -> Config:
             raise ValueError(f"{name} must be > 0, got {value!r}")
     nonneg = [("fluid.nu", cfg.fluid.nu), ("forcing.mu", cfg.forcing.mu),
               ("lattice.jitter", cfg.lattice.jitter), ("time.dt", cfg.time.dt),
-              ("scheme.skin", cfg.scheme.skin), ("fluid.p_ref", cfg.fluid.p_ref),
+              ("scheme.skin", cfg.scheme.skin), ("scheme.delta", cfg.scheme.delta),
+              ("fluid.p_ref", cfg.fluid.p_ref),
               ("output.snapshot_interval", cfg.output.snapshot_interval)]
     for name, value in nonneg:
         if value < 0:
             raise ValueError(f"{name} must be >= 0, got {value!r}")
     kernels.get(cfg.kernel.name)
-    from ..schemes import SCHEMES, SMOOTHINGS, VISCOSITIES
+    from ..schemes import DENSITIES, SCHEMES, SMOOTHINGS, VISCOSITIES
     if cfg.scheme.name not in SCHEMES:
         raise ValueError(f"unknown scheme {cfg.scheme.name!r}"
                          f"{did_you_mean(cfg.scheme.name, SCHEMES)}; choose from "
@@ -157,6 +158,16 @@ def check(cfg: Config) -> Config:
     if cfg.scheme.transport_velocity and cfg.scheme.name != "wcsph":
         raise ValueError(f"scheme.transport_velocity is a WCSPH option; scheme "
                          f"{cfg.scheme.name!r} has none")
+    if cfg.scheme.density not in DENSITIES:
+        raise ValueError(f"unknown scheme.density {cfg.scheme.density!r}"
+                         f"{did_you_mean(cfg.scheme.density, DENSITIES)}; choose from "
+                         f"{', '.join(DENSITIES)}")
+    if cfg.scheme.density == "continuity" and (cfg.scheme.name != "wcsph"
+                                               or cfg.scheme.transport_velocity):
+        raise ValueError("scheme.density = \"continuity\" is for plain WCSPH (no "
+                         "transport velocity)")
+    if cfg.scheme.delta > 0 and cfg.scheme.density != "continuity":
+        raise ValueError("scheme.delta (δ-SPH) needs scheme.density = \"continuity\"")
     if cfg.scheme.transport_velocity and cfg.kernel.smoothing != "constant":
         raise ValueError("scheme.transport_velocity needs kernel.smoothing = \"constant\"")
     if cfg.initial.snapshot and not Path(cfg.initial.snapshot).is_file():

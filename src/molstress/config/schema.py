@@ -67,6 +67,10 @@ class Scheme:
                                  "(Monaghan–Cleary–Gingold); MFM uses the face stress")
     transport_velocity: bool = F(False, "transport-velocity formulation (Adami, Hu & Adams "
                                         "2013): p_ref acts only on the particle transport")
+    density: str = F("summation", "WCSPH density: summation (Eq. 1/2) | continuity "
+                                  "(dρ/dt = Σ m_j v_ij·∇W, integrated in time)")
+    delta: float = F(0.0, "δ-SPH density diffusion δ (Molteni & Colagrossi 2009; 0.1 is usual; "
+                          "needs density = continuity); 0: off")
     skin: float = F(0.15, "neighbour-list skin as a fraction of H (lists are reused until a "
                           "particle moved half of it)")
 

@@ -15,6 +15,7 @@ from .atomic import atomic_path
 
 MAGIC = "molstress-checkpoint-2"
 ARRAYS = ("x3", "v3", "a3", "ab3", "rho", "p", "m", "H", "ids")
+OPTIONAL = ("vsig",)      # stored only by the schemes that have them
 
 
 @dataclass
@@ -44,8 +45,9 @@ def write_checkpoint(path: str | os.PathLike, ck: Checkpoint) -> Path:
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         for name in ARRAYS:
             f[name] = getattr(ck, name)
-        if ck.vsig is not None:
-            f["vsig"] = ck.vsig
+        for name in OPTIONAL:
+            if getattr(ck, name) is not None:
+                f[name] = getattr(ck, name)
         f.attrs.update({"format": MAGIC, "t": ck.t, "step": ck.step,
                         "counters": json.dumps(ck.counters),
                         "config": json.dumps(ck.config, sort_keys=True)})
@@ -66,7 +68,7 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
                                  f"version; this one reads {MAGIC!r}")
             raise ValueError(f"{path}: not a molstress checkpoint")
         arrays = {name: f[name][()] for name in ARRAYS}
-        vsig = f["vsig"][()] if "vsig" in f else None
-        return Checkpoint(**arrays, vsig=vsig, t=float(f.attrs["t"]), step=int(f.attrs["step"]),
+        arrays.update({name: f[name][()] if name in f else None for name in OPTIONAL})
+        return Checkpoint(**arrays, t=float(f.attrs["t"]), step=int(f.attrs["step"]),
                           counters=json.loads(f.attrs["counters"]),
                           config=json.loads(f.attrs["config"]))

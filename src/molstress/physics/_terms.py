@@ -52,3 +52,17 @@ def background_pair(p_b, V_i, V_j, m_i, dWr):
     """Background-pressure acceleration of the transport velocity (Adami et al. 2013, Eq. 13):
     -(p_b/m_i) Σ_j (V_i² + V_j²) ∇_i W_ij; returns the scalar multiplying x_ij."""
     return -p_b * (V_i * V_i + V_j * V_j) * dWr / m_i
+
+
+@nb.njit(cache=True, inline="always")
+def continuity_pair(m_j, dWr, vx):
+    """Continuity equation: dρ_i/dt = Σ_j m_j v_ij · ∇_i W_ij (vx = v_ij · x_ij)."""
+    return m_j * dWr * vx
+
+
+@nb.njit(cache=True, inline="always")
+def delta_pair(rho_i, rho_j, V_j, dWr, coeff):
+    """δ-SPH density diffusion (Molteni & Colagrossi 2009): dρ_i/dt += δ h c_s ∇²ρ with
+    Brookshaw's Laplacian 2 Σ_j V_j (ρ_i - ρ_j)(x_ij · ∇_i W_ij)/r² = 2 Σ_j V_j (ρ_i - ρ_j) dWr;
+    coeff = 2 δ h c_s, h = H/2."""
+    return coeff * V_j * (rho_i - rho_j) * dWr

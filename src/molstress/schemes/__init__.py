@@ -3,9 +3,11 @@ pressure and internal (pressure + viscous) accelerations over shared neighbour l
 time step.
 
 The interface (what simulation.Simulation calls):
-``rates(x3, v3, dv3, m, H, lists) -> (rho, p, a3, ab3 | None, vsig | None)`` with H (N,) the
-support radii (updated in place by adaptive schemes) and ``lists.get(x3, radius)`` returning
-(neighbour lists, the radius they are complete to); ``time_step(state, time_cfg) -> dt``.
+``rates(x3, v3, dv3, m, H, lists, rho_old=None, dt=0.0) -> (rho, p, a3, ab3 | None,
+vsig | None)`` with H (N,) the support radii (updated in place by adaptive schemes),
+``lists.get(x3, radius)`` returning (neighbour lists, the radius they are complete to), and
+rho_old, dt the density and step a density integrated in time advances from;
+``time_step(state, time_cfg) -> dt``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from .wcsph import WCSPH
 SCHEMES = {"wcsph": WCSPH, "mfm": MFM}
 VISCOSITIES = ("morris", "mcg")
 SMOOTHINGS = ("constant", "adaptive")
+DENSITIES = ("summation", "continuity")
 
 
 def make(cfg):
@@ -23,4 +26,4 @@ def make(cfg):
     return SCHEMES[cfg.scheme.name](cfg)
 
 
-__all__ = ["MFM", "SCHEMES", "SMOOTHINGS", "VISCOSITIES", "WCSPH", "make"]
+__all__ = ["DENSITIES", "MFM", "SCHEMES", "SMOOTHINGS", "VISCOSITIES", "WCSPH", "make"]

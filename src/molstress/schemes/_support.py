@@ -8,6 +8,7 @@ import numpy as np
 
 from ..kernels._eval import shape, solve_support
 from ..neighbors._cells import CHUNK, separation
+from ..physics._terms import cole_pressure
 
 
 @nb.njit(cache=True, parallel=True)
@@ -42,3 +43,10 @@ def number_density(x3, H, grow, adaptive, offsets, idx, lengths3, periodic3, dim
                 N = Cd_sigma * acc
             n_eff[i] = N
             nd[i] = N / Cd_sigma * sigma / H[i] ** dim
+
+
+@nb.njit(cache=True, parallel=True)
+def pressure(rho, rho_ref, p_ref, c_s, p):
+    """Cole pressure (Eq. 17) per particle."""
+    for i in nb.prange(rho.shape[0]):
+        p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)

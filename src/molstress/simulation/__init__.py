@@ -144,9 +144,9 @@ class Simulation:
         self.dt0 = self._dt()
 
     # -- physics -------------------------------------------------------------------------------
-    def _rates(self, x3, v3, dv3=None):
+    def _rates(self, x3, v3, dv3=None, rho_old=None, dt=0.0):
         r = Rates(*self.scheme.rates(x3, v3, dv3 if dv3 is not None else np.zeros_like(x3),
-                                     self.m, self.H_now, self.lists))
+                                     self.m, self.H_now, self.lists, rho_old, dt))
         f = self.cfg.forcing
         d = self.box.dim
         r.a3[:, :d] += body_acceleration(x3[:, :d], v3[:, :d], f.chi, f.k2, f.mu)
@@ -288,7 +288,7 @@ class Simulation:
                         f"continue with molstress run --resume {self.out}")
                 dt_limit = self._dt()
                 dt = min(dt_limit, t_end - s.t)      # the last step lands on t_end
-                r = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap, self._rates)
+                r = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap, self._rates, s.rho)
                 s.rho, s.p, s.vsig = r.rho, r.p, r.vsig
                 s.t += dt
                 s.step += 1

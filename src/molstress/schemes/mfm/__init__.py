@@ -15,6 +15,7 @@ import numpy as np
 
 from ...core.box import padded_box
 from ...integrators import time_step
+from .. import _support
 from ..smoothing import Support
 from . import _loops
 
@@ -42,16 +43,16 @@ class MFM:
         return time_step(float(np.min(2.0 * state.H / state.vsig)), float(state.H.min()),
                          self.nu, t.cfl, t.cfl_visc, t.dt)
 
-    def rates(self, x3, v3, dv3, m, H, lists):
+    def rates(self, x3, v3, dv3, m, H, lists, rho_old=None, dt=0.0):
         """Rates at (x3, v3): H (N,) is updated in place when adaptive. Returns
-        (rho, p, a3, None, vsig)."""
+        (rho, p, a3, None, vsig); the density is the kernel one (rho_old, dt unused)."""
         n = x3.shape[0]
         lengths3, periodic3 = padded_box(lists.box)
         nl, nd = self.support.number_density(x3, H, lists)
         V = 1.0 / nd
         rho = m * nd
         p = np.empty(n)
-        _loops.pressure(rho, self.rho_ref, self.p_ref, self.c_s, p)
+        _support.pressure(rho, self.rho_ref, self.p_ref, self.c_s, p)
         if self._work is None or self._work[0].shape[0] != n:
             # per-particle work arrays, reused from step to step (every entry is rewritten)
             self._work = (np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3)),

@@ -15,7 +15,6 @@ import numpy as np
 from ...kernels._eval import shape
 from ...neighbors._cells import CHUNK, separation
 from ...physics._riemann import cell_limiter, hllc_pressure, pair_limiter
-from ...physics._terms import cole_pressure
 
 #: T is regularised (T + λ I, λ = tr T / (100 d)) when cond(T) = |T|_F |T⁻¹|_F / d exceeds this.
 COND_MAX = 1000.0
@@ -262,10 +261,3 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
                 vs = max(vs, 2.0 * c_s - vx / r)
         a3[i, 0] = -f0 / m[i]; a3[i, 1] = -f1 / m[i]; a3[i, 2] = -f2 / m[i]
         vsig[i] = vs
-
-
-@nb.njit(cache=True, parallel=True)
-def pressure(rho, rho_ref, p_ref, c_s, p):
-    """Cole pressure (Eq. 17) per particle."""
-    for i in nb.prange(rho.shape[0]):
-        p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)

@@ -2,7 +2,11 @@
 
 Summation density with constant H from N_NGB and Δl (the paper's choice) or GIZMO-style
 adaptive H per particle (``kernel.smoothing = "adaptive"``: N_eff = N_NGB, forces with the
-symmetrised gradient [∇W(H_i) + ∇W(H_j)]/2, Hernquist & Katz 1989); symmetric,
+symmetrised gradient [∇W(H_i) + ∇W(H_j)]/2, Hernquist & Katz 1989), or a continuity density
+integrated in time (``scheme.density = "continuity"``) with optional δ-SPH diffusion (Molteni &
+Colagrossi 2009, ``scheme.delta``; Brookshaw's Laplacian, without Antuono's renormalised
+gradient, which matters near free surfaces and under gravity, neither of which these periodic
+flows have); symmetric,
 momentum-conserving pressure force; laminar viscosity after Morris et al. (1997, default:
 accurate for the shear flows studied here and the standard of PySPH's and DualSPHysics' laminar
 schemes) or Monaghan–Cleary–Gingold (``mcg``: also conserves angular momentum).
@@ -20,6 +24,7 @@ import numpy as np
 from ... import kernels
 from ...core.box import padded_box
 from ...integrators import time_step
+from .. import _support
 from ..smoothing import Support
 from . import _loops
 
@@ -38,6 +43,8 @@ class WCSPH:
         self.rho_ref, self.p_ref, self.c_s, self.nu = f.rho_ref, f.p_ref, f.c_s, f.nu
         self.viscosity = {"morris": _loops.MORRIS, "mcg": _loops.MCG}[cfg.scheme.viscosity]
         self.transport_velocity = cfg.scheme.transport_velocity
+        self.continuity = cfg.scheme.density == "continuity"
+        self.delta = cfg.scheme.delta
 
     def time_step(self, state, t) -> float:
         """Δt = C min H / (c_s + max|v|), Δt <= C_ν (min H)² / ν   [s]."""
@@ -45,11 +52,13 @@ class WCSPH:
         H = float(state.H.min())
         return time_step(H / (self.c_s + vmax), H, self.nu, t.cfl, t.cfl_visc, t.dt)
 
-    def rates(self, x3, v3, dv3, m, H, lists):
+    def rates(self, x3, v3, dv3, m, H, lists, rho_old=None, dt=0.0):
         """(rho (N,), p (N,), a3 (N, 3), ab3 (N, 3) or None, None): density, Cole pressure,
         internal acceleration and, with the transport velocity, the background acceleration of
         ṽ (dv3 = ṽ - v at the half step). H (N,) [m]: constant, or solved in place (adaptive);
-        lists.get(x3, R) gives neighbour lists that hold every pair closer than R."""
+        lists.get(x3, R) gives neighbour lists that hold every pair closer than R. With
+        ``density = "continuity"`` the density is rho_old + dt dρ/dt at (x3, v3), the δ-SPH
+        term taken on rho_old (the summation density when rho_old is None, at the start)."""
         n = x3.shape[0]
         adaptive = self.support.adaptive
         if adaptive:
@@ -58,9 +67,17 @@ class WCSPH:
             nl, _ = lists.get(x3, self.H)
         lengths3, periodic3 = padded_box(lists.box)
         rho, p = np.empty(n), np.empty(n)
-        _loops.density_pressure(x3, m, H, nl.offsets, nl.indices, lengths3, periodic3,
-                                self.dim, self.sigma, self.table, self.rho_ref,
-                                self.p_ref, self.c_s, rho, p)
+        if not self.continuity or rho_old is None:
+            _loops.density_pressure(x3, m, H, nl.offsets, nl.indices, lengths3, periodic3,
+                                    self.dim, self.sigma, self.table, self.rho_ref,
+                                    self.p_ref, self.c_s, rho, p)
+        if self.continuity and rho_old is not None:
+            drho = np.empty(n)
+            _loops.density_rate(x3, v3, m, rho_old, H, adaptive, nl.offsets, nl.indices,
+                                lengths3, periodic3, self.dim, self.sigma, self.table, self.delta,
+                                self.c_s, drho)
+            rho = rho_old + dt * drho
+            _support.pressure(rho, self.rho_ref, self.p_ref, self.c_s, p)
         a3 = np.empty((n, 3))
         if not self.transport_velocity:
             _loops.accelerations(x3, v3, m, rho, p / (rho * rho), H, adaptive, nl.offsets,

@@ -11,8 +11,8 @@ import numba as nb
 
 from ...kernels._eval import shape, shape_and_slope
 from ...neighbors._cells import separation
-from ...physics._terms import (background_pair, cole_pressure, mcg_pair, morris_pair,
-                               pressure_pair, tvf_pressure_pair)
+from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
+                               mcg_pair, morris_pair, pressure_pair, tvf_pressure_pair)
 
 MORRIS = 0
 MCG = 1
@@ -65,6 +65,31 @@ def density_pressure(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, ta
                 acc += m[j] * shape(math.sqrt(r2) * inv_h, table)
         rho[i] = wnorm * acc
         p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)
+
+
+@nb.njit(cache=True, parallel=True)
+def density_rate(x3, v3, m, rho, H, adaptive, offsets, idx, lengths3, periodic3, dim, sigma,
+                 table, delta, c_s, drho):
+    """dρ_i/dt [kg/m^dim/s] of the continuity equation, Σ_j m_j v_ij · ∇_i W_ij, plus δ-SPH
+    diffusion δ (H/2) c_s ∇²ρ (delta = δ; 0 switches it off)."""
+    n = x3.shape[0]
+    for i in nb.prange(n):
+        acc = 0.0
+        ri = rho[i]
+        for q in range(offsets[i], offsets[i + 1]):
+            j = idx[q]
+            if j == i:
+                continue
+            d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
+            inside, dWr, H2 = _pair(r2, i, j, H, adaptive, dim, sigma, table)
+            if not inside:
+                continue
+            vx = ((v3[i, 0] - v3[j, 0]) * d0 + (v3[i, 1] - v3[j, 1]) * d1
+                  + (v3[i, 2] - v3[j, 2]) * d2)
+            acc += continuity_pair(m[j], dWr, vx)
+            if delta > 0.0:
+                acc += delta_pair(ri, rho[j], m[j] / rho[j], dWr, delta * math.sqrt(H2) * c_s)
+        drho[i] = acc
 
 
 @nb.njit(cache=True, parallel=True)
