@@ -86,6 +86,16 @@ def test_bad_files(tmp_path):
     (["run", "/no/such/case.toml"], "no such case file"),
     (["check", "kolmogorov", "--set", "time.cfl=0"], "time.cfl must be > 0"),
     (["run", "--resume", "/no/such/run"], "no checkpoint there"),
+    (["run", "kolmogorov", "--set", "scheme.name=mfn"], "did you mean 'mfm'"),
+    (["run", "kolmogorov", "--set", "kernel.smoothing=adaptiv"], "did you mean 'adaptive'"),
+    (["run", "kolmogorov", "--set", "scheme.density=continuum"], "did you mean 'continuity'"),
+    (["run", "kolmogorov", "--set", "scheme.delta=0.1"], "needs scheme.density"),
+    (["run", "kolmogorov", "--set", "scheme.delta=-1"], "scheme.delta must be >= 0"),
+    (["run", "kolmogorov", "--set", "scheme.name=mfm", "--set", "scheme.density=continuity"],
+     "is for plain WCSPH"),
+    (["run", "kolmogorov", "--set", "scheme.name=mfm", "--set",
+      "scheme.transport_velocity=true"], "is a WCSPH option"),
+    (["run", "kolmogorov", "--set", 'initial.snapshot="/no/such.hdf5"'], "no such file"),
 ])
 def test_cli_errors_are_one_line_and_quick(args, msg):
     # no numba compilation happens before the check: these return in well under a second of
