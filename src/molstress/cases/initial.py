@@ -39,7 +39,9 @@ def _from_snapshot(cfg, box, H):
     if snap.box.dim != box.dim or not np.allclose(snap.box.lengths, box.lengths, rtol=1e-6):
         raise ValueError(f"{cfg.initial.snapshot}: its box {list(snap.box.lengths)} m "
                          f"({snap.box.dim}D) is not domain.lengths = {list(box.lengths)} m")
-    Hs = np.full(len(snap.m), H) if snap.H is None else snap.H.astype(float)
+    # the snapshot's H is a starting guess for adaptive H; constant H is the lattice's
+    adaptive = cfg.kernel.smoothing == "adaptive" and snap.H is not None
+    Hs = snap.H.astype(float) if adaptive else np.full(len(snap.m), H)
     return (box.wrap(snap.x.astype(float)), snap.v.astype(float), snap.m.astype(float), Hs,
             snap.ids)
 
@@ -48,7 +50,7 @@ def initial_state(cfg, with_ids: bool = False):
     """(x, v, m, H, box) for ``cfg``: a cell-centred lattice (optionally jittered), masses
     ρ Δl^dim (ρ = ρ_ref, or for the Taylor–Green vortex the density of its analytic pressure
     through the Cole EOS), H from N_NGB and Δl, and the configured initial velocity; or the particles of
-    ``initial.snapshot`` (then H is the snapshot's (N,) array). ``with_ids`` appends the
+    ``initial.snapshot`` (then H is (N,): the snapshot's with adaptive smoothing). ``with_ids`` appends the
     particle IDs (the snapshot's, or None for the lattice)."""
     d = cfg.domain
     box, H = domain(cfg)
