@@ -90,6 +90,8 @@ def test_bad_files(tmp_path):
     (["run", "kolmogorov", "--set", "kernel.smoothing=adaptiv"], "did you mean 'adaptive'"),
     (["run", "kolmogorov", "--set", "scheme.density=continuum"], "did you mean 'continuity'"),
     (["run", "kolmogorov", "--set", "scheme.delta=0.1"], "needs scheme.density"),
+    (["run", "kolmogorov", "--set", "scheme.slope_limiter=agressive"],
+     "did you mean 'aggressive'"),
     (["run", "kolmogorov", "--set", "scheme.delta=-1"], "scheme.delta must be >= 0"),
     (["run", "kolmogorov", "--set", "scheme.name=mfm", "--set", "scheme.density=continuity"],
      "is for plain WCSPH"),

@@ -10,7 +10,7 @@ from molstress.core.box import pad3, padded_box
 from molstress.physics._riemann import cell_limiter, hllc_pressure, pair_limiter
 from molstress import schemes
 from molstress.schemes import mfm
-from molstress.schemes.mfm import _loops
+from molstress.schemes.mfm import LIMITERS, _loops
 from molstress.simulation import Simulation, _Lists
 
 from .conftest import JIT_DISABLED, gizmo_snapshot
@@ -67,15 +67,27 @@ def test_hllc_falls_back_on_a_negative_reconstructed_density():
 
 @pytest.mark.nojit
 def test_pair_limiter_keeps_the_face_value_near_the_pair():
+    std = LIMITERS["standard"][3:]
     # a value inside [q_i, q_j] near the linear interpolant passes
-    assert pair_limiter(1.5, 1.0, 2.0, 0.5) == 1.5
+    assert pair_limiter(1.5, 1.0, 2.0, 0.5, *std) == 1.5
     # an overshoot beyond the interpolant + 3/8 |Δq| is clipped to it
-    assert pair_limiter(3.0, 1.0, 2.0, 0.5) == pytest.approx(1.875)
+    assert pair_limiter(3.0, 1.0, 2.0, 0.5, *std) == pytest.approx(1.875)
     # an undershoot below q_min - |Δq|/2 is clipped to it
-    assert pair_limiter(-5.0, 1.0, 2.0, 0.5) == pytest.approx(0.5)
+    assert pair_limiter(-5.0, 1.0, 2.0, 0.5, *std) == pytest.approx(0.5)
     # a positive value is not pushed through zero
-    assert pair_limiter(-5.0, 0.1, 2.0, 0.5) > 0
-    assert pair_limiter(7.0, 3.0, 3.0, 0.5) == 3.0
+    assert pair_limiter(-5.0, 0.1, 2.0, 0.5, *std) > 0
+    assert pair_limiter(7.0, 3.0, 3.0, 0.5, *std) == 3.0
+    # GIZMO's aggressive limiters: 0.4 |Δq| past the interpolant, 3/4 |Δq| outside the pair
+    agg = LIMITERS["aggressive"][3:]
+    assert pair_limiter(3.0, 1.0, 2.0, 0.5, *agg) == pytest.approx(1.9)
+    assert pair_limiter(-5.0, 1.0, 2.0, 0.5, *agg) == pytest.approx(0.25)
+    # the conservative ones: no further than the interpolant, never outside [q_i, q_j]
+    con = LIMITERS["conservative"][3:]
+    assert pair_limiter(3.0, 1.0, 2.0, 0.5, *con) == 1.5
+    assert pair_limiter(0.5, 1.0, 2.0, 0.5, *con) == 1.0
+    # from the larger side the bands mirror
+    assert pair_limiter(-3.0, 2.0, 1.0, 0.5, *std) == pytest.approx(1.125)
+    assert pair_limiter(9.0, 2.0, 1.0, 0.5, *std) == pytest.approx(2.5)
 
 
 @pytest.mark.nojit
@@ -90,6 +102,7 @@ def test_cell_limiter_scales_overshooting_gradients_only():
 
 @pytest.mark.nojit
 def test_gradients_of_linear_fields_are_exact_on_an_irregular_set():
+    # (with GIZMO's standard cell limiter on: it must leave linear fields alone)
     cfg = tgv("lattice.jitter=0.35", "lattice.seed=4")
     x, _, m, H, box = initial_state(cfg)
     n = len(m)
@@ -108,7 +121,8 @@ def test_gradients_of_linear_fields_are_exact_on_an_irregular_set():
     B, g_v, Pi = np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3))
     g_rho, g_p, cond = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
     _loops.gradients(x3, v3, rho, p, np.full(n, H), nl.offsets, nl.indices, lengths3, periodic3,
-                     2, scheme.sigma, scheme.table, False, 1.0, B, g_rho, g_p, g_v, Pi, cond)
+                     2, scheme.sigma, scheme.table, scheme.cell_limiter, 1.0, B, g_rho, g_p, g_v,
+                     Pi, cond)
     inner = np.all(np.abs(c) < 0.5 - H, axis=1)
     assert inner.sum() > 50
     np.testing.assert_allclose(g_rho[inner, :2], np.broadcast_to([0.2, -0.1], (inner.sum(), 2)),
@@ -217,11 +231,35 @@ def test_laminar_kolmogorov_amplitude(tmp_path):
 
 
 @pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+def test_conservative_limiters_are_more_dissipative(tmp_path):
+    """GIZMO's conservative limiters (no overshoot at faces) damp the free Kolmogorov mode at
+    Δl = 420 µm far more than its standard ones: ν_eff ≈ 16 ν against 5.8 ν over 20 ms (see the
+    closing note); here over 10 ms, with ν_eff from ln(A0/A) = ν_eff k² t."""
+    def nu_eff(limiter):
+        base = config.load("kolmogorov")
+        A0 = base.forcing.chi / (base.fluid.nu * base.forcing.k2**2 + base.forcing.mu)
+        cfg = config.load("kolmogorov", [
+            "scheme.name=mfm", f'scheme.slope_limiter="{limiter}"', "lattice.spacing=420e-6",
+            "initial.velocity=kolmogorov", f"initial.amplitude={A0!r}", "forcing.chi=0",
+            "forcing.mu=0", "time.t_end=0.01", f'output.dir="{tmp_path / limiter}"',
+            "output.progress=false", "output.snapshot_interval=0"])
+        s = Simulation(cfg, tmp_path / limiter).run(progress=False).state
+        k = cfg.forcing.k2
+        A = 2 * np.mean(s.v3[:, 0] * np.sin(k * s.x3[:, 1]))
+        return np.log(A0 / A) / (k * k * s.t), cfg.fluid.nu
+
+    standard, nu = nu_eff("standard")
+    conservative, _ = nu_eff("conservative")
+    assert 3 * nu < standard < 9 * nu
+    assert conservative > 2 * standard
+
+
+@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
 def test_against_gizmo_on_its_own_initial_condition(tmp_path):
     """GIZMO's MFM (same kernel, N_NGB, EOS and ν) decays the mode of snapshot_000 from 0.7127
-    to 0.6330 m/s in 0.01 s (snapshot_002). Ours from the same particles: within 1.5 % in
-    amplitude and 2.5 % of it in the rms velocity difference, particle by particle (measured
-    -0.6 % and 1.2 %)."""
+    to 0.6330 m/s in 0.01 s (snapshot_002). Ours from the same particles: within 0.5 % in
+    amplitude and 0.5 % of it in the rms velocity difference, particle by particle (measured
+    -0.08 % and 0.06 %, positions 0.005 Δl apart in rms)."""
     from molstress.io import read_snapshot
 
     s0, s2 = gizmo_snapshot("snapshot_000.hdf5"), gizmo_snapshot("snapshot_002.hdf5")
@@ -241,9 +279,11 @@ def test_against_gizmo_on_its_own_initial_condition(tmp_path):
         return 2 * np.mean(s.v[:, 0] * np.sin(k * s.x[:, 1]))
 
     assert amp(g0) == pytest.approx(0.7127, abs=1e-4)
-    assert amp(ours) == pytest.approx(amp(gz), rel=0.015)
+    assert amp(ours) == pytest.approx(amp(gz), rel=0.005)
     oa, og = np.argsort(ours.ids), np.argsort(gz.ids)
     np.testing.assert_array_equal(ours.ids[oa], gz.ids[og])
     dv = ours.v[oa] - gz.v[og]
-    assert np.sqrt(np.mean(np.sum(dv**2, axis=1))) < 0.025 * amp(gz)
+    assert np.sqrt(np.mean(np.sum(dv**2, axis=1))) < 0.005 * amp(gz)
+    dx = ours.box.minimum_image(ours.x[oa] - gz.x[og])
+    assert np.sqrt(np.mean(np.sum(dx**2, axis=1))) < 0.05 * cfg.lattice.spacing
     assert res.finished

@@ -142,7 +142,7 @@ def check(cfg: Config) -> Config:
         if value < 0:
             raise ValueError(f"{name} must be >= 0, got {value!r}")
     kernels.get(cfg.kernel.name)
-    from ..schemes import DENSITIES, SCHEMES, SMOOTHINGS, VISCOSITIES
+    from ..schemes import DENSITIES, LIMITERS, SCHEMES, SMOOTHINGS, VISCOSITIES
     if cfg.scheme.name not in SCHEMES:
         raise ValueError(f"unknown scheme {cfg.scheme.name!r}"
                          f"{did_you_mean(cfg.scheme.name, SCHEMES)}; choose from "
@@ -151,6 +151,10 @@ def check(cfg: Config) -> Config:
         raise ValueError(f"unknown viscosity {cfg.scheme.viscosity!r}"
                          f"{did_you_mean(cfg.scheme.viscosity, VISCOSITIES)}; choose from "
                          f"{', '.join(VISCOSITIES)}")
+    if cfg.scheme.slope_limiter not in LIMITERS:
+        raise ValueError(f"unknown scheme.slope_limiter {cfg.scheme.slope_limiter!r}"
+                         f"{did_you_mean(cfg.scheme.slope_limiter, LIMITERS)}; choose from "
+                         f"{', '.join(LIMITERS)}")
     if cfg.kernel.smoothing not in SMOOTHINGS:
         raise ValueError(f"unknown kernel.smoothing {cfg.kernel.smoothing!r}"
                          f"{did_you_mean(cfg.kernel.smoothing, SMOOTHINGS)}; choose from "

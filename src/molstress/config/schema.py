@@ -71,6 +71,9 @@ class Scheme:
                                   "(dρ/dt = Σ m_j v_ij·∇W, integrated in time)")
     delta: float = F(0.0, "δ-SPH density diffusion δ (Molteni & Colagrossi 2009; 0.1 is usual; "
                           "needs density = continuity); 0: off")
+    slope_limiter: str = F("standard", "MFM slope limiters, GIZMO's SLOPE_LIMITER_TOLERANCE: "
+                                       "conservative (0) | standard (1, GIZMO's default) | "
+                                       "aggressive (2, the GIZMO paper's; for smooth flows)")
     skin: float = F(0.15, "neighbour-list skin as a fraction of H (lists are reused until a "
                           "particle moved half of it)")
 

@@ -26,18 +26,18 @@ def cell_limiter(gnorm, dmax, dmin, alim, H, overshoot):
 
 
 @nb.njit(cache=True, inline="always")
-def pair_limiter(q_face, q_i, q_j, frac):
+def pair_limiter(q_face, q_i, q_j, frac, psi1, psi2):
     """The pairwise limiter of Hopkins (2015, App. B): the value q_face reconstructed on i's
     side of the face, at fraction ``frac`` of the way from i to j, may leave [q_i, q_j] by at most
-    ψ1 |q_i - q_j| and pass the linear interpolant by at most ψ2 |q_i - q_j|, so that no new
-    extremum appears at the face; a value of one sign is not pushed through zero. ψ1 = 1/2 as in
-    the paper; ψ2 = 3/8, the value GIZMO runs with (the paper's 1/4 makes the Taylor–Green decay
-    at 50² about 4 % of the amplitude more dissipative by t = 2)."""
+    psi1 |q_i - q_j| and pass the linear interpolant by at most psi2 |q_i - q_j|, so that no new
+    extremum appears at the face; a value of one sign is not pushed through zero. GIZMO's
+    (psi1, psi2): (1/2, 3/8) by default, (3/4, 0.4) with its aggressive limiters, (0, 0) with
+    the conservative ones (schemes.mfm.LIMITERS)."""
     if q_i == q_j:
         return q_i
     dq = abs(q_i - q_j)
-    d1 = 0.5 * dq
-    d2 = 0.375 * dq
+    d1 = psi1 * dq
+    d2 = psi2 * dq
     qbar = q_i + frac * (q_j - q_i)
     if q_i < q_j:
         q_lo = q_i

@@ -12,7 +12,7 @@ rho_old, dt the density and step a density integrated in time advances from;
 
 from __future__ import annotations
 
-from .mfm import MFM
+from .mfm import LIMITERS, MFM
 from .wcsph import WCSPH
 
 SCHEMES = {"wcsph": WCSPH, "mfm": MFM}
@@ -26,4 +26,4 @@ def make(cfg):
     return SCHEMES[cfg.scheme.name](cfg)
 
 
-__all__ = ["DENSITIES", "MFM", "SCHEMES", "SMOOTHINGS", "VISCOSITIES", "WCSPH", "make"]
+__all__ = ["DENSITIES", "LIMITERS", "MFM", "SCHEMES", "SMOOTHINGS", "VISCOSITIES", "WCSPH", "make"]

@@ -3,9 +3,9 @@ here for the barotropic Cole EOS (Eq. 17) with physical Navier–Stokes viscosit
 
 Per step: kernel number density and volume V_i = 1/Σ_j W_ij(H_i) with GIZMO's per-particle H
 from N_NGB (``kernel.smoothing = "adaptive"``) or the constant H of the lattice; least-squares
-gradients of ρ, p and v with GIZMO's cell slope limiter; for each pair the effective face
-A_ij, the states reconstructed at the midpoint with the pairwise limiter, the HLLC star pressure
-P* along A_ij and the mean viscous stress of the two particles; m_i dv_i/dt = -Σ_j (P* I - Π) A_ij.
+gradients of ρ, p and v with GIZMO's cell slope limiter; for each pair the effective face A_ij,
+the states reconstructed at the midpoint with the pairwise limiter (both limiters as GIZMO's
+``scheme.slope_limiter`` setting selects, LIMITERS), the HLLC star pressure P* along A_ij and the mean viscous stress of the two particles; m_i dv_i/dt = -Σ_j (P* I - Π) A_ij.
 The faces move with the contact, so no mass crosses them: particle masses never change.
 """
 
@@ -18,6 +18,18 @@ from ...integrators import time_step
 from .. import _support
 from ..smoothing import Support
 from . import _loops
+
+#: GIZMO's slope limiters by SLOPE_LIMITER_TOLERANCE (``gradients.c``, ``reimann.h``, with its
+#: physical viscosity on): (cell-limiter factor c, overshoot of p, overshoot of v, pair limiter
+#: ψ1, ψ2). The cell limiter lets a gradient reconstruct to alim H with alim = c/4 (c/2 where
+#: the gradient matrix is ill-conditioned). "standard" is GIZMO's default (1); "aggressive" (2)
+#: the limiters of the original GIZMO paper, which GIZMO recommends for smooth problems;
+#: "conservative" (0) for sharp contrasts on poor particle arrangements.
+LIMITERS = {
+    "conservative": (2.0, 0.0, 0.1, 0.0, 0.0),
+    "standard": (1.0, 0.1, 0.1, 0.5, 0.375),
+    "aggressive": (0.5, 0.125, 0.125, 0.75, 0.4),
+}
 
 
 class MFM:
@@ -33,7 +45,8 @@ class MFM:
         self.rho_ref, self.p_ref, self.c_s, self.nu = f.rho_ref, f.p_ref, f.c_s, f.nu
         # GIZMO's viscosity coefficient is dynamic and constant: η = ρ_ref ν.
         self.eta = f.rho_ref * f.nu
-        self.limit = True
+        c, s_p, s_v, self.psi1, self.psi2 = LIMITERS[cfg.scheme.slope_limiter]
+        self.cell_limiter = np.array([c, s_p, s_v])
         self._work = None
 
     def time_step(self, state, t) -> float:
@@ -59,9 +72,10 @@ class MFM:
                           np.empty((n, 3)), np.empty((n, 3)), np.empty(n))
         B, g_v, Pi, g_rho, g_p, cond = self._work
         _loops.gradients(x3, v3, rho, p, H, nl.offsets, nl.indices, lengths3, periodic3,
-                         self.dim, self.sigma, self.table, self.limit, self.eta, B, g_rho, g_p,
+                         self.dim, self.sigma, self.table, self.cell_limiter, self.eta, B, g_rho, g_p,
                          g_v, Pi, cond)
         a3, vsig = np.empty((n, 3)), np.empty(n)
         _loops.fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, nl.offsets, nl.indices,
-                      lengths3, periodic3, self.dim, self.sigma, self.table, self.c_s, a3, vsig)
+                      lengths3, periodic3, self.dim, self.sigma, self.table, self.c_s, self.psi1,
+                      self.psi2, a3, vsig)
         return rho, p, a3, None, vsig

@@ -56,7 +56,7 @@ def _invert(t00, t01, t02, t11, t12, t22, dim, B, i):
 
 
 @nb.njit(cache=True, parallel=True)
-def gradients(x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, table, limit,
+def gradients(x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, table, limiter,
               eta, B, g_rho, g_p, g_v, Pi, cond):
     """Least-squares gradients (Hopkins 2015, Eqs. 6–7; self excluded):
     T_i = Σ_j W_ij(H_i) x_ji x_ji^T, B_i = T_i⁻¹, ∇f_i = B_i Σ_j (f_j - f_i) x_ji W_ij(H_i),
@@ -64,9 +64,10 @@ def gradients(x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, 
     g_v (N,3,3) with g_v[i, a, b] = ∂v_a/∂x_b, cond (N,) and the viscous stress
     Pi = η (∇v + ∇v^T) - (2η/d)(∇·v) I (N,3,3) [Pa] from the limited gradients.
 
-    With ``limit`` each gradient is scaled by GIZMO's cell limiter (physics._riemann.
-    cell_limiter): reconstruction to alim H_i stays within the neighbours' range, alim = 1/4
-    (rising to 1/2 for cond > 100), overshoot 0 for ρ and 0.1 for p and v.
+    Each gradient is scaled by GIZMO's cell limiter (physics._riemann.cell_limiter):
+    reconstruction to alim H_i stays within the neighbours' range, with limiter = (c, s_p, s_v)
+    (schemes.mfm.LIMITERS): alim = c/4, rising to c/2 for cond > 100, overshoot 0 for ρ, s_p
+    for p and s_v for v.
     """
     n = x3.shape[0]
     nchunks = (n + CHUNK - 1) // CHUNK
@@ -78,12 +79,12 @@ def gradients(x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, 
         hi = np.empty(5)      # largest (>= 0)
         for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
             _gradient(i, x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma,
-                      table, limit, eta, B, g_rho, g_p, g_v, Pi, cond, sr, sp, sv, lo, hi)
+                      table, limiter, eta, B, g_rho, g_p, g_v, Pi, cond, sr, sp, sv, lo, hi)
 
 
 @nb.njit(cache=True, inline="always")
-def _gradient(i, x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, table, limit,
-              eta, B, g_rho, g_p, g_v, Pi, cond, sr, sp, sv, lo, hi):
+def _gradient(i, x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, table,
+              limiter, eta, B, g_rho, g_p, g_v, Pi, cond, sr, sp, sv, lo, hi):
     """The gradients of particle i (see ``gradients``) with scratch arrays sr, sp, sv, lo, hi."""
     sr[:] = 0.0
     sp[:] = 0.0
@@ -144,24 +145,23 @@ def _gradient(i, x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigm
             g_p[i, a] += B[i, a, b] * sp[b]
             for e in range(dim):
                 g_v[i, e, a] += B[i, a, b] * sv[e, b]
-    if limit:
-        alim = 0.25
-        if c > 100.0:
-            alim = min(0.5, 0.25 + 0.25 * (c - 100.0) / 100.0)
-        s = cell_limiter(math.sqrt(g_rho[i, 0] ** 2 + g_rho[i, 1] ** 2 + g_rho[i, 2] ** 2),
-                         hi[0], lo[0], alim, Hi, 0.0)
+    alim = 0.25
+    if c > 100.0:
+        alim = min(0.5, 0.25 + 0.25 * (c - 100.0) / 100.0)
+    alim *= limiter[0]
+    s = cell_limiter(math.sqrt(g_rho[i, 0] ** 2 + g_rho[i, 1] ** 2 + g_rho[i, 2] ** 2),
+                     hi[0], lo[0], alim, Hi, 0.0)
+    for a in range(3):
+        g_rho[i, a] *= s
+    s = cell_limiter(math.sqrt(g_p[i, 0] ** 2 + g_p[i, 1] ** 2 + g_p[i, 2] ** 2),
+                     hi[1], lo[1], alim, Hi, limiter[1])
+    for a in range(3):
+        g_p[i, a] *= s
+    for e in range(dim):
+        s = cell_limiter(math.sqrt(g_v[i, e, 0] ** 2 + g_v[i, e, 1] ** 2 + g_v[i, e, 2] ** 2),
+                         hi[2 + e], lo[2 + e], alim, Hi, limiter[2])
         for a in range(3):
-            g_rho[i, a] *= s
-        s = cell_limiter(math.sqrt(g_p[i, 0] ** 2 + g_p[i, 1] ** 2 + g_p[i, 2] ** 2),
-                         hi[1], lo[1], alim, Hi, 0.1)
-        for a in range(3):
-            g_p[i, a] *= s
-        for e in range(dim):
-            s = cell_limiter(math.sqrt(g_v[i, e, 0] ** 2 + g_v[i, e, 1] ** 2
-                                       + g_v[i, e, 2] ** 2), hi[2 + e], lo[2 + e], alim,
-                             Hi, 0.1)
-            for a in range(3):
-                g_v[i, e, a] *= s
+            g_v[i, e, a] *= s
     div = 0.0
     for a in range(dim):
         div += g_v[i, a, a]
@@ -174,12 +174,12 @@ def _gradient(i, x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigm
 
 @nb.njit(cache=True, parallel=True)
 def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, lengths3, periodic3,
-           dim, sigma, table, c_s, a3, vsig):
+           dim, sigma, table, c_s, psi1, psi2, a3, vsig):
     """MFM accelerations (Hopkins 2015, Eqs. 10–18, zero mass flux):
     m_i dv_i/dt = -Σ_j (P*_ij I - Π_ij) · A_ij over all pairs with r < max(H_i, H_j), with the
     effective face A_ij = [V_i W_ij(H_i) B_i + V_j W_ij(H_j) B_j] (x_j - x_i) (= -A_ji), P* the
     HLLC star pressure of the states reconstructed at the midpoint with the limited gradients and
-    the pairwise limiter (velocities in the face frame), Π_ij = (Π_i + Π_j)/2 the viscous face
+    the pairwise limiter (psi1, psi2; velocities in the face frame), Π_ij = (Π_i + Π_j)/2 the viscous face
     stress. a3 (N, 3) [m/s²];
     vsig (N,) the signal speed max_j (2 c_s - min(0, v_ij · x_ij / r_ij)) [m/s] of GIZMO's
     time-step criterion."""
@@ -229,12 +229,15 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
             n0 = A0 * inv_a; n1 = A1 * inv_a; n2 = A2 * inv_a
             # midpoint face: x_f - x_i = -d/2, x_f - x_j = +d/2
             rho_j = rho[j]; p_j = p[j]
-            rho_L = pair_limiter(rho_i - (gr0 * d0 + gr1 * d1 + gr2 * d2), rho_i, rho_j, 0.5)
+            rho_L = pair_limiter(rho_i - (gr0 * d0 + gr1 * d1 + gr2 * d2), rho_i, rho_j, 0.5,
+                                 psi1, psi2)
             rho_R = pair_limiter(rho_j + 0.5 * (g_rho[j, 0] * d0 + g_rho[j, 1] * d1
-                                                + g_rho[j, 2] * d2), rho_j, rho_i, 0.5)
-            p_L = pair_limiter(p_i - (gp0 * d0 + gp1 * d1 + gp2 * d2), p_i, p_j, 0.5)
+                                                + g_rho[j, 2] * d2), rho_j, rho_i, 0.5, psi1,
+                                 psi2)
+            p_L = pair_limiter(p_i - (gp0 * d0 + gp1 * d1 + gp2 * d2), p_i, p_j, 0.5, psi1,
+                               psi2)
             p_R = pair_limiter(p_j + 0.5 * (g_p[j, 0] * d0 + g_p[j, 1] * d1 + g_p[j, 2] * d2),
-                               p_j, p_i, 0.5)
+                               p_j, p_i, 0.5, psi1, psi2)
             u_L = 0.0
             u_R = 0.0
             for a in range(dim):
@@ -242,9 +245,9 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
                 # limiter (which keeps signs) sees w_i = -w_j and the face is Galilean invariant
                 w = 0.5 * (v3[i, a] - v3[j, a])
                 vL = pair_limiter(w - 0.5 * (g_v[i, a, 0] * d0 + g_v[i, a, 1] * d1
-                                             + g_v[i, a, 2] * d2), w, -w, 0.5)
+                                             + g_v[i, a, 2] * d2), w, -w, 0.5, psi1, psi2)
                 vR = pair_limiter(-w + 0.5 * (g_v[j, a, 0] * d0 + g_v[j, a, 1] * d1
-                                              + g_v[j, a, 2] * d2), -w, w, 0.5)
+                                              + g_v[j, a, 2] * d2), -w, w, 0.5, psi1, psi2)
                 na = n0 if a == 0 else (n1 if a == 1 else n2)
                 u_L += vL * na
                 u_R += vR * na
