@@ -6,7 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from molstress import Box
-from molstress.neighbors import neighbor_lists
+from molstress.core.box import pad3, padded_box
+from molstress.neighbors import _cells, neighbor_lists
 
 
 def brute_force(points, x, H, box):
@@ -37,6 +38,25 @@ def test_box_minimum_image_and_wrap():
         Box([1.0, -1.0])
     with pytest.raises(ValueError):
         Box([1.0, np.inf])
+
+
+@pytest.mark.nojit
+def test_compiled_fold_and_displacement_match_the_box(rng):
+    """The run loop's fold (one add or subtract) equals Box.wrap bit for bit for particles that
+    left the box by less than a length, tiny negative coordinates included; the largest
+    displacement equals the minimum-image brute force."""
+    box = Box([1.0, 0.7], periodic=[True, True])
+    x = rng.uniform(-0.99, 1.99, (500, 2)) * box.lengths
+    x[:4] = [[-1e-17, 0.3], [1.0, 0.7], [0.0, -0.7], [1.9999999, 0.69999]]
+    x3 = pad3(x)
+    lengths3, periodic3 = padded_box(box)
+    _cells.fold(x3, lengths3, periodic3)
+    assert np.array_equal(x3[:, :2], box.wrap(x))
+    assert np.all((x3[:, :2] >= 0) & (x3[:, :2] < box.lengths))
+    y3 = pad3(box.wrap(x + rng.normal(0.0, 0.2, x.shape)))
+    d = box.minimum_image(x3[:, :2] - y3[:, :2])
+    assert _cells.max_separation2(x3, y3, lengths3, periodic3) == pytest.approx(
+        np.max(np.sum(d * d, axis=1)), rel=1e-14)
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3])

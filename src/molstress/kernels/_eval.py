@@ -27,7 +27,11 @@ def shape_and_slope(q, table):
                 acc = acc * t + table[k, COEF0 + n]
             if lead == 0:
                 return acc, -dacc
-            u = t ** (lead - 1)
+            # t^(L-1) by repeated products: cheaper than the general power for the small L
+            # of the tables
+            u = 1.0
+            for _ in range(lead - 1):
+                u *= t
             # d/dq = -d/dt of t^L P(t) = -(L t^(L-1) P + t^L P')
             return u * t * acc, -u * (lead * acc + t * dacc)
     return 0.0, 0.0

@@ -16,13 +16,13 @@ import numpy as np
 from .. import config as _config
 from .. import schemes
 from ..cases.initial import domain, initial_state
-from ..core.box import Box, pad3
+from ..core.box import Box, pad3, padded_box
 from ..integrators import kick_drift_kick
 from ..io.atomic import atomic_path
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
 from ..io.gizmo import Snapshot, write_snapshot
 from ..io.timeseries import TimeSeriesWriter
-from ..neighbors import neighbor_lists
+from ..neighbors import _cells, neighbor_lists
 from ..physics.forcing import body_acceleration, forcing
 from .progress import Progress, _hms
 from .schedules import TimeInterval
@@ -90,6 +90,7 @@ class _Lists:
     def __init__(self, skin: float, box: Box):
         self.skin = skin
         self.box = box
+        self.lengths3, self.periodic3 = padded_box(box)
         self.nl = None
         self.x_ref = None
         self.radius = 0.0
@@ -97,16 +98,16 @@ class _Lists:
 
     def get(self, x3: np.ndarray, need: float):
         """(lists, cover): CSR lists complete to the radius ``cover`` >= need [m]."""
-        dim = self.box.dim
         if self.nl is not None:
-            d = self.box.minimum_image(x3[:, :dim] - self.x_ref)
-            cover = self.radius - 2.0 * math.sqrt(float(np.max(np.einsum("ij,ij->i", d, d))))
+            moved = math.sqrt(_cells.max_separation2(x3, self.x_ref, self.lengths3,
+                                                     self.periodic3))
+            cover = self.radius - 2.0 * moved
             if cover >= need:
                 return self.nl, cover
-        x = x3[:, :dim]
         self.radius = need * (1.0 + self.skin)
+        x = x3[:, :self.box.dim]
         self.nl = neighbor_lists(x, x, self.radius, self.box, sort=True)
-        self.x_ref = x.copy()
+        self.x_ref = x3.copy()
         self.builds += 1
         return self.nl, self.radius
 
@@ -153,8 +154,7 @@ class Simulation:
         return r
 
     def _wrap(self, x3):
-        d = self.box.dim
-        x3[:, :d] = self.box.wrap(x3[:, :d])
+        _cells.fold(x3, self.lists.lengths3, self.lists.periodic3)
 
     def _dt(self) -> float:
         return self.scheme.time_step(self.state, self.cfg.time)

@@ -26,21 +26,20 @@ def _grad_factor(r2, inv_h, gnorm, table):
 
 
 @nb.njit(cache=True, inline="always")
-def _pair(r2, i, j, H, adaptive, dim, sigma, table):
+def _pair(r2, j, H, Hi, inv_hi, gnorm_i, adaptive, dim, sigma, table):
     """(inside, dWr, H_ij²) of a pair: with ``adaptive`` the symmetrised kernel gradient
     ∇W̄_ij = [∇W(r, H_i) + ∇W(r, H_j)]/2 (nonzero for r < max(H_i, H_j)) and H_ij = (H_i + H_j)/2;
-    otherwise the common H = H_i."""
-    Hi = H[i]
+    otherwise the common H = H_i. Particle i's 1/H_i and σ/H_i^(dim+1) come precomputed."""
     if not adaptive:
         if r2 >= Hi * Hi:
             return False, 0.0, 0.0
-        return True, _grad_factor(r2, 1.0 / Hi, sigma / Hi ** (dim + 1), table), Hi * Hi
+        return True, _grad_factor(r2, inv_hi, gnorm_i, table), Hi * Hi
     Hj = H[j]
     if r2 >= Hi * Hi and r2 >= Hj * Hj:
         return False, 0.0, 0.0
     g = 0.0
     if r2 < Hi * Hi:
-        g += _grad_factor(r2, 1.0 / Hi, sigma / Hi ** (dim + 1), table)
+        g += _grad_factor(r2, inv_hi, gnorm_i, table)
     if r2 < Hj * Hj:
         g += _grad_factor(r2, 1.0 / Hj, sigma / Hj ** (dim + 1), table)
     Hm = 0.5 * (Hi + Hj)
@@ -76,12 +75,15 @@ def density_rate(x3, v3, m, rho, H, adaptive, offsets, idx, lengths3, periodic3,
     for i in nb.prange(n):
         acc = 0.0
         ri = rho[i]
+        Hi = H[i]
+        inv_hi = 1.0 / Hi
+        gnorm_i = sigma / Hi ** (dim + 1)
         for q in range(offsets[i], offsets[i + 1]):
             j = idx[q]
             if j == i:
                 continue
             d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-            inside, dWr, H2 = _pair(r2, i, j, H, adaptive, dim, sigma, table)
+            inside, dWr, H2 = _pair(r2, j, H, Hi, inv_hi, gnorm_i, adaptive, dim, sigma, table)
             if not inside:
                 continue
             vx = ((v3[i, 0] - v3[j, 0]) * d0 + (v3[i, 1] - v3[j, 1]) * d1
@@ -101,12 +103,15 @@ def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, idx, lengths3, period
     for i in nb.prange(n):
         a0 = 0.0; a1 = 0.0; a2 = 0.0
         Pi = P[i]; ri = rho[i]
+        Hi = H[i]
+        inv_hi = 1.0 / Hi
+        gnorm_i = sigma / Hi ** (dim + 1)
         for q in range(offsets[i], offsets[i + 1]):
             j = idx[q]
             if j == i:
                 continue
             d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-            inside, dWr, H2 = _pair(r2, i, j, H, adaptive, dim, sigma, table)
+            inside, dWr, H2 = _pair(r2, j, H, Hi, inv_hi, gnorm_i, adaptive, dim, sigma, table)
             if not inside:
                 continue
             eta2 = 0.01 * H2 / 4.0      # 0.01 h² with h = H/2 (Morris 1997)
