@@ -15,7 +15,7 @@ from molstress import config
 from molstress.io import read_snapshot
 from molstress.io.checkpoint import read_checkpoint
 from molstress.io.timeseries import read_timeseries
-from molstress.simulation import CHECKPOINT, Simulation, SimulationError
+from molstress.simulation import CHECKPOINT, Interrupted, Simulation, SimulationError
 
 from .conftest import JIT_DISABLED
 
@@ -159,6 +159,23 @@ def test_a_short_last_step_is_not_a_blow_up(tmp_path):
     res = Simulation(cfg, cfg.output.dir).run()
     assert res.finished and res.state.step == 6
     assert res.state.t == pytest.approx(0.005000000001, rel=1e-12)
+
+
+def test_a_signal_in_the_last_allowed_step_still_stops_the_run(tmp_path):
+    """SIGTERM arriving during the step that uses up ``max_steps`` is not dropped: the run
+    writes its checkpoint and raises Interrupted instead of returning as if nothing happened."""
+    cfg = small_tgv(tmp_path)
+    sim = Simulation(cfg, cfg.output.dir)
+    rates = sim._rates
+
+    def rates_then_signal(*args, **kwargs):
+        os.kill(os.getpid(), signal.SIGTERM)
+        return rates(*args, **kwargs)
+
+    sim._rates = rates_then_signal
+    with pytest.raises(Interrupted, match="checkpoint written"):
+        sim.run(max_steps=1, progress=False)
+    assert read_checkpoint(tmp_path / "run" / CHECKPOINT).step == 1
 
 
 def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):

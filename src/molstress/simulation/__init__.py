@@ -279,13 +279,14 @@ class Simulation:
                 if s.t >= t_end * (1 - 1e-12):
                     finished = True
                     break
-                if max_steps is not None and steps >= max_steps:
-                    break
+                # before the step budget: a signal during the last allowed step still stops
                 if stop["sig"] is not None:
                     self.checkpoint()
                     raise Interrupted(
                         f"interrupted at step {s.step}, t = {s.t:.6g} s; checkpoint written: "
                         f"continue with molstress run --resume {self.out}")
+                if max_steps is not None and steps >= max_steps:
+                    break
                 dt_limit = self._dt()
                 dt = min(dt_limit, t_end - s.t)      # the last step lands on t_end
                 r = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap, self._rates, s.rho)
