@@ -38,8 +38,10 @@ def decay(scheme: str, spacing: float, t_fit: float, sets: list[str]):
     t, A = [], []
     t0 = time.perf_counter()
     for target in np.linspace(0.0, t_fit, 21):
+        # one run call per sample (each ends with a checkpoint), as many steps as reach it
         while sim.state.t < target * (1 - 1e-12):
-            sim.run(max_steps=1, progress=False)
+            sim.run(max_steps=max(1, int((target - sim.state.t) / sim._dt())),
+                    progress=False)
         s = sim.state
         t.append(s.t)
         A.append(2 * np.mean(s.v3[:, 0] * np.sin(k * s.x3[:, 1])))
