@@ -9,8 +9,9 @@ from ..core.box import Box
 from .synthetic import lattice
 
 
-def _taylor_green(x, box, U):
-    """u = -U cos kx sin ky, v = U sin kx cos ky with k = 2π/L (2D, on the first two axes)."""
+def taylor_green_velocity(x, box, U):
+    """Velocities (N, 2) [m/s] of the Taylor–Green vortex at positions x (N, 2):
+    u = -U cos kx sin ky, v = U sin kx cos ky with k = 2π/L (2D, on the first two axes)."""
     if box.dim != 2:
         raise ValueError("initial.velocity = taylor_green needs dim = 2")
     k = 2 * np.pi / box.lengths[0]
@@ -64,7 +65,7 @@ def initial_state(cfg, with_ids: bool = False):
     if cfg.initial.velocity == "rest":
         v = np.zeros_like(x)
     elif cfg.initial.velocity == "taylor_green":
-        v = _taylor_green(x, box, U)
+        v = taylor_green_velocity(x, box, U)
     else:  # "kolmogorov": the laminar mode u1 = U sin(k2 x2)
         v = np.zeros_like(x)
         v[:, 0] = U * np.sin(cfg.forcing.k2 * x[:, 1 % d.dim])
