@@ -26,4 +26,5 @@ def make(cfg):
     return SCHEMES[cfg.scheme.name](cfg)
 
 
-__all__ = ["DENSITIES", "LIMITERS", "MFM", "SCHEMES", "SMOOTHINGS", "VISCOSITIES", "WCSPH", "make"]
+__all__ = ["DENSITIES", "LIMITERS", "MFM", "SCHEMES", "SMOOTHINGS", "VISCOSITIES", "WCSPH",
+           "make"]

@@ -5,7 +5,8 @@ Per step: kernel number density and volume V_i = 1/Σ_j W_ij(H_i) with GIZMO's p
 from N_NGB (``kernel.smoothing = "adaptive"``) or the constant H of the lattice; least-squares
 gradients of ρ, p and v with GIZMO's cell slope limiter; for each pair the effective face A_ij,
 the states reconstructed at the midpoint with the pairwise limiter (both limiters as GIZMO's
-``scheme.slope_limiter`` setting selects, LIMITERS), the HLLC star pressure P* along A_ij and the mean viscous stress of the two particles; m_i dv_i/dt = -Σ_j (P* I - Π) A_ij.
+``scheme.slope_limiter`` setting selects, LIMITERS), the HLLC star pressure P* along A_ij and
+the mean viscous stress of the two particles; m_i dv_i/dt = -Σ_j (P* I - Π) A_ij.
 The faces move with the contact, so no mass crosses them: particle masses never change.
 """
 
@@ -72,8 +73,8 @@ class MFM:
                           np.empty((n, 3)), np.empty((n, 3)), np.empty(n))
         B, g_v, Pi, g_rho, g_p, cond = self._work
         _loops.gradients(x3, v3, rho, p, H, nl.offsets, nl.indices, lengths3, periodic3,
-                         self.dim, self.sigma, self.table, self.cell_limiter, self.eta, B, g_rho, g_p,
-                         g_v, Pi, cond)
+                         self.dim, self.sigma, self.table, self.cell_limiter, self.eta, B, g_rho,
+                         g_p, g_v, Pi, cond)
         a3, vsig = np.empty((n, 3)), np.empty(n)
         _loops.fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, nl.offsets, nl.indices,
                       lengths3, periodic3, self.dim, self.sigma, self.table, self.c_s, self.psi1,

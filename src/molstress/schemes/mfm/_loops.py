@@ -179,8 +179,8 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
     m_i dv_i/dt = -Σ_j (P*_ij I - Π_ij) · A_ij over all pairs with r < max(H_i, H_j), with the
     effective face A_ij = [V_i W_ij(H_i) B_i + V_j W_ij(H_j) B_j] (x_j - x_i) (= -A_ji), P* the
     HLLC star pressure of the states reconstructed at the midpoint with the limited gradients and
-    the pairwise limiter (psi1, psi2; velocities in the face frame), Π_ij = (Π_i + Π_j)/2 the viscous face
-    stress. a3 (N, 3) [m/s²];
+    the pairwise limiter (psi1, psi2; velocities in the face frame), Π_ij = (Π_i + Π_j)/2 the
+    viscous face stress. a3 (N, 3) [m/s²];
     vsig (N,) the signal speed max_j (2 c_s - min(0, v_ij · x_ij / r_ij)) [m/s] of GIZMO's
     time-step criterion."""
     n = x3.shape[0]
