@@ -153,6 +153,24 @@ def test_blow_up_stops_with_step_time_and_cause(tmp_path):
     assert np.all(np.isfinite(ck.v3)) and np.all(ck.rho > 0)
 
 
+@pytest.mark.parametrize("cause, spoil", [
+    ("NaN or inf in positions", lambda s: s.x3.__setitem__((3, 1), np.nan)),
+    ("NaN or inf in positions or velocities", lambda s: s.v3.__setitem__((5, 0), np.inf)),
+    ("non-positive or non-finite density", lambda s: s.rho.__setitem__(7, -1.0)),
+    ("non-positive or non-finite density", lambda s: s.rho.__setitem__(7, np.nan)),
+    ("runaway velocity 60 m/s", lambda s: s.v3.__setitem__((2, 1), -60.0)),
+    ("density deviation 0.6 of rho_ref", lambda s: s.rho.__setitem__(9, 0.4)),
+])
+def test_each_blow_up_cause_is_named(tmp_path, cause, spoil):
+    """The one-pass check finds each kind of blown-up state and names it (c_s = 10 on the TGV:
+    60 m/s is Mach 6)."""
+    sim = Simulation(small_tgv(tmp_path), tmp_path / "run")
+    sim._check(sim.dt0)                                      # a good state passes
+    spoil(sim.state)
+    with pytest.raises(SimulationError, match=cause):
+        sim._check(sim.dt0)
+
+
 def test_a_short_last_step_is_not_a_blow_up(tmp_path):
     """The last step is shortened to land on t_end; that must not read as a collapsed Δt."""
     cfg = small_tgv(tmp_path, "time.dt=0.001", "time.t_end=0.005000000001")

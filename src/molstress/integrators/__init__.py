@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _kdk
+
 
 def time_step(crossing: float, H: float, nu: float, cfl: float, cfl_visc: float,
               fixed: float = 0.0) -> float:
@@ -27,17 +29,16 @@ def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates, rho):
     half-step velocity, ρ^{n+1} = ρ^n + dt ρ̇(x^{n+1}, v^{n+1/2}) (the staggered leapfrog of
     the acoustic system: v and ρ a half step apart). Returns those rates.
     """
-    v3 += 0.5 * dt * a3
+    _kdk.kick(v3, a3, 0.5 * dt)
     if ab3 is None:
-        dv3 = np.zeros((1, 3))
-        x3 += dt * v3
+        dv3 = np.zeros((1, 3))      # ṽ - v: none (read by no loop)
+        _kdk.drift(x3, v3, dt)
     else:
         dv3 = 0.5 * dt * ab3
-        x3 += dt * (v3 + dv3)
+        _kdk.drift_transport(x3, v3, dv3, dt)
     wrap(x3)
     r = rates(x3, v3, dv3, rho, dt)
-    v3 += 0.5 * dt * r.a3
-    a3[...] = r.a3
+    _kdk.kick_and_keep(v3, a3, r.a3, 0.5 * dt)
     if ab3 is not None:
         ab3[...] = r.ab3
     return r

@@ -1,8 +1,10 @@
-"""Body forcing and Rayleigh drag of the Kolmogorov flow (Eq. 16), vectorised over particles."""
+"""Body forcing and Rayleigh drag of the Kolmogorov flow (Eq. 16)."""
 
 from __future__ import annotations
 
 import numpy as np
+
+from . import _forcing
 
 
 def forcing(x: np.ndarray, chi: float, k2: float) -> np.ndarray:
@@ -13,9 +15,8 @@ def forcing(x: np.ndarray, chi: float, k2: float) -> np.ndarray:
     return f
 
 
-def body_acceleration(x: np.ndarray, v: np.ndarray, chi: float, k2: float, mu: float) -> np.ndarray:
-    """Eq. (16): χ sin(k2 x2) e1 - μ v  [m/s²]."""
-    a = forcing(x, chi, k2)
-    if mu != 0.0:
-        a -= mu * v
-    return a
+def add_body_acceleration(x3: np.ndarray, v3: np.ndarray, a3: np.ndarray, chi: float, k2: float,
+                          mu: float, dim: int) -> None:
+    """a3 += χ sin(k2 x2) e1 - μ v (Eq. 16) [m/s²] in place; x3, v3, a3 (N, 3) padded, one
+    compiled pass (the run loop's per-step forcing)."""
+    _forcing.add_body_acceleration(x3, v3, float(chi), float(k2), float(mu), int(dim), a3)

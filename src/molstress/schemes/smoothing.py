@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from .. import kernels
-from ..core.box import padded_box
 from . import _support
 
 #: Convergence of the adaptive H: |N_eff - N_NGB| <= RTOL N_NGB (GIZMO stops at 0.05 / 32;
@@ -32,7 +31,7 @@ class Support:
         [1/m^dim]; adaptive H (N,) is updated in place, the lists grown until every particle
         finds its N_NGB."""
         n = x3.shape[0]
-        lengths3, periodic3 = padded_box(lists.box)
+        lengths3, periodic3 = lists.lengths3, lists.periodic3
         nd, n_eff = np.empty(n), np.empty(n)
         grow = GROW
         while True:

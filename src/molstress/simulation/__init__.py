@@ -23,7 +23,8 @@ from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
 from ..io.gizmo import Snapshot, write_snapshot
 from ..io.timeseries import TimeSeriesWriter
 from ..neighbors import _cells, neighbor_lists
-from ..physics.forcing import body_acceleration, forcing
+from ..physics.forcing import add_body_acceleration, forcing
+from . import _checks
 from .progress import Progress, _hms
 from .schedules import TimeInterval
 
@@ -149,8 +150,7 @@ class Simulation:
         r = Rates(*self.scheme.rates(x3, v3, dv3 if dv3 is not None else np.zeros_like(x3),
                                      self.m, self.H_now, self.lists, rho_old, dt))
         f = self.cfg.forcing
-        d = self.box.dim
-        r.a3[:, :d] += body_acceleration(x3[:, :d], v3[:, :d], f.chi, f.k2, f.mu)
+        add_body_acceleration(x3, v3, r.a3, f.chi, f.k2, f.mu, self.box.dim)
         return r
 
     def _wrap(self, x3):
@@ -228,16 +228,16 @@ class Simulation:
         """Raise SimulationError on a blown-up state; dt is the step the limits allowed."""
         s = self.state
         cause = None
-        if not (np.all(np.isfinite(s.v3)) and np.all(np.isfinite(s.x3))):
+        finite, rho_ok, max_v, max_drho = _checks.extremes(s.x3, s.v3, s.rho,
+                                                           self.cfg.fluid.rho_ref)
+        if not finite:
             cause = "NaN or inf in positions or velocities"
-        elif not np.all(s.rho > 0) or not np.all(np.isfinite(s.rho)):
+        elif not rho_ok:
             cause = "non-positive or non-finite density"
-        elif np.max(np.abs(s.v3)) > RUNAWAY_MACH * self.cfg.fluid.c_s:
-            cause = (f"runaway velocity {np.max(np.abs(s.v3)):.3g} m/s, more than "
-                     f"{RUNAWAY_MACH:g} c_s")
-        elif np.max(np.abs(s.rho / self.cfg.fluid.rho_ref - 1)) > RUNAWAY_DENSITY:
-            cause = (f"density deviation {np.max(np.abs(s.rho / self.cfg.fluid.rho_ref - 1)):.3g}"
-                     f" of rho_ref, far from weakly compressible")
+        elif max_v > RUNAWAY_MACH * self.cfg.fluid.c_s:
+            cause = f"runaway velocity {max_v:.3g} m/s, more than {RUNAWAY_MACH:g} c_s"
+        elif max_drho > RUNAWAY_DENSITY:
+            cause = f"density deviation {max_drho:.3g} of rho_ref, far from weakly compressible"
         elif dt < 1e-3 * self.dt0:
             cause = f"time step collapsed to {dt:.3g} s (started at {self.dt0:.3g} s)"
         if cause:

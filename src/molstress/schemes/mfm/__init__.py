@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...core.box import padded_box
 from ...integrators import time_step
 from .. import _support
 from ..smoothing import Support
@@ -61,7 +60,7 @@ class MFM:
         """Rates at (x3, v3): H (N,) is updated in place when adaptive. Returns
         (rho, p, a3, None, vsig); the density is the kernel one (rho_old, dt unused)."""
         n = x3.shape[0]
-        lengths3, periodic3 = padded_box(lists.box)
+        lengths3, periodic3 = lists.lengths3, lists.periodic3
         nl, nd = self.support.number_density(x3, H, lists)
         V = 1.0 / nd
         rho = m * nd

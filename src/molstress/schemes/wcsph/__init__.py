@@ -22,7 +22,6 @@ from __future__ import annotations
 import numpy as np
 
 from ... import kernels
-from ...core.box import padded_box
 from ...integrators import time_step
 from .. import _support
 from ..smoothing import Support
@@ -45,6 +44,7 @@ class WCSPH:
         self.transport_velocity = cfg.scheme.transport_velocity
         self.continuity = cfg.scheme.density == "continuity"
         self.delta = cfg.scheme.delta
+        self._pairs = None
 
     def time_step(self, state, t) -> float:
         """Δt = C min H / (c_s + max|v|), Δt <= C_ν (min H)² / ν   [s]."""
@@ -65,27 +65,35 @@ class WCSPH:
             nl, _ = self.support.number_density(x3, H, lists)
         else:
             nl, _ = lists.get(x3, self.H)
-        lengths3, periodic3 = padded_box(lists.box)
+        lengths3, periodic3 = lists.lengths3, lists.periodic3
+        count, pair_j, pair_dWr = self._pair_buffers(n, nl.indices.size)
         rho, p = np.empty(n), np.empty(n)
-        if not self.continuity or rho_old is None:
-            _loops.density_pressure(x3, m, H, nl.offsets, nl.indices, lengths3, periodic3,
-                                    self.dim, self.sigma, self.table, self.rho_ref,
-                                    self.p_ref, self.c_s, rho, p)
+        # the summation density comes with the pairs at next to no cost; the continuity
+        # density uses it only to start
+        _loops.pairs_density(x3, m, H, adaptive, nl.offsets, nl.indices, lengths3, periodic3,
+                             self.dim, self.sigma, self.table, self.rho_ref, self.p_ref,
+                             self.c_s, rho, p, count, pair_j, pair_dWr)
+        pairs = (nl.offsets, count, pair_j, pair_dWr, lengths3, periodic3)
         if self.continuity and rho_old is not None:
             drho = np.empty(n)
-            _loops.density_rate(x3, v3, m, rho_old, H, adaptive, nl.offsets, nl.indices,
-                                lengths3, periodic3, self.dim, self.sigma, self.table, self.delta,
-                                self.c_s, drho)
+            _loops.density_rate(x3, v3, m, rho_old, H, adaptive, *pairs, self.delta, self.c_s,
+                                drho)
             rho = rho_old + dt * drho
             _support.pressure(rho, self.rho_ref, self.p_ref, self.c_s, p)
         a3 = np.empty((n, 3))
         if not self.transport_velocity:
-            _loops.accelerations(x3, v3, m, rho, p / (rho * rho), H, adaptive, nl.offsets,
-                                 nl.indices, lengths3, periodic3, self.dim, self.sigma,
-                                 self.table, self.nu, self.viscosity, a3)
+            _loops.accelerations(x3, v3, m, rho, p / (rho * rho), H, adaptive, *pairs, self.dim,
+                                 self.nu, self.viscosity, a3)
             return rho, p, a3, None, None
         ab3 = np.empty((n, 3))
-        _loops.accelerations_tvf(x3, v3, dv3, m, rho, p - self.p_ref, self.H, nl.offsets,
-                                 nl.indices, lengths3, periodic3, self.dim, self.sigma,
-                                 self.table, self.nu, self.p_ref, a3, ab3)
+        _loops.accelerations_tvf(x3, v3, dv3, m, rho, p - self.p_ref, self.H, *pairs, self.nu,
+                                 self.p_ref, a3, ab3)
         return rho, p, a3, ab3, None
+
+    def _pair_buffers(self, n, size):
+        """(count (n,), pair_j (size,), pair_dWr (size,)): work arrays for the pairs, kept
+        between calls (every slot that is read is written first) and grown with the lists."""
+        if self._pairs is None or self._pairs[0].size != n or self._pairs[1].size < size:
+            self._pairs = (np.empty(n, dtype=np.int64), np.empty(size, dtype=np.int64),
+                           np.empty(size))
+        return self._pairs

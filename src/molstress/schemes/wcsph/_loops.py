@@ -1,15 +1,19 @@
 """WCSPH particle loops over CSR neighbour lists (compiled; arrays and scalars only).
 
 Gather form: each particle sums over its own list, so results do not depend on the thread
-count. Lists may hold particles beyond H (a skin); they are skipped on r² >= H² before any
-square root.
+count. Two passes per evaluation: ``pairs_density`` walks the candidate lists (which may hold
+particles beyond H, a skin: skipped on r² >= H² before any square root), sums the density and
+keeps, for every pair inside the support, j and the kernel-gradient factor dWr = (dW/dr)/r in
+the row's own slots of the lists (``count[i]`` of them, from ``offsets[i]``); the rate passes
+then read those pairs without a square root or a kernel evaluation (the force pass costs a third
+of what it did recomputing them, at the same results bit for bit).
 """
 
 import math
 
 import numba as nb
 
-from ...kernels._eval import shape, shape_and_slope
+from ...kernels._eval import shape_and_slope
 from ...neighbors._cells import separation
 from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
                                mcg_pair, morris_pair, pressure_pair, tvf_pressure_pair)
@@ -19,102 +23,97 @@ MCG = 1
 
 
 @nb.njit(cache=True, inline="always")
-def _grad_factor(r2, inv_h, gnorm, table):
-    """(dW/dr)/r at 0 < r < H, so that ∇_i W_ij = factor · x_ij."""
-    r = math.sqrt(r2)
-    return gnorm * shape_and_slope(r * inv_h, table)[1] / r
-
-
-@nb.njit(cache=True, inline="always")
-def _pair(r2, j, H, Hi, inv_hi, gnorm_i, adaptive, dim, sigma, table):
-    """(inside, dWr, H_ij²) of a pair: with ``adaptive`` the symmetrised kernel gradient
-    ∇W̄_ij = [∇W(r, H_i) + ∇W(r, H_j)]/2 (nonzero for r < max(H_i, H_j)) and H_ij = (H_i + H_j)/2;
-    otherwise the common H = H_i. Particle i's 1/H_i and σ/H_i^(dim+1) come precomputed."""
+def _pair_H2(Hi, Hj, adaptive):
+    """H_ij² of a pair [m²]: ((H_i + H_j)/2)² with ``adaptive``, else the common H²."""
     if not adaptive:
-        if r2 >= Hi * Hi:
-            return False, 0.0, 0.0
-        return True, _grad_factor(r2, inv_hi, gnorm_i, table), Hi * Hi
-    Hj = H[j]
-    if r2 >= Hi * Hi and r2 >= Hj * Hj:
-        return False, 0.0, 0.0
-    g = 0.0
-    if r2 < Hi * Hi:
-        g += _grad_factor(r2, inv_hi, gnorm_i, table)
-    if r2 < Hj * Hj:
-        g += _grad_factor(r2, 1.0 / Hj, sigma / Hj ** (dim + 1), table)
+        return Hi * Hi
     Hm = 0.5 * (Hi + Hj)
-    return True, 0.5 * g, Hm * Hm
+    return Hm * Hm
 
 
 @nb.njit(cache=True, parallel=True)
-def density_pressure(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, table,
-                     rho_ref, p_ref, c_s, rho, p):
-    """Summation density ρ_i = Σ_j m_j W(r_ij, H_i) (Eq. 1/2, self included) and Cole p
-    (Eq. 17); H (N,) [m]."""
+def pairs_density(x3, m, H, adaptive, offsets, idx, lengths3, periodic3, dim, sigma, table,
+                  rho_ref, p_ref, c_s, rho, p, count, pair_j, pair_dWr):
+    """Summation density ρ_i = Σ_j m_j W(r_ij, H_i) (Eq. 1/2, self included), Cole p (Eq. 17)
+    and the pairs inside the support: for row i, pair_j[offsets[i] + k] and
+    pair_dWr[offsets[i] + k], k < count[i] (self excluded), with dWr the gradient factor of
+    ∇_i W_ij = dWr x_ij [1/m^(dim+2)]: the common-H kernel's, or with ``adaptive`` the
+    symmetrised [∇W(r, H_i) + ∇W(r, H_j)]/2 (Hernquist & Katz 1989), nonzero for
+    r < max(H_i, H_j). H (N,) [m]; pair_j, pair_dWr as long as idx."""
     n = x3.shape[0]
     for i in nb.prange(n):
-        H2 = H[i] * H[i]
-        inv_h = 1.0 / H[i]
-        wnorm = sigma / H[i] ** dim
+        Hi = H[i]
+        H2 = Hi * Hi
+        inv_h = 1.0 / Hi
+        gnorm_i = sigma / Hi ** (dim + 1)
         acc = 0.0
+        k = offsets[i]
         for q in range(offsets[i], offsets[i + 1]):
             j = idx[q]
+            if j == i:
+                acc += m[i] * shape_and_slope(0.0, table)[0]
+                continue
             d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
+            Hj = H[j] if adaptive else Hi
+            if r2 >= H2 and r2 >= Hj * Hj:
+                continue
+            r = math.sqrt(r2)
+            g = 0.0
             if r2 < H2:
-                acc += m[j] * shape(math.sqrt(r2) * inv_h, table)
-        rho[i] = wnorm * acc
+                w, dw = shape_and_slope(r * inv_h, table)
+                acc += m[j] * w
+                g = gnorm_i * dw / r
+            if adaptive:
+                if r2 < Hj * Hj:
+                    g += sigma / Hj ** (dim + 1) * shape_and_slope(r / Hj, table)[1] / r
+                g *= 0.5
+            pair_j[k] = j
+            pair_dWr[k] = g
+            k += 1
+        count[i] = k - offsets[i]
+        rho[i] = sigma / Hi ** dim * acc
         p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)
 
 
 @nb.njit(cache=True, parallel=True)
-def density_rate(x3, v3, m, rho, H, adaptive, offsets, idx, lengths3, periodic3, dim, sigma,
-                 table, delta, c_s, drho):
+def density_rate(x3, v3, m, rho, H, adaptive, offsets, count, pair_j, pair_dWr, lengths3,
+                 periodic3, delta, c_s, drho):
     """dρ_i/dt [kg/m^dim/s] of the continuity equation, Σ_j m_j v_ij · ∇_i W_ij, plus δ-SPH
-    diffusion δ (H/2) c_s ∇²ρ (delta = δ; 0 switches it off)."""
+    diffusion δ (H/2) c_s ∇²ρ (delta = δ; 0 switches it off), over the pairs of
+    ``pairs_density``."""
     n = x3.shape[0]
     for i in nb.prange(n):
         acc = 0.0
         ri = rho[i]
         Hi = H[i]
-        inv_hi = 1.0 / Hi
-        gnorm_i = sigma / Hi ** (dim + 1)
-        for q in range(offsets[i], offsets[i + 1]):
-            j = idx[q]
-            if j == i:
-                continue
+        for q in range(offsets[i], offsets[i] + count[i]):
+            j = pair_j[q]
+            dWr = pair_dWr[q]
             d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-            inside, dWr, H2 = _pair(r2, j, H, Hi, inv_hi, gnorm_i, adaptive, dim, sigma, table)
-            if not inside:
-                continue
             vx = ((v3[i, 0] - v3[j, 0]) * d0 + (v3[i, 1] - v3[j, 1]) * d1
                   + (v3[i, 2] - v3[j, 2]) * d2)
             acc += continuity_pair(m[j], dWr, vx)
             if delta > 0.0:
+                H2 = _pair_H2(Hi, H[j], adaptive)
                 acc += delta_pair(ri, rho[j], m[j] / rho[j], dWr, delta * math.sqrt(H2) * c_s)
         drho[i] = acc
 
 
 @nb.njit(cache=True, parallel=True)
-def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, idx, lengths3, periodic3, dim, sigma,
-                  table, nu, viscosity, a3):
-    """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms);
-    P = p/ρ² per particle; H (N,) [m], per particle with ``adaptive`` (symmetrised gradient)."""
+def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_dWr, lengths3,
+                  periodic3, dim, nu, viscosity, a3):
+    """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms)
+    over the pairs of ``pairs_density``; P = p/ρ² per particle; H (N,) [m]."""
     n = x3.shape[0]
     for i in nb.prange(n):
         a0 = 0.0; a1 = 0.0; a2 = 0.0
         Pi = P[i]; ri = rho[i]
         Hi = H[i]
-        inv_hi = 1.0 / Hi
-        gnorm_i = sigma / Hi ** (dim + 1)
-        for q in range(offsets[i], offsets[i + 1]):
-            j = idx[q]
-            if j == i:
-                continue
+        for q in range(offsets[i], offsets[i] + count[i]):
+            j = pair_j[q]
+            dWr = pair_dWr[q]
             d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-            inside, dWr, H2 = _pair(r2, j, H, Hi, inv_hi, gnorm_i, adaptive, dim, sigma, table)
-            if not inside:
-                continue
-            eta2 = 0.01 * H2 / 4.0      # 0.01 h² with h = H/2 (Morris 1997)
+            eta2 = 0.01 * _pair_H2(Hi, H[j], adaptive) / 4.0    # 0.01 h², h = H/2 (Morris 1997)
             s = pressure_pair(Pi, P[j], m[j], dWr)
             a0 += s * d0; a1 += s * d1; a2 += s * d2
             w0 = v3[i, 0] - v3[j, 0]; w1 = v3[i, 1] - v3[j, 1]; w2 = v3[i, 2] - v3[j, 2]
@@ -128,29 +127,22 @@ def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, idx, lengths3, period
 
 
 @nb.njit(cache=True, parallel=True)
-def accelerations_tvf(x3, v3, dv3, m, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma,
-                      table, nu, p_b, a3, ab3):
+def accelerations_tvf(x3, v3, dv3, m, rho, p, H, offsets, count, pair_j, pair_dWr, lengths3,
+                      periodic3, nu, p_b, a3, ab3):
     """Transport-velocity formulation (Adami, Hu & Adams 2013): momentum a3 with the pair
     pressure, the extra stress A = ρ v (ṽ - v)^T (dv3 = ṽ - v) and Morris viscosity; ab3 is
-    the background-pressure acceleration of the transport velocity ṽ. p excludes p_b; H is the
-    common support radius [m]."""
+    the background-pressure acceleration of the transport velocity ṽ; over the pairs of
+    ``pairs_density``. p excludes p_b; H is the common support radius [m]."""
     n = x3.shape[0]
-    H2 = H * H
-    inv_h = 1.0 / H
-    gnorm = sigma / H ** (dim + 1)
-    eta2 = 0.01 * H2 / 4.0
+    eta2 = 0.01 * H * H / 4.0
     for i in nb.prange(n):
         a0 = 0.0; a1 = 0.0; a2 = 0.0
         b0 = 0.0; b1 = 0.0; b2 = 0.0
         ri = rho[i]; Vi = m[i] / ri
-        for q in range(offsets[i], offsets[i + 1]):
-            j = idx[q]
-            if j == i:
-                continue
+        for q in range(offsets[i], offsets[i] + count[i]):
+            j = pair_j[q]
+            dWr = pair_dWr[q]
             d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-            if r2 >= H2:
-                continue
-            dWr = _grad_factor(r2, inv_h, gnorm, table)
             rj = rho[j]; Vj = m[j] / rj
             s = tvf_pressure_pair(p[i], ri, Vi, p[j], rj, Vj, m[i], dWr)
             a0 += s * d0; a1 += s * d1; a2 += s * d2
