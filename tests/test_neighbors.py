@@ -128,3 +128,21 @@ def test_sorted_rows(rng):
         row = tidy.of(i)
         assert np.all(np.diff(row) > 0)
         np.testing.assert_array_equal(row, np.sort(plain.of(i)))
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("periodic", [True, False])
+def test_mirror_slots_pair_each_slot_with_its_partner(rng, periodic):
+    """For symmetric lists (one H over the particles themselves) slot q of (i, j) is paired
+    with the slot of (j, i); lists that are not symmetric (H per point) are refused."""
+    box = Box([1.0, 0.6, 0.8], periodic=periodic)
+    x = rng.uniform(0, 1, (300, 3)) * box.lengths
+    nl = neighbor_lists(x, x, 0.2, box, sort=True)
+    mirror = nl.mirror()
+    rows = np.repeat(np.arange(len(nl)), np.diff(nl.offsets))
+    assert np.array_equal(nl.indices[mirror], rows)          # slot mirror[q] holds i ...
+    assert np.array_equal(rows[mirror], nl.indices)          # ... in row j
+    assert np.array_equal(mirror[mirror], np.arange(mirror.size))
+    H = rng.uniform(0.1, 0.2, len(x))
+    with pytest.raises(ValueError, match="not symmetric"):
+        neighbor_lists(x, x, H, box, sort=True).mirror()

@@ -13,7 +13,7 @@ from molstress.simulation import _Lists
 @pytest.mark.nojit
 @pytest.mark.parametrize("smoothing", ["constant", "adaptive"])
 def test_pairs_are_every_pair_inside_the_support_with_its_kernel_gradient(smoothing):
-    """pairs_density keeps, per row, exactly the j != i with r < H_i (constant H) or
+    """pair_kernels (each pair once, written to both rows) and pairs_density keep, per row, exactly the j != i with r < H_i (constant H) or
     r < max(H_i, H_j) (adaptive; symmetrised gradient), with dWr = (dW/dr)/r, out of candidate
     lists that reach beyond (a skin); the density is Σ_j m_j W(r_ij, H_i), self included."""
     cfg = config.load("taylor-green", ["lattice.spacing=0.1", "lattice.jitter=0.3",
@@ -29,9 +29,11 @@ def test_pairs_are_every_pair_inside_the_support_with_its_kernel_gradient(smooth
     nl, _ = lists.get(x3, float(H.max()))
     size = nl.indices.size
     rho, p = np.empty(n), np.empty(n)
+    f, g = np.full(size, np.nan), np.full(size, np.nan)
     count, pair_j, pair_dWr = np.empty(n, np.int64), np.empty(size, np.int64), np.empty(size)
-    _loops.pairs_density(x3, m, H, smoothing == "adaptive", nl.offsets, nl.indices,
-                         lists.lengths3, lists.periodic3, 2, scheme.sigma, scheme.table,
+    _loops.pair_kernels(x3, H, smoothing == "adaptive", nl.offsets, nl.indices, lists.mirror(),
+                        lists.lengths3, lists.periodic3, 2, scheme.sigma, scheme.table, f, g)
+    _loops.pairs_density(m, H, nl.offsets, nl.indices, f, g, 2, scheme.sigma, scheme.table,
                          scheme.rho_ref, scheme.p_ref, scheme.c_s, rho, p, count, pair_j,
                          pair_dWr)
     kern = kernels.get(cfg.kernel.name)

@@ -190,3 +190,28 @@ def max_separation2(x3, y3, lengths3, periodic3):
         d0, d1, d2, r2 = separation(x3, i, y3, i, lengths3, periodic3)
         out = max(out, r2)
     return out
+
+
+@nb.njit(cache=True, parallel=True)
+def mirror_slots(offsets, idx, mirror):
+    """mirror[q] = the slot of pair (j, i) in row j for every slot q holding pair (i, j), of
+    symmetric CSR lists with sorted rows (binary search); -1 where row j lacks i. Returns the
+    number of such missing partners (0 for lists of one radius over the particles themselves)."""
+    missing = 0
+    for i in nb.prange(offsets.shape[0] - 1):
+        for q in range(offsets[i], offsets[i + 1]):
+            j = idx[q]
+            lo = offsets[j]
+            hi = offsets[j + 1]
+            while lo < hi:
+                mid = (lo + hi) // 2
+                if idx[mid] < i:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            if lo < offsets[j + 1] and idx[lo] == i:
+                mirror[q] = lo
+            else:
+                mirror[q] = -1
+                missing += 1
+    return missing

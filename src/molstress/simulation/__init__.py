@@ -93,6 +93,7 @@ class _Lists:
         self.box = box
         self.lengths3, self.periodic3 = padded_box(box)
         self.nl = None
+        self._mirror = None
         self.x_ref = None
         self.radius = 0.0
         self.builds = 0
@@ -108,9 +109,16 @@ class _Lists:
         self.radius = need * (1.0 + self.skin)
         x = x3[:, :self.box.dim]
         self.nl = neighbor_lists(x, x, self.radius, self.box, sort=True)
+        self._mirror = None
         self.x_ref = x3.copy()
         self.builds += 1
         return self.nl, self.radius
+
+    def mirror(self) -> np.ndarray:
+        """The current lists' mirror slots (``NeighborLists.mirror``), made once per build."""
+        if self._mirror is None:
+            self._mirror = self.nl.mirror()
+        return self._mirror
 
 
 class Simulation:

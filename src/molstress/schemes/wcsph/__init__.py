@@ -66,13 +66,15 @@ class WCSPH:
         else:
             nl, _ = lists.get(x3, self.H)
         lengths3, periodic3 = lists.lengths3, lists.periodic3
-        count, pair_j, pair_dWr = self._pair_buffers(n, nl.indices.size)
+        f, g, count, pair_j, pair_dWr = self._pair_buffers(n, nl.indices.size)
         rho, p = np.empty(n), np.empty(n)
         # the summation density comes with the pairs at next to no cost; the continuity
         # density uses it only to start
-        _loops.pairs_density(x3, m, H, adaptive, nl.offsets, nl.indices, lengths3, periodic3,
-                             self.dim, self.sigma, self.table, self.rho_ref, self.p_ref,
-                             self.c_s, rho, p, count, pair_j, pair_dWr)
+        _loops.pair_kernels(x3, H, adaptive, nl.offsets, nl.indices, lists.mirror(), lengths3,
+                            periodic3, self.dim, self.sigma, self.table, f, g)
+        _loops.pairs_density(m, H, nl.offsets, nl.indices, f, g, self.dim, self.sigma,
+                             self.table, self.rho_ref, self.p_ref, self.c_s, rho, p, count,
+                             pair_j, pair_dWr)
         pairs = (nl.offsets, count, pair_j, pair_dWr, lengths3, periodic3)
         if self.continuity and rho_old is not None:
             drho = np.empty(n)
@@ -91,9 +93,10 @@ class WCSPH:
         return rho, p, a3, ab3, None
 
     def _pair_buffers(self, n, size):
-        """(count (n,), pair_j (size,), pair_dWr (size,)): work arrays for the pairs, kept
-        between calls (every slot that is read is written first) and grown with the lists."""
-        if self._pairs is None or self._pairs[0].size != n or self._pairs[1].size < size:
-            self._pairs = (np.empty(n, dtype=np.int64), np.empty(size, dtype=np.int64),
-                           np.empty(size))
+        """(f, g (size,), count (n,), pair_j, pair_dWr (size,)): work arrays for the pairs,
+        kept between calls (every slot that is read is written first) and grown with the
+        lists."""
+        if self._pairs is None or self._pairs[2].size != n or self._pairs[0].size < size:
+            self._pairs = (np.empty(size), np.empty(size), np.empty(n, dtype=np.int64),
+                           np.empty(size, dtype=np.int64), np.empty(size))
         return self._pairs

@@ -1,12 +1,13 @@
 """WCSPH particle loops over CSR neighbour lists (compiled; arrays and scalars only).
 
 Gather form: each particle sums over its own list, so results do not depend on the thread
-count. Two passes per evaluation: ``pairs_density`` walks the candidate lists (which may hold
-particles beyond H, a skin: skipped on r² >= H² before any square root), sums the density and
-keeps, for every pair inside the support, j and the kernel-gradient factor dWr = (dW/dr)/r in
-the row's own slots of the lists (``count[i]`` of them, from ``offsets[i]``); the rate passes
-then read those pairs without a square root or a kernel evaluation (the force pass costs a third
-of what it did recomputing them, at the same results bit for bit).
+count. ``pair_kernels`` evaluates the kernel once per pair (i < j) of the candidate lists (which
+may hold particles beyond H, a skin: skipped on r² >= H² before any square root) and writes it
+to both rows through the lists' mirror slots; ``pairs_density`` sums the density per row and
+gathers, for every pair inside the support, j and the kernel-gradient factor dWr = (dW/dr)/r in
+the row's own slots (``count[i]`` of them, from ``offsets[i]``); the rate passes read those
+pairs without a square root or a kernel evaluation. The results equal a per-row evaluation of
+every pair bit for bit.
 """
 
 import math
@@ -32,46 +33,78 @@ def _pair_H2(Hi, Hj, adaptive):
 
 
 @nb.njit(cache=True, parallel=True)
-def pairs_density(x3, m, H, adaptive, offsets, idx, lengths3, periodic3, dim, sigma, table,
-                  rho_ref, p_ref, c_s, rho, p, count, pair_j, pair_dWr):
-    """Summation density ρ_i = Σ_j m_j W(r_ij, H_i) (Eq. 1/2, self included), Cole p (Eq. 17)
-    and the pairs inside the support: for row i, pair_j[offsets[i] + k] and
-    pair_dWr[offsets[i] + k], k < count[i] (self excluded), with dWr the gradient factor of
-    ∇_i W_ij = dWr x_ij [1/m^(dim+2)]: the common-H kernel's, or with ``adaptive`` the
-    symmetrised [∇W(r, H_i) + ∇W(r, H_j)]/2 (Hernquist & Katz 1989), nonzero for
-    r < max(H_i, H_j). H (N,) [m]; pair_j, pair_dWr as long as idx."""
+def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim, sigma, table,
+                 f, g):
+    """Kernel values and gradient factors of every candidate pair, each evaluated once, for
+    i < j, and written to both its slots q (row i) and mirror[q] (row j): f[q] = f(r/H_i) (the
+    unnormalised shape, 0 for r >= H_i), f[mirror[q]] = f(r/H_j), and g = dWr of
+    ∇_i W_ij = dWr x_ij [1/m^(dim+2)] in both, the common-H kernel's or with ``adaptive`` the
+    symmetrised [∇W(r, H_i) + ∇W(r, H_j)]/2 (Hernquist & Katz 1989). Pairs beyond both supports
+    get f = -1 (W >= 0 everywhere else). Self slots are not written. Every slot has one writer
+    (row i writes its pairs with j > i), so the pass is race-free; the values equal what each
+    row would compute alone (the same separation up to sign, and a + b = b + a)."""
     n = x3.shape[0]
     for i in nb.prange(n):
         Hi = H[i]
         H2 = Hi * Hi
         inv_h = 1.0 / Hi
         gnorm_i = sigma / Hi ** (dim + 1)
+        for q in range(offsets[i], offsets[i + 1]):
+            j = idx[q]
+            if j <= i:
+                continue
+            d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
+            Hj = H[j] if adaptive else Hi
+            if r2 >= H2 and r2 >= Hj * Hj:
+                f[q] = -1.0
+                f[mirror[q]] = -1.0
+                continue
+            r = math.sqrt(r2)
+            fi = 0.0
+            gi = 0.0
+            if r2 < H2:
+                fi, dfi = shape_and_slope(r * inv_h, table)
+                gi = gnorm_i * dfi / r
+            if adaptive:
+                fj = 0.0
+                gj = 0.0
+                if r2 < Hj * Hj:
+                    fj, dfj = shape_and_slope(r * (1.0 / Hj), table)   # as row j would
+                    gj = sigma / Hj ** (dim + 1) * dfj / r
+                gij = 0.5 * (gi + gj)
+            else:
+                fj = fi
+                gij = gi
+            f[q] = fi
+            f[mirror[q]] = fj
+            g[q] = gij
+            g[mirror[q]] = gij
+
+
+@nb.njit(cache=True, parallel=True)
+def pairs_density(m, H, offsets, idx, f, g, dim, sigma, table, rho_ref, p_ref, c_s, rho, p,
+                  count, pair_j, pair_dWr):
+    """Summation density ρ_i = Σ_j m_j W(r_ij, H_i) (Eq. 1/2, self included) and Cole p
+    (Eq. 17) from the slots of ``pair_kernels``, and the pairs inside the support gathered for
+    the rate passes: for row i, pair_j[offsets[i] + k] and pair_dWr[offsets[i] + k],
+    k < count[i] (self excluded). H (N,) [m]; pair_j, pair_dWr as long as idx."""
+    f0 = shape_and_slope(0.0, table)[0]
+    for i in nb.prange(m.shape[0]):
         acc = 0.0
         k = offsets[i]
         for q in range(offsets[i], offsets[i + 1]):
             j = idx[q]
             if j == i:
-                acc += m[i] * shape_and_slope(0.0, table)[0]
+                acc += m[i] * f0
                 continue
-            d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-            Hj = H[j] if adaptive else Hi
-            if r2 >= H2 and r2 >= Hj * Hj:
+            if f[q] < 0.0:
                 continue
-            r = math.sqrt(r2)
-            g = 0.0
-            if r2 < H2:
-                w, dw = shape_and_slope(r * inv_h, table)
-                acc += m[j] * w
-                g = gnorm_i * dw / r
-            if adaptive:
-                if r2 < Hj * Hj:
-                    g += sigma / Hj ** (dim + 1) * shape_and_slope(r / Hj, table)[1] / r
-                g *= 0.5
+            acc += m[j] * f[q]
             pair_j[k] = j
-            pair_dWr[k] = g
+            pair_dWr[k] = g[q]
             k += 1
         count[i] = k - offsets[i]
-        rho[i] = sigma / Hi ** dim * acc
+        rho[i] = sigma / H[i] ** dim * acc
         p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)
 
 
