@@ -48,6 +48,7 @@ class MFM:
         c, s_p, s_v, self.psi1, self.psi2 = LIMITERS[cfg.scheme.slope_limiter]
         self.cell_limiter = np.array([c, s_p, s_v])
         self._work = None
+        self._faces = None
 
     def time_step(self, state, t) -> float:
         """Δt = C min_i H_i / (v_sig,i / 2) with GIZMO's pair signal speed v_sig (2 c_s at rest,
@@ -74,8 +75,14 @@ class MFM:
         _loops.gradients(x3, v3, rho, p, H, nl.offsets, nl.indices, lengths3, periodic3,
                          self.dim, self.sigma, self.table, self.cell_limiter, self.eta, B, g_rho,
                          g_p, g_v, Pi, cond)
+        size = nl.indices.size
+        if self._faces is None or self._faces[1].size < size:
+            # per-slot work arrays, grown with the lists (every slot read is written first)
+            self._faces = (np.empty((size, 3)), np.empty(size))
+        F, S = self._faces
+        _loops.faces(x3, v3, rho, p, V, H, B, g_rho, g_p, g_v, Pi, nl.offsets, nl.indices,
+                     lists.mirror(), lengths3, periodic3, self.dim, self.sigma, self.table,
+                     self.c_s, self.psi1, self.psi2, F, S)
         a3, vsig = np.empty((n, 3)), np.empty(n)
-        _loops.fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, nl.offsets, nl.indices,
-                      lengths3, periodic3, self.dim, self.sigma, self.table, self.c_s, self.psi1,
-                      self.psi2, a3, vsig)
+        _loops.face_sums(m, nl.offsets, nl.indices, F, S, self.c_s, a3, vsig)
         return rho, p, a3, None, vsig

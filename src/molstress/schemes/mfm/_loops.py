@@ -1,7 +1,7 @@
 """Meshless finite-mass particle loops over CSR neighbour lists (compiled; arrays and scalars
 only). Gather form throughout: particle i sums over its own row, so results do not depend on the
-thread count, and the face flux of a pair is computed from both sides with the same formula
-(antisymmetric to round-off).
+thread count; each face is solved once, for i < j, and written to both rows through the lists'
+mirror slots (``faces``), so the momentum a pair exchanges cancels exactly (``face_sums``).
 
 Positions and vectors are padded to three columns; matrices are (N, 3, 3) with only the leading
 dim × dim block used. Separations follow neighbors._cells.separation: d = x_i - x_j.
@@ -173,16 +173,19 @@ def _gradient(i, x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigm
 
 
 @nb.njit(cache=True, parallel=True)
-def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, lengths3, periodic3,
-           dim, sigma, table, c_s, psi1, psi2, a3, vsig):
-    """MFM accelerations (Hopkins 2015, Eqs. 10–18, zero mass flux):
-    m_i dv_i/dt = -Σ_j (P*_ij I - Π_ij) · A_ij over all pairs with r < max(H_i, H_j), with the
-    effective face A_ij = [V_i W_ij(H_i) B_i + V_j W_ij(H_j) B_j] (x_j - x_i) (= -A_ji), P* the
-    HLLC star pressure of the states reconstructed at the midpoint with the limited gradients and
-    the pairwise limiter (psi1, psi2; velocities in the face frame), Π_ij = (Π_i + Π_j)/2 the
-    viscous face stress. a3 (N, 3) [m/s²];
-    vsig (N,) the signal speed max_j (2 c_s - min(0, v_ij · x_ij / r_ij)) [m/s] of GIZMO's
-    time-step criterion."""
+def faces(x3, v3, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, mirror, lengths3,
+          periodic3, dim, sigma, table, c_s, psi1, psi2, F, S):
+    """The face force of every pair (Hopkins 2015, Eqs. 10–18, zero mass flux), each face
+    solved once (i < j) and written to both rows through the lists' mirror slots:
+    F[q] = (P*_ij I - Π_ij) · A_ij [N] for slot q of (i, j), F[mirror[q]] = -F[q], over all pairs
+    with r < max(H_i, H_j) (0 beyond), with the effective face
+    A_ij = [V_i W_ij(H_i) B_i + V_j W_ij(H_j) B_j] (x_j - x_i) (= -A_ji), P* the HLLC star
+    pressure of the states reconstructed at the midpoint with the limited gradients and the
+    pairwise limiter (psi1, psi2; velocities in the face frame), Π_ij = (Π_i + Π_j)/2 the
+    viscous face stress. S (both slots): the pair's signal speed 2 c_s - min(0, v_ij · x_ij /
+    r_ij) [m/s] of GIZMO's time-step criterion (0 where there is no face). F (size, 3), S (size,)
+    as long as idx; self slots are not written. One writer per slot: race-free, and the momentum
+    exchanged by a pair cancels exactly."""
     n = x3.shape[0]
     for i in nb.prange(n):
         Hi = H[i]
@@ -190,7 +193,7 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
         inv_hi = 1.0 / Hi
         cni = V[i] * sigma / Hi ** dim
         rho_i = rho[i]; p_i = p[i]
-        # particle i's data, read once (numba cannot prove the arrays do not alias a3)
+        # particle i's data, read once (numba cannot prove the arrays do not alias F)
         b00 = B[i, 0, 0]; b01 = B[i, 0, 1]; b02 = B[i, 0, 2]
         b10 = B[i, 1, 0]; b11 = B[i, 1, 1]; b12 = B[i, 1, 2]
         b20 = B[i, 2, 0]; b21 = B[i, 2, 1]; b22 = B[i, 2, 2]
@@ -199,15 +202,15 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
         s20 = Pi[i, 2, 0]; s21 = Pi[i, 2, 1]; s22 = Pi[i, 2, 2]
         gr0 = 0.5 * g_rho[i, 0]; gr1 = 0.5 * g_rho[i, 1]; gr2 = 0.5 * g_rho[i, 2]
         gp0 = 0.5 * g_p[i, 0]; gp1 = 0.5 * g_p[i, 1]; gp2 = 0.5 * g_p[i, 2]
-        f0 = 0.0; f1 = 0.0; f2 = 0.0
-        vs = 2.0 * c_s
         for q in range(offsets[i], offsets[i + 1]):
             j = idx[q]
-            if j == i:
+            if j <= i:
                 continue
+            qm = mirror[q]
             d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
             Hj = H[j]
             if r2 >= Hi2 and r2 >= Hj * Hj:
+                _no_face(F, S, q, qm)
                 continue
             r = math.sqrt(r2)
             wi = shape(r * inv_hi, table) if r2 < Hi2 else 0.0
@@ -224,6 +227,7 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
                    + (ci * b22 + cj * B[j, 2, 2]) * d2)
             Amag = math.sqrt(A0 * A0 + A1 * A1 + A2 * A2)
             if Amag == 0.0:
+                _no_face(F, S, q, qm)
                 continue
             inv_a = 1.0 / Amag
             n0 = A0 * inv_a; n1 = A1 * inv_a; n2 = A2 * inv_a
@@ -252,15 +256,41 @@ def fluxes(x3, v3, m, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, length
                 u_L += vL * na
                 u_R += vR * na
             P = hllc_pressure(rho_L, p_L, u_L, rho_R, p_R, u_R, c_s)
-            f0 += P * A0 - 0.5 * ((s00 + Pi[j, 0, 0]) * A0 + (s01 + Pi[j, 0, 1]) * A1
-                                  + (s02 + Pi[j, 0, 2]) * A2)
-            f1 += P * A1 - 0.5 * ((s10 + Pi[j, 1, 0]) * A0 + (s11 + Pi[j, 1, 1]) * A1
-                                  + (s12 + Pi[j, 1, 2]) * A2)
-            f2 += P * A2 - 0.5 * ((s20 + Pi[j, 2, 0]) * A0 + (s21 + Pi[j, 2, 1]) * A1
-                                  + (s22 + Pi[j, 2, 2]) * A2)
+            f0 = P * A0 - 0.5 * ((s00 + Pi[j, 0, 0]) * A0 + (s01 + Pi[j, 0, 1]) * A1
+                                 + (s02 + Pi[j, 0, 2]) * A2)
+            f1 = P * A1 - 0.5 * ((s10 + Pi[j, 1, 0]) * A0 + (s11 + Pi[j, 1, 1]) * A1
+                                 + (s12 + Pi[j, 1, 2]) * A2)
+            f2 = P * A2 - 0.5 * ((s20 + Pi[j, 2, 0]) * A0 + (s21 + Pi[j, 2, 1]) * A1
+                                 + (s22 + Pi[j, 2, 2]) * A2)
+            F[q, 0] = f0; F[q, 1] = f1; F[q, 2] = f2
+            F[qm, 0] = -f0; F[qm, 1] = -f1; F[qm, 2] = -f2
             vx = (v3[i, 0] - v3[j, 0]) * d0 + (v3[i, 1] - v3[j, 1]) * d1 + \
                 (v3[i, 2] - v3[j, 2]) * d2
-            if vx < 0.0:
-                vs = max(vs, 2.0 * c_s - vx / r)
+            vs = 2.0 * c_s - vx / r if vx < 0.0 else 2.0 * c_s
+            S[q] = vs
+            S[qm] = vs
+
+
+@nb.njit(cache=True, inline="always")
+def _no_face(F, S, q, qm):
+    for a in range(3):
+        F[q, a] = 0.0
+        F[qm, a] = 0.0
+    S[q] = 0.0
+    S[qm] = 0.0
+
+
+@nb.njit(cache=True, parallel=True)
+def face_sums(m, offsets, idx, F, S, c_s, a3, vsig):
+    """MFM accelerations m_i dv_i/dt = -Σ_j F_ij (a3 (N, 3) [m/s²]) and the signal speed
+    vsig_i = max(2 c_s, max_j S_ij) [m/s] from the slots of ``faces``, summed in row order."""
+    for i in nb.prange(m.shape[0]):
+        f0 = 0.0; f1 = 0.0; f2 = 0.0
+        vs = 2.0 * c_s
+        for q in range(offsets[i], offsets[i + 1]):
+            if idx[q] == i:
+                continue
+            f0 += F[q, 0]; f1 += F[q, 1]; f2 += F[q, 2]
+            vs = max(vs, S[q])
         a3[i, 0] = -f0 / m[i]; a3[i, 1] = -f1 / m[i]; a3[i, 2] = -f2 / m[i]
         vsig[i] = vs
