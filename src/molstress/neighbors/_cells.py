@@ -160,9 +160,18 @@ def fill_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity
 @nb.njit(cache=True, parallel=True)
 def sort_rows(offsets, idx):
     """Sort each CSR row ascending, so the summation order of a particle's neighbours does not
-    depend on when (or from which cell layout) the list was built."""
+    depend on when (or from which cell layout) the list was built. Insertion sort: a row is a
+    few dozen entries in a handful of ascending runs (one per cell visited), where it beats a
+    general sort."""
     for i in nb.prange(offsets.shape[0] - 1):
-        idx[offsets[i]: offsets[i + 1]] = np.sort(idx[offsets[i]: offsets[i + 1]])
+        lo = offsets[i]
+        for a in range(lo + 1, offsets[i + 1]):
+            v = idx[a]
+            b = a - 1
+            while b >= lo and idx[b] > v:
+                idx[b + 1] = idx[b]
+                b -= 1
+            idx[b + 1] = v
 
 
 @nb.njit(cache=True)
@@ -195,12 +204,20 @@ def max_separation2(x3, y3, lengths3, periodic3):
 @nb.njit(cache=True, parallel=True)
 def mirror_slots(offsets, idx, mirror):
     """mirror[q] = the slot of pair (j, i) in row j for every slot q holding pair (i, j), of
-    symmetric CSR lists with sorted rows (binary search); -1 where row j lacks i. Returns the
-    number of such missing partners (0 for lists of one radius over the particles themselves)."""
-    missing = 0
-    for i in nb.prange(offsets.shape[0] - 1):
+    symmetric CSR lists with sorted rows; -1 where the partner is missing. Row i looks up its
+    pairs with j > i by binary search in row j and fills both slots (each slot has one writer:
+    the row of the smaller index). Returns the number of slots left without a partner (0 for
+    lists of one radius over the particles themselves)."""
+    n = offsets.shape[0] - 1
+    mirror[:] = -1
+    for i in nb.prange(n):
         for q in range(offsets[i], offsets[i + 1]):
             j = idx[q]
+            if j < i:
+                continue
+            if j == i:
+                mirror[q] = q
+                continue
             lo = offsets[j]
             hi = offsets[j + 1]
             while lo < hi:
@@ -211,7 +228,9 @@ def mirror_slots(offsets, idx, mirror):
                     hi = mid
             if lo < offsets[j + 1] and idx[lo] == i:
                 mirror[q] = lo
-            else:
-                mirror[q] = -1
-                missing += 1
+                mirror[lo] = q
+    missing = 0
+    for q in nb.prange(mirror.shape[0]):
+        if mirror[q] < 0:
+            missing += 1
     return missing
