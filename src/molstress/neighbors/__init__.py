@@ -71,13 +71,12 @@ class NeighborLists:
         """(len(indices),) int64: for the slot q of pair (i, j), the slot of (j, i) in row j,
         so that a pass over the pairs i < j can fill both rows (symmetric lists with sorted
         rows: ``neighbor_lists(x, x, H, box, sort=True)`` with one H). Raises ValueError on
-        lists that are not symmetric (every slot it returns is right: a partner is looked
-        up, not assumed)."""
+        lists that are not symmetric (every slot it returns is checked, not assumed)."""
         out = np.empty(self.indices.size, dtype=np.int64)
         missing = _cells.mirror_slots(self.offsets, self.indices, out)
         if missing:
-            raise ValueError(f"neighbour lists are not symmetric: {missing} pairs (i, j) "
-                             f"without (j, i); build them with one H and sort=True")
+            raise ValueError("neighbour lists are not symmetric (a pair (i, j) without (j, i)): "
+                             "build them over the particles themselves with one H and sort=True")
         return out
 
 

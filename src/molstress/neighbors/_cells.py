@@ -201,36 +201,27 @@ def max_separation2(x3, y3, lengths3, periodic3):
     return out
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def mirror_slots(offsets, idx, mirror):
     """mirror[q] = the slot of pair (j, i) in row j for every slot q holding pair (i, j), of
-    symmetric CSR lists with sorted rows; -1 where the partner is missing. Row i looks up its
-    pairs with j > i by binary search in row j and fills both slots (each slot has one writer:
-    the row of the smaller index). Returns the number of slots left without a partner (0 for
-    lists of one radius over the particles themselves)."""
+    symmetric CSR lists with sorted rows; -1 where the partner is missing. The transpose of
+    sorted CSR rows in one sweep: visiting the rows in ascending i, the entries equal to i in
+    each row j come in ascending order too, so a cursor per row finds them (no search).
+    Returns 0 (always so for lists of one radius over the particles themselves), or, where a
+    partner is missing, the number of slots left unpaired when the sweep stopped there."""
     n = offsets.shape[0] - 1
+    cursor = offsets[:-1].copy()
     mirror[:] = -1
-    for i in nb.prange(n):
+    for i in range(n):
         for q in range(offsets[i], offsets[i + 1]):
             j = idx[q]
-            if j < i:
-                continue
-            if j == i:
-                mirror[q] = q
-                continue
-            lo = offsets[j]
-            hi = offsets[j + 1]
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if idx[mid] < i:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            if lo < offsets[j + 1] and idx[lo] == i:
-                mirror[q] = lo
-                mirror[lo] = q
-    missing = 0
-    for q in nb.prange(mirror.shape[0]):
-        if mirror[q] < 0:
-            missing += 1
-    return missing
+            c = cursor[j]
+            if c >= offsets[j + 1] or idx[c] != i:
+                missing = 0
+                for k in range(mirror.shape[0]):
+                    if mirror[k] < 0:
+                        missing += 1
+                return missing
+            mirror[q] = c
+            cursor[j] = c + 1
+    return 0
