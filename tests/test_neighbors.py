@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 from molstress import Box
 from molstress.core.box import pad3, padded_box
+from molstress import neighbors
 from molstress.neighbors import _cells, neighbor_lists
 
 
@@ -18,13 +19,21 @@ def brute_force(points, x, H, box):
 
 
 def check(points, x, H, box):
-    nl = neighbor_lists(points, x, H, box)
+    """Both ways of building the lists (one staged gather; count then fill, for crowded cells)
+    equal brute force."""
     ref = brute_force(box.wrap(points), box.wrap(x), H, box)
-    assert len(nl) == len(ref)
-    for i, r in enumerate(ref):
-        got = nl.of(i)
-        assert len(got) == len(set(got.tolist())), "a neighbour was listed twice"
-        assert set(got.tolist()) == r
+    limit = neighbors.STAGE_LIMIT
+    for stage_limit in (limit, 0):
+        neighbors.STAGE_LIMIT = stage_limit
+        try:
+            nl = neighbor_lists(points, x, H, box)
+        finally:
+            neighbors.STAGE_LIMIT = limit
+        assert len(nl) == len(ref)
+        for i, r in enumerate(ref):
+            got = nl.of(i)
+            assert len(got) == len(set(got.tolist())), "a neighbour was listed twice"
+            assert set(got.tolist()) == r
 
 
 @pytest.mark.nojit

@@ -15,6 +15,11 @@ from ..core.box import Box, pad3, padded_box
 from . import _cells
 
 
+#: Largest staging array (entries: points x the candidate bound of one point) for which the
+#: lists are built with one gather; beyond it (crowded cells) they are counted first.
+STAGE_LIMIT = 2**27
+
+
 @dataclass(frozen=True)
 class CellList:
     """Particles binned into cells of side >= ``cell_size``.
@@ -93,13 +98,26 @@ def neighbor_lists(points, x, H, box: Box, sort: bool = False) -> NeighborLists:
     validate.support_fits(H, box)
     cells = CellList.build(x, box, float(H.max()))
     p3 = pad3(points)
-    counts = _cells.count_neighbors(p3, H, cells.x3, cells.start, cells.lengths3,
-                                    cells.periodic3, cells.ncell3, cells.capacity)
-    offsets = np.zeros(points.shape[0] + 1, dtype=np.int64)
-    np.cumsum(counts, out=offsets[1:])
-    indices = np.empty(int(offsets[-1]), dtype=np.int64)
-    _cells.fill_neighbors(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
-                          cells.ncell3, cells.capacity, offsets, cells.order, indices)
+    n = points.shape[0]
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    if n * cells.capacity <= STAGE_LIMIT:
+        # one gather: each chunk's rows go to a stretch of a staging array that is reserved for
+        # the worst case but touched only as far as the rows reach, then are copied in place
+        stage = np.empty(n * cells.capacity + _cells.CHUNK * cells.capacity, dtype=np.int64)
+        counts = np.empty(n, dtype=np.int64)
+        _cells.gather_staged(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
+                             cells.ncell3, cells.capacity, cells.order, stage, counts)
+        np.cumsum(counts, out=offsets[1:])
+        indices = np.empty(int(offsets[-1]), dtype=np.int64)
+        _cells.copy_staged(stage, cells.capacity, offsets, indices)
+    else:
+        # crowded cells: count, then gather again into the exact size
+        counts = _cells.count_neighbors(p3, H, cells.x3, cells.start, cells.lengths3,
+                                        cells.periodic3, cells.ncell3, cells.capacity)
+        np.cumsum(counts, out=offsets[1:])
+        indices = np.empty(int(offsets[-1]), dtype=np.int64)
+        _cells.fill_neighbors(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
+                              cells.ncell3, cells.capacity, offsets, cells.order, indices)
     if sort:
         _cells.sort_rows(offsets, indices)
     return NeighborLists(offsets, indices)

@@ -158,6 +158,38 @@ def fill_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity
 
 
 @nb.njit(cache=True, parallel=True)
+def gather_staged(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity, order, stage,
+                  counts):
+    """One gather per point: counts (n,) and the neighbours (original numbering) of chunk c's
+    points, one after another in point order, from stage[c * CHUNK * capacity] on (a stretch
+    no chunk can overflow); ``copy_staged`` then moves each chunk's run into the CSR array."""
+    n = points3.shape[0]
+    nchunks = (n + CHUNK - 1) // CHUNK
+    for ch in nb.prange(nchunks):
+        buf = np.empty(capacity, dtype=np.int64)
+        w = ch * CHUNK * capacity
+        for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
+            k = gather(points3[i, 0], points3[i, 1], points3[i, 2], H[i], xs3, start,
+                       lengths3, periodic3, ncell3, buf)
+            counts[i] = k
+            for q in range(k):
+                stage[w + q] = order[buf[q]]
+            w += k
+
+
+@nb.njit(cache=True, parallel=True)
+def copy_staged(stage, capacity, offsets, out):
+    """CSR column indices from the chunk runs of ``gather_staged`` (rows given by offsets)."""
+    n = offsets.shape[0] - 1
+    nchunks = (n + CHUNK - 1) // CHUNK
+    for ch in nb.prange(nchunks):
+        lo = offsets[ch * CHUNK]
+        size = offsets[min(n, (ch + 1) * CHUNK)] - lo
+        src = ch * CHUNK * capacity
+        out[lo: lo + size] = stage[src: src + size]
+
+
+@nb.njit(cache=True, parallel=True)
 def sort_rows(offsets, idx):
     """Sort each CSR row ascending, so the summation order of a particle's neighbours does not
     depend on when (or from which cell layout) the list was built. Insertion sort: a row is a
