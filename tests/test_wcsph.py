@@ -13,9 +13,10 @@ from molstress.simulation import _Lists
 @pytest.mark.nojit
 @pytest.mark.parametrize("smoothing", ["constant", "adaptive"])
 def test_pairs_are_every_pair_inside_the_support_with_its_kernel_gradient(smoothing):
-    """pair_kernels (each pair once, written to both rows) and pairs_density keep, per row, exactly the j != i with r < H_i (constant H) or
-    r < max(H_i, H_j) (adaptive; symmetrised gradient), with dWr = (dW/dr)/r, out of candidate
-    lists that reach beyond (a skin); the density is Σ_j m_j W(r_ij, H_i), self included."""
+    """pair_kernels (each pair once, written to both rows) and pairs_density keep, per row,
+    exactly the j != i with r < H_i (constant H) or r < max(H_i, H_j) (adaptive; symmetrised
+    gradient), with dWr = (dW/dr)/r, out of candidate lists that reach beyond (a skin); the
+    density is Σ_j m_j W(r_ij, H_i), self included."""
     cfg = config.load("taylor-green", ["lattice.spacing=0.1", "lattice.jitter=0.3",
                                        "lattice.seed=7", "output.progress=false"])
     x, _, m, H0, box = initial_state(cfg)

@@ -86,7 +86,8 @@ class RunResult:
 
 class _Lists:
     """Neighbour lists built to radius R = need (1 + skin) and reused while they still hold every
-    pair closer than need: R - 2 max|x - x_built| >= need (each particle of a pair may have moved)."""
+    pair closer than need: R - 2 max|x - x_built| >= need (each particle of a pair may have
+    moved)."""
 
     def __init__(self, skin: float, box: Box):
         self.skin = skin
