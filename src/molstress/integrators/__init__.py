@@ -29,16 +29,17 @@ def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates, rho):
     half-step velocity, ρ^{n+1} = ρ^n + dt ρ̇(x^{n+1}, v^{n+1/2}) (the staggered leapfrog of
     the acoustic system: v and ρ a half step apart). Returns those rates.
     """
-    _kdk.kick(v3, a3, 0.5 * dt)
+    _kdk.add_scaled(v3, a3, 0.5 * dt)
     if ab3 is None:
         dv3 = np.zeros((1, 3))      # ṽ - v: none (read by no loop)
-        _kdk.drift(x3, v3, dt)
+        _kdk.add_scaled(x3, v3, dt)
     else:
         dv3 = 0.5 * dt * ab3
         _kdk.drift_transport(x3, v3, dv3, dt)
     wrap(x3)
     r = rates(x3, v3, dv3, rho, dt)
-    _kdk.kick_and_keep(v3, a3, r.a3, 0.5 * dt)
+    _kdk.add_scaled(v3, r.a3, 0.5 * dt)
+    a3[...] = r.a3
     if ab3 is not None:
         ab3[...] = r.ab3
     return r

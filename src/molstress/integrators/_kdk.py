@@ -5,28 +5,11 @@ import numba as nb
 
 
 @nb.njit(cache=True, parallel=True)
-def kick(v3, a3, h):
-    """v3 += h a3 (h = dt/2) [m/s]."""
-    for i in nb.prange(v3.shape[0]):
+def add_scaled(y3, z3, h):
+    """y3 += h z3 in place: a kick (v += (dt/2) a) or a drift (x += dt v)."""
+    for i in nb.prange(y3.shape[0]):
         for a in range(3):
-            v3[i, a] += h * a3[i, a]
-
-
-@nb.njit(cache=True, parallel=True)
-def kick_and_keep(v3, a3, a3_new, h):
-    """v3 += h a3_new, then a3 = a3_new: the closing kick, keeping the new rates."""
-    for i in nb.prange(v3.shape[0]):
-        for a in range(3):
-            v3[i, a] += h * a3_new[i, a]
-            a3[i, a] = a3_new[i, a]
-
-
-@nb.njit(cache=True, parallel=True)
-def drift(x3, v3, dt):
-    """x3 += dt v3 [m]."""
-    for i in nb.prange(x3.shape[0]):
-        for a in range(3):
-            x3[i, a] += dt * v3[i, a]
+            y3[i, a] += h * z3[i, a]
 
 
 @nb.njit(cache=True, parallel=True)

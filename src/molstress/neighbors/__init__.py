@@ -100,22 +100,23 @@ def neighbor_lists(points, x, H, box: Box, sort: bool = False) -> NeighborLists:
     p3 = pad3(points)
     n = points.shape[0]
     offsets = np.zeros(n + 1, dtype=np.int64)
-    if n * cells.capacity <= STAGE_LIMIT:
-        # one gather: each chunk's rows go to a stretch of a staging array that is reserved for
-        # the worst case but touched only as far as the rows reach, then are copied in place
+    # one gather when the staging array is affordable: each chunk's rows go to a stretch of it
+    # reserved for the worst case but touched only as far as the rows reach, and are copied in
+    # place; with crowded cells count first, then gather again into the exact size
+    staged = n * cells.capacity <= STAGE_LIMIT
+    if staged:
         stage = np.empty(n * cells.capacity + _cells.CHUNK * cells.capacity, dtype=np.int64)
         counts = np.empty(n, dtype=np.int64)
         _cells.gather_staged(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
                              cells.ncell3, cells.capacity, cells.order, stage, counts)
-        np.cumsum(counts, out=offsets[1:])
-        indices = np.empty(int(offsets[-1]), dtype=np.int64)
-        _cells.copy_staged(stage, cells.capacity, offsets, indices)
     else:
-        # crowded cells: count, then gather again into the exact size
         counts = _cells.count_neighbors(p3, H, cells.x3, cells.start, cells.lengths3,
                                         cells.periodic3, cells.ncell3, cells.capacity)
-        np.cumsum(counts, out=offsets[1:])
-        indices = np.empty(int(offsets[-1]), dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    indices = np.empty(int(offsets[-1]), dtype=np.int64)
+    if staged:
+        _cells.copy_staged(stage, cells.capacity, offsets, indices)
+    else:
         _cells.fill_neighbors(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
                               cells.ncell3, cells.capacity, offsets, cells.order, indices)
     if sort:
