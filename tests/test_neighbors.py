@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from molstress import Box
 from molstress.core.box import pad3, padded_box
 from molstress import neighbors
-from molstress.neighbors import _cells, neighbor_lists
+from molstress.neighbors import MotionBound, _cells, neighbor_lists
 
 
 def brute_force(points, x, H, box):
@@ -155,3 +155,46 @@ def test_mirror_slots_pair_each_slot_with_its_partner(rng, periodic):
     H = rng.uniform(0.1, 0.2, len(x))
     with pytest.raises(ValueError, match="not symmetric"):
         neighbor_lists(x, x, H, box, sort=True).mirror()
+
+
+def _pairs_within(x, R, box):
+    """Set of pairs (i < j) closer than R (brute force, minimum image)."""
+    d = box.minimum_image(x[:, None, :] - x[None, :, :])
+    i, j = np.nonzero(np.triu(np.sum(d * d, axis=-1) < R * R, 1))
+    return set(zip(i.tolist(), j.tolist()))
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("dim, periodic", [(1, True), (2, True), (2, False), (3, True),
+                                           (3, False)])
+@pytest.mark.parametrize("field", ["translation", "vortex", "noise"])
+def test_motion_bound_never_misses_a_pair(rng, dim, periodic, field):
+    """Every pair now closer than MotionBound's cover was within R at the build (brute force),
+    for a uniform translation (cover = R exactly: nothing moved relative to anything), a
+    smooth vortex plus noise (cover well above the fastest particle's R - 2 max|u|) and pure
+    noise (cover may go negative, but stays a bound)."""
+    box = Box([1.0, 0.8, 0.9][:dim], periodic=periodic)
+    n = {1: 200, 2: 900, 3: 2000}[dim]
+    R = {1: 0.02, 2: 0.08, 3: 0.1}[dim]
+    # with walls the particles start inside a margin that no displacement below crosses
+    X = (rng.uniform(0, 1, (n, dim)) if periodic else rng.uniform(0.15, 0.85, (n, dim)))
+    X *= box.lengths
+    k = 2 * np.pi / box.lengths
+    if field == "translation":
+        u = np.tile(0.7 * R * rng.normal(size=dim) / np.sqrt(dim), (n, 1))
+    elif field == "vortex":
+        u = 0.5 * R * np.sin(k * X[:, ::-1]) * np.array([1.0, -1.0, 0.5][:dim])
+        u += rng.normal(0.0, 0.01 * R, u.shape)
+    else:
+        u = rng.normal(0.0, 0.1 * R, (n, dim))
+    x = box.wrap(X + u)
+    assert np.allclose(box.minimum_image(x - X), u)
+    cover = MotionBound(pad3(X), box, R).cover(pad3(x))
+    listed = _pairs_within(X, R, box)
+    assert _pairs_within(x, max(cover, 0.0), box) <= listed
+    worst = R - 2 * np.max(np.linalg.norm(u, axis=1))
+    if field == "translation":
+        assert cover == pytest.approx(R, rel=1e-12)
+    elif field == "vortex":
+        assert cover > worst + 0.3 * R
+    assert cover <= R * (1 + 1e-12)

@@ -74,8 +74,9 @@ class Scheme:
     slope_limiter: str = F("standard", "MFM slope limiters, GIZMO's SLOPE_LIMITER_TOLERANCE: "
                                        "conservative (0) | standard (1, GIZMO's default) | "
                                        "aggressive (2, the GIZMO paper's; for smooth flows)")
-    skin: float = F(0.15, "neighbour-list skin as a fraction of H (lists are reused until a "
-                          "particle moved half of it)")
+    skin: float = F(0.15, "neighbour-list skin as a fraction of H (lists are reused while no "
+                          "pair can have crossed it: particles that move alike, as in a smooth "
+                          "flow, use it up slower than the fastest particle)")
 
 
 @dataclass(frozen=True)

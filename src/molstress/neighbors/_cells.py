@@ -257,3 +257,60 @@ def mirror_slots(offsets, idx, mirror):
             mirror[q] = c
             cursor[j] = c + 1
     return 0
+
+
+@nb.njit(cache=True)
+def displacement_boxes(x3, x_ref3, cell, lengths3, periodic3, lo, hi):
+    """Bounding box [lo[c], hi[c]] (ncells, 3) [m] of the displacements u_i = x_i - x_ref_i
+    (minimum image) of the particles that were in cell c at x_ref (cell (N,)); an empty cell
+    gets lo > hi. Returns the diagonal of the box of all displacements [m]."""
+    lo[:, :] = np.inf
+    hi[:, :] = -np.inf
+    g_lo = np.full(3, np.inf)
+    g_hi = np.full(3, -np.inf)
+    for i in range(x3.shape[0]):
+        d0, d1, d2, r2 = separation(x3, i, x_ref3, i, lengths3, periodic3)
+        c = cell[i]
+        lo[c, 0] = min(lo[c, 0], d0); hi[c, 0] = max(hi[c, 0], d0)
+        lo[c, 1] = min(lo[c, 1], d1); hi[c, 1] = max(hi[c, 1], d1)
+        lo[c, 2] = min(lo[c, 2], d2); hi[c, 2] = max(hi[c, 2], d2)
+        g_lo[0] = min(g_lo[0], d0); g_hi[0] = max(g_hi[0], d0)
+        g_lo[1] = min(g_lo[1], d1); g_hi[1] = max(g_hi[1], d1)
+        g_lo[2] = min(g_lo[2], d2); g_hi[2] = max(g_hi[2], d2)
+    e = 0.0
+    for a in range(3):
+        e += (g_hi[a] - g_lo[a]) ** 2
+    return np.sqrt(e)
+
+
+@nb.njit(cache=True, parallel=True)
+def merge_along(lo, hi, ncell3, axis, width, lo_out, hi_out):
+    """lo_out, hi_out: the componentwise min of lo and max of hi over each cell and the next
+    width - 1 cells along ``axis`` (wrapping round)."""
+    n1, n2 = ncell3[1], ncell3[2]
+    n_ax = ncell3[axis]
+    step = n1 * n2 if axis == 0 else (n2 if axis == 1 else 1)
+    for c in nb.prange(ncell3[0] * n1 * n2):
+        k = (c // step) % n_ax
+        l0 = lo[c, 0]; l1 = lo[c, 1]; l2 = lo[c, 2]
+        h0 = hi[c, 0]; h1 = hi[c, 1]; h2 = hi[c, 2]
+        for o in range(1, width):
+            b = c + o * step if k + o < n_ax else c + (o - n_ax) * step
+            l0 = min(l0, lo[b, 0]); l1 = min(l1, lo[b, 1]); l2 = min(l2, lo[b, 2])
+            h0 = max(h0, hi[b, 0]); h1 = max(h1, hi[b, 1]); h2 = max(h2, hi[b, 2])
+        lo_out[c, 0] = l0; lo_out[c, 1] = l1; lo_out[c, 2] = l2
+        hi_out[c, 0] = h0; hi_out[c, 1] = h1; hi_out[c, 2] = h2
+
+
+@nb.njit(cache=True)
+def largest_diagonal(lo, hi):
+    """max_c |hi[c] - lo[c]| over the boxes that hold a particle [m]."""
+    out = 0.0
+    for c in range(lo.shape[0]):
+        e0 = hi[c, 0] - lo[c, 0]
+        if e0 < 0.0:            # empty
+            continue
+        e1 = hi[c, 1] - lo[c, 1]
+        e2 = hi[c, 2] - lo[c, 2]
+        out = max(out, e0 * e0 + e1 * e1 + e2 * e2)
+    return np.sqrt(out)

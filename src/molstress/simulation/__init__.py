@@ -22,7 +22,7 @@ from ..io.atomic import atomic_path
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
 from ..io.gizmo import Snapshot, write_snapshot
 from ..io.timeseries import TimeSeriesWriter
-from ..neighbors import _cells, neighbor_lists
+from ..neighbors import MotionBound, _cells, neighbor_lists
 from ..physics.forcing import add_body_acceleration, forcing
 from . import _checks
 from .progress import Progress, _hms
@@ -87,7 +87,8 @@ class RunResult:
 class _Lists:
     """Neighbour lists built to radius R = need (1 + skin) and reused while they still hold every
     pair closer than need: R - 2 max|x - x_built| >= need (each particle of a pair may have
-    moved)."""
+    moved), or, once the fastest particle has used up that margin, while the cell bound of
+    ``neighbors.MotionBound`` (particles that move alike stay apart) still allows it."""
 
     def __init__(self, skin: float, box: Box):
         self.skin = skin
@@ -96,6 +97,7 @@ class _Lists:
         self.nl = None
         self._mirror = None
         self.x_ref = None
+        self.motion = None
         self.radius = 0.0
         self.builds = 0
 
@@ -105,6 +107,8 @@ class _Lists:
             moved = math.sqrt(_cells.max_separation2(x3, self.x_ref, self.lengths3,
                                                      self.periodic3))
             cover = self.radius - 2.0 * moved
+            if cover < need:
+                cover = max(cover, self.motion.cover(x3))
             if cover >= need:
                 return self.nl, cover
         self.radius = need * (1.0 + self.skin)
@@ -112,6 +116,7 @@ class _Lists:
         self.nl = neighbor_lists(x, x, self.radius, self.box, sort=True)
         self._mirror = None
         self.x_ref = x3.copy()
+        self.motion = MotionBound(self.x_ref, self.box, self.radius)
         self.builds += 1
         return self.nl, self.radius
 
