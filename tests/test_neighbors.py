@@ -167,26 +167,32 @@ def _pairs_within(x, R, box):
 @pytest.mark.nojit
 @pytest.mark.parametrize("dim, periodic", [(1, True), (2, True), (2, False), (3, True),
                                            (3, False)])
-@pytest.mark.parametrize("field", ["translation", "vortex", "noise"])
-def test_motion_bound_never_misses_a_pair(rng, dim, periodic, field):
+@pytest.mark.parametrize("field", ["translation", "vortex", "converging", "noise"])
+@pytest.mark.parametrize("wide", [False, True])
+def test_motion_bound_never_misses_a_pair(rng, dim, periodic, field, wide):
     """Every pair now closer than MotionBound's cover was within R at the build (brute force),
     for a uniform translation (cover = R exactly: nothing moved relative to anything), a
-    smooth vortex plus noise (cover well above the fastest particle's R - 2 max|u|) and pure
-    noise (cover may go negative, but stays a bound)."""
+    smooth vortex plus noise (cover well above the fastest particle's R - 2 max|u|), two halves
+    running into each other and pure noise (the cover may go negative, but stays a bound); with
+    ``wide`` R is three times larger, so that axes have fewer cells than a block spans."""
     box = Box([1.0, 0.8, 0.9][:dim], periodic=periodic)
     n = {1: 200, 2: 900, 3: 2000}[dim]
-    R = {1: 0.02, 2: 0.08, 3: 0.1}[dim]
+    a = {1: 0.02, 2: 0.08, 3: 0.1}[dim]      # the displacements' scale
+    R = a * (3 if wide else 1)
     # with walls the particles start inside a margin that no displacement below crosses
     X = (rng.uniform(0, 1, (n, dim)) if periodic else rng.uniform(0.15, 0.85, (n, dim)))
     X *= box.lengths
     k = 2 * np.pi / box.lengths
     if field == "translation":
-        u = np.tile(0.7 * R * rng.normal(size=dim) / np.sqrt(dim), (n, 1))
+        u = np.tile(0.7 * a * rng.normal(size=dim) / np.sqrt(dim), (n, 1))
     elif field == "vortex":
-        u = 0.5 * R * np.sin(k * X[:, ::-1]) * np.array([1.0, -1.0, 0.5][:dim])
-        u += rng.normal(0.0, 0.01 * R, u.shape)
+        u = 0.5 * a * np.sin(k * X[:, ::-1]) * np.array([1.0, -1.0, 0.5][:dim])
+        u += rng.normal(0.0, 0.01 * a, u.shape)
+    elif field == "converging":
+        u = np.zeros((n, dim))
+        u[:, 0] = np.where(X[:, 0] < 0.5 * box.lengths[0], 0.3 * a, -0.3 * a)
     else:
-        u = rng.normal(0.0, 0.1 * R, (n, dim))
+        u = rng.normal(0.0, 0.1 * a, (n, dim))
     x = box.wrap(X + u)
     assert np.allclose(box.minimum_image(x - X), u)
     cover = MotionBound(pad3(X), box, R).cover(pad3(x))
@@ -195,6 +201,6 @@ def test_motion_bound_never_misses_a_pair(rng, dim, periodic, field):
     worst = R - 2 * np.max(np.linalg.norm(u, axis=1))
     if field == "translation":
         assert cover == pytest.approx(R, rel=1e-12)
-    elif field == "vortex":
+    elif field == "vortex" and not wide:
         assert cover > worst + 0.3 * R
     assert cover <= R * (1 + 1e-12)

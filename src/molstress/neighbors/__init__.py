@@ -127,17 +127,18 @@ def neighbor_lists(points, x, H, box: Box, sort: bool = False) -> NeighborLists:
 class MotionBound:
     """How close two particles may be now that were not within R of each other when lists of
     radius R were built at x_ref: a bound from cells of the build, not the worst case R - 2
-    max|u| of the fastest particle. The build's positions are binned into cells of side
-    >= R/2; the displacements u = x - x_ref of the particles of every block of BLOCK cells per
-    axis lie in one box, so two particles fewer than BLOCK cells apart on every axis differ in
-    u by at most the largest such box diagonal D_near, and started >= R apart if they are not
-    in the lists: they are still R - D_near apart. Particles farther apart started at least
-    (BLOCK - 1) cells apart and differ by at most the diagonal of all displacements. In a smooth
-    flow D_near is the velocity difference across two R times the time since the build, so
-    lists built with a skin last several times longer than the fastest particle allows."""
+    max|u| of the fastest particle. The build's positions are binned into cells of side >= R/2.
+    The displacements u = x - x_ref of the particles of every block of 4 cells per axis lie in
+    one box, so two particles fewer than 4 cells apart on every axis differ in u by at most the
+    largest such box diagonal D_4, and started >= R apart if they are not in the lists: they are
+    still R - D_4 apart. Pairs up to 7 cells apart started at least 3 widths apart and differ by
+    at most D_8 (blocks of 8); pairs farther apart started 7 widths apart and differ by at most
+    the diagonal of all displacements. In a smooth flow D_4 is the velocity difference across
+    two R times the time since the build, so lists built with a skin last several times longer
+    than the fastest particle allows."""
 
-    #: cells per R, and the cells per axis of a block (all pairs up to 3 cells apart)
-    PER_R, BLOCK = 2, 4
+    #: cells per R, and the spans (cells per axis) of the blocks, each twice the last
+    PER_R, SPANS = 2, (4, 8)
 
     def __init__(self, x_ref3: np.ndarray, box: Box, radius: float):
         lengths3, periodic3 = padded_box(box)
@@ -150,11 +151,13 @@ class MotionBound:
         self.ncell3, self.lengths3, self.periodic3 = ncell3, lengths3, periodic3
         self.radius, self.x_ref3 = radius, x_ref3
         self.cell = _cells.cell_of(x_ref3, lengths3, ncell3)
-        # pairs beyond a block exist on an axis of more than 2 (BLOCK - 1) + 1 cells with wrap,
-        # more than BLOCK - 1 without; they are at least BLOCK - 1 cell widths apart
+        # gaps[k]: the smallest start distance of the pairs no block of SPANS[k] holds (None
+        # when there are none): they are >= span cells apart on an axis of more than
+        # 2 (span - 1) + 1 cells with wrap, more than span - 1 without
         widths = lengths3 / ncell3
-        beyond = np.where(periodic3, ncell3 // 2, ncell3 - 1) >= self.BLOCK
-        self.far_gap = float((self.BLOCK - 1) * widths[beyond].min()) if beyond.any() else None
+        farthest = np.where(periodic3, ncell3 // 2, ncell3 - 1)
+        self.gaps = [float((span - 1) * widths[farthest >= span].min())
+                     if np.any(farthest >= span) else None for span in self.SPANS]
         ncells = int(np.prod(ncell3))
         self._boxes = [np.empty((ncells, 3)) for _ in range(4)]
 
@@ -164,15 +167,20 @@ class MotionBound:
         lo, hi, lo2, hi2 = self._boxes
         spread = _cells.displacement_boxes(x3, self.x_ref3, self.cell, self.lengths3,
                                            self.periodic3, lo, hi)
-        for axis in range(3):
-            if self.ncell3[axis] > 1:
-                _cells.merge_along(lo, hi, self.ncell3, axis,
-                                   min(self.BLOCK, int(self.ncell3[axis])), lo2, hi2)
-                lo, lo2, hi, hi2 = lo2, lo, hi2, hi
-        cover = self.radius - _cells.largest_diagonal(lo, hi)
-        if self.far_gap is not None:
-            cover = min(cover, max(self.radius, self.far_gap) - spread)
-        return cover
+        cover, gap, last = np.inf, 0.0, 1
+        for span, beyond in zip(self.SPANS, self.gaps):
+            for axis in range(3):
+                n = int(self.ncell3[axis])
+                if n > 1:
+                    # blocks of `span` from blocks of `last`; a short axis is merged whole
+                    count, spacing = (span // last, last) if n >= span else (n, 1)
+                    _cells.merge_along(lo, hi, self.ncell3, axis, count, spacing, lo2, hi2)
+                    lo, lo2, hi, hi2 = lo2, lo, hi2, hi
+            cover = min(cover, max(self.radius, gap) - _cells.largest_diagonal(lo, hi))
+            if beyond is None:
+                return cover
+            gap, last = beyond, span
+        return min(cover, max(self.radius, gap) - spread)
 
 
 __all__ = ["CellList", "MotionBound", "NeighborLists", "neighbor_lists", "pad3"]
