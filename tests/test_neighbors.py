@@ -195,7 +195,7 @@ def test_motion_bound_never_misses_a_pair(rng, dim, periodic, field, wide):
         u = rng.normal(0.0, 0.1 * a, (n, dim))
     x = box.wrap(X + u)
     assert np.allclose(box.minimum_image(x - X), u)
-    cover = MotionBound(pad3(X), box, R).cover(pad3(x))
+    cover = MotionBound(pad3(X), box, R).cover(pad3(x), np.inf)   # need = inf: cells always
     listed = _pairs_within(X, R, box)
     assert _pairs_within(x, max(cover, 0.0), box) <= listed
     worst = R - 2 * np.max(np.linalg.norm(u, axis=1))

@@ -6,6 +6,7 @@ For each evaluation point p_i with support H_i, the neighbours are all particles
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,16 @@ from . import _cells
 #: Largest staging array (entries: points x the candidate bound of one point) for which the
 #: lists are built with one gather; beyond it (crowded cells) they are counted first.
 STAGE_LIMIT = 2**27
+
+
+def grid_shape(box: Box, cell_size: float, limit: int) -> np.ndarray:
+    """Cells per axis (3,) int64, padded with 1: cells of side >= cell_size [m], halved on every
+    axis until there are at most ``limit`` of them."""
+    ncell3 = np.ones(3, dtype=np.int64)
+    ncell3[:box.dim] = np.maximum(1, np.floor(box.lengths / cell_size)).astype(np.int64)
+    while np.prod(ncell3) > limit:
+        ncell3[:box.dim] = np.maximum(1, ncell3[:box.dim] // 2)
+    return ncell3
 
 
 @dataclass(frozen=True)
@@ -43,12 +54,8 @@ class CellList:
         """Bin positions ``x`` (N, dim), already inside ``box``, into cells of side >= cell_size."""
         dim, n = box.dim, x.shape[0]
         lengths3, periodic3 = padded_box(box)
-        ncell3 = np.ones(3, dtype=np.int64)
-        ncell3[:dim] = np.maximum(1, np.floor(box.lengths / cell_size)).astype(np.int64)
-        # A tiny H must not ask for more cells than there are particles to put in them.
-        limit = max(8, 2 * n)
-        while np.prod(ncell3) > limit:
-            ncell3[:dim] = np.maximum(1, ncell3[:dim] // 2)
+        # a tiny H must not ask for more cells than there are particles to put in them
+        ncell3 = grid_shape(box, cell_size, max(8, 2 * n))
         x3 = pad3(x)
         cell = _cells.cell_of(x3, lengths3, ncell3)
         order, start = _cells.bin_by_cell(cell, int(np.prod(ncell3)))
@@ -142,12 +149,8 @@ class MotionBound:
 
     def __init__(self, x_ref3: np.ndarray, box: Box, radius: float):
         lengths3, periodic3 = padded_box(box)
-        ncell3 = np.ones(3, dtype=np.int64)
-        ncell3[:box.dim] = np.maximum(1, np.floor(box.lengths * self.PER_R / radius))
         # the cost goes with the cells: a tiny R must not ask for many more than particles
-        limit = max(8, 8 * x_ref3.shape[0])
-        while np.prod(ncell3) > limit:
-            ncell3[:box.dim] = np.maximum(1, ncell3[:box.dim] // 2)
+        ncell3 = grid_shape(box, radius / self.PER_R, max(8, 8 * x_ref3.shape[0]))
         self.ncell3, self.lengths3, self.periodic3 = ncell3, lengths3, periodic3
         self.radius, self.x_ref3 = radius, x_ref3
         self.cell = _cells.cell_of(x_ref3, lengths3, ncell3)
@@ -161,9 +164,18 @@ class MotionBound:
         ncells = int(np.prod(ncell3))
         self._boxes = [np.empty((ncells, 3)) for _ in range(4)]
 
-    def cover(self, x3: np.ndarray) -> float:
+    def cover(self, x3: np.ndarray, need: float) -> float:
         """Distance [m] within which every pair at positions x3 (N, 3) is in the lists built at
-        x_ref3 to ``radius`` (negative when they no longer bound anything)."""
+        x_ref3 to ``radius`` (negative when they no longer bound anything): R - 2 max|u| when
+        that reaches ``need`` [m] (one pass, no cells), else the larger of it and the cells'
+        bound."""
+        moved = math.sqrt(_cells.max_separation2(x3, self.x_ref3, self.lengths3,
+                                                 self.periodic3))
+        worst = self.radius - 2.0 * moved
+        return worst if worst >= need else max(worst, self._cells_cover(x3))
+
+    def _cells_cover(self, x3: np.ndarray) -> float:
+        """The bound from the cells' displacement boxes (class docstring) [m]."""
         lo, hi, lo2, hi2 = self._boxes
         spread = _cells.displacement_boxes(x3, self.x_ref3, self.cell, self.lengths3,
                                            self.periodic3, lo, hi)
@@ -183,4 +195,4 @@ class MotionBound:
         return min(cover, max(self.radius, gap) - spread)
 
 
-__all__ = ["CellList", "MotionBound", "NeighborLists", "neighbor_lists", "pad3"]
+__all__ = ["CellList", "MotionBound", "NeighborLists", "grid_shape", "neighbor_lists", "pad3"]

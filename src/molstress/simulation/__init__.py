@@ -96,7 +96,6 @@ class _Lists:
         self.lengths3, self.periodic3 = padded_box(box)
         self.nl = None
         self._mirror = None
-        self.x_ref = None
         self.motion = None
         self.radius = 0.0
         self.builds = 0
@@ -104,19 +103,14 @@ class _Lists:
     def get(self, x3: np.ndarray, need: float):
         """(lists, cover): CSR lists complete to the radius ``cover`` >= need [m]."""
         if self.nl is not None:
-            moved = math.sqrt(_cells.max_separation2(x3, self.x_ref, self.lengths3,
-                                                     self.periodic3))
-            cover = self.radius - 2.0 * moved
-            if cover < need:
-                cover = max(cover, self.motion.cover(x3))
+            cover = self.motion.cover(x3, need)
             if cover >= need:
                 return self.nl, cover
         self.radius = need * (1.0 + self.skin)
         x = x3[:, :self.box.dim]
         self.nl = neighbor_lists(x, x, self.radius, self.box, sort=True)
         self._mirror = None
-        self.x_ref = x3.copy()
-        self.motion = MotionBound(self.x_ref, self.box, self.radius)
+        self.motion = MotionBound(x3.copy(), self.box, self.radius)
         self.builds += 1
         return self.nl, self.radius
 
