@@ -1,4 +1,5 @@
-"""The one kernel evaluator: piecewise polynomials in t = b_k - q (compiled; arrays and scalars only).
+"""The one kernel evaluator: piecewise polynomials in t = b_k - q (compiled; arrays and scalars
+only).
 
 A kernel shape f(q), q = r/H, is stored per dimension as a table with one row per piece
 k = 0..n-1 on [b_{k-1}, b_k): row = (b_k, L_k, n_k, c_0, ..., c_{n_k - 1}) meaning
@@ -14,24 +15,74 @@ BREAK, LEAD, NCOEF, COEF0 = 0, 1, 2, 3
 
 
 @nb.njit(cache=True, inline="always")
+def _horner(t, table, k, n):
+    """(P(t), P'(t)) of row k's n coefficients by Horner's rule."""
+    acc = 0.0
+    dacc = 0.0
+    for c in range(n):
+        dacc = dacc * t + acc
+        acc = acc * t + table[k, COEF0 + n - 1 - c]
+    return acc, dacc
+
+
+@nb.njit(cache=True, inline="always")
+def _power(t, e):
+    """t^e, e >= 0, by repeated products (cheaper than the general power for small e)."""
+    u = 1.0
+    for _ in range(e):
+        u *= t
+    return u
+
+
+# The tables' lengths and powers get code with constant trip counts, which LLVM unrolls: a loop
+# whose count is read from the table cost about a sixth of WCSPH's kernel pass (same
+# operations, same results).
+
+@nb.njit(cache=True, inline="always")
+def _horner_unrolled(t, table, k, n):
+    """_horner, unrolled for the lengths of the registered tables (1-4 and 6)."""
+    if n == 3:
+        return _horner(t, table, k, 3)
+    if n == 4:
+        return _horner(t, table, k, 4)
+    if n == 2:
+        return _horner(t, table, k, 2)
+    if n == 6:
+        return _horner(t, table, k, 6)
+    if n == 1:
+        return _horner(t, table, k, 1)
+    return _horner(t, table, k, n)
+
+
+@nb.njit(cache=True, inline="always")
+def _power_unrolled(t, e):
+    """_power, unrolled for the lead powers t^(L-1) of the registered tables (L = 3-8)."""
+    if e == 5:
+        return _power(t, 5)
+    if e == 3:
+        return _power(t, 3)
+    if e == 7:
+        return _power(t, 7)
+    if e == 4:
+        return _power(t, 4)
+    if e == 6:
+        return _power(t, 6)
+    if e == 2:
+        return _power(t, 2)
+    return _power(t, e)
+
+
+@nb.njit(cache=True, inline="always")
 def shape_and_slope(q, table):
     """(f(q), df/dq); both 0 for q >= the last break."""
     for k in range(table.shape[0]):
         if q < table[k, BREAK]:
             t = table[k, BREAK] - q
             lead = int(table[k, LEAD])
-            acc = 0.0
-            dacc = 0.0
-            for n in range(int(table[k, NCOEF]) - 1, -1, -1):
-                dacc = dacc * t + acc
-                acc = acc * t + table[k, COEF0 + n]
+            acc, dacc = _horner_unrolled(t, table, k, int(table[k, NCOEF]))
             if lead == 0:
                 return acc, -dacc
-            # t^(L-1) by repeated products: cheaper than the general power for the small L
-            # of the tables
-            u = 1.0
-            for _ in range(lead - 1):
-                u *= t
+            u = _power_unrolled(t, lead - 1)
             # d/dq = -d/dt of t^L P(t) = -(L t^(L-1) P + t^L P')
             return u * t * acc, -u * (lead * acc + t * dacc)
     return 0.0, 0.0

@@ -22,6 +22,13 @@ from ...physics._terms import (background_pair, cole_pressure, continuity_pair, 
 MORRIS = 0
 MCG = 1
 
+#: LLVM may reorder the force pass's sums (and contract a * b + c) so that it can vectorise
+#: them over a row's pairs: about a fifth off that pass. Each row is still summed
+#: by one thread in an order fixed by the compiled code, so results do not depend on the
+#: thread count and a restart continues bit for bit; NaN and inf keep their meaning (the
+#: blow-up checks need them).
+RATE_MATH = {"reassoc", "contract", "nsz", "arcp"}
+
 
 @nb.njit(cache=True, inline="always")
 def _pair_H2(Hi, Hj, adaptive):
@@ -132,31 +139,49 @@ def density_rate(x3, v3, m, rho, H, adaptive, offsets, count, pair_j, pair_dWr, 
         drho[i] = acc
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
+def _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_dWr,
+                      lengths3, periodic3, dim, nu, viscosity, a3):
+    """Row i of ``accelerations``; called with literal ``adaptive`` and ``viscosity`` so that
+    each copy is one branch-free loop that LLVM vectorises."""
+    a0 = 0.0; a1 = 0.0; a2 = 0.0
+    Pi = P[i]; ri = rho[i]
+    Hi = H[i]
+    for q in range(offsets[i], offsets[i] + count[i]):
+        j = pair_j[q]
+        dWr = pair_dWr[q]
+        d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
+        eta2 = 0.01 * _pair_H2(Hi, H[j], adaptive) / 4.0    # 0.01 h², h = H/2 (Morris 1997)
+        s = pressure_pair(Pi, P[j], m[j], dWr)
+        a0 += s * d0; a1 += s * d1; a2 += s * d2
+        w0 = v3[i, 0] - v3[j, 0]; w1 = v3[i, 1] - v3[j, 1]; w2 = v3[i, 2] - v3[j, 2]
+        if viscosity == MORRIS:
+            c = morris_pair(ri, rho[j], m[j], nu, dWr, r2, eta2)
+            a0 += c * w0; a1 += c * w1; a2 += c * w2
+        else:
+            c = mcg_pair(ri, rho[j], m[j], nu, dWr, w0 * d0 + w1 * d1 + w2 * d2, r2, eta2, dim)
+            a0 += c * d0; a1 += c * d1; a2 += c * d2
+    a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
+
+
+@nb.njit(cache=True, parallel=True, fastmath=RATE_MATH)
 def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_dWr, lengths3,
                   periodic3, dim, nu, viscosity, a3):
     """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms)
     over the pairs of ``pairs_density``; P = p/ρ² per particle; H (N,) [m]."""
-    n = x3.shape[0]
-    for i in nb.prange(n):
-        a0 = 0.0; a1 = 0.0; a2 = 0.0
-        Pi = P[i]; ri = rho[i]
-        Hi = H[i]
-        for q in range(offsets[i], offsets[i] + count[i]):
-            j = pair_j[q]
-            dWr = pair_dWr[q]
-            d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-            eta2 = 0.01 * _pair_H2(Hi, H[j], adaptive) / 4.0    # 0.01 h², h = H/2 (Morris 1997)
-            s = pressure_pair(Pi, P[j], m[j], dWr)
-            a0 += s * d0; a1 += s * d1; a2 += s * d2
-            w0 = v3[i, 0] - v3[j, 0]; w1 = v3[i, 1] - v3[j, 1]; w2 = v3[i, 2] - v3[j, 2]
-            if viscosity == MORRIS:
-                c = morris_pair(ri, rho[j], m[j], nu, dWr, r2, eta2)
-                a0 += c * w0; a1 += c * w1; a2 += c * w2
-            else:
-                c = mcg_pair(ri, rho[j], m[j], nu, dWr, w0 * d0 + w1 * d1 + w2 * d2, r2, eta2, dim)
-                a0 += c * d0; a1 += c * d1; a2 += c * d2
-        a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
+    for i in nb.prange(x3.shape[0]):
+        if viscosity == MORRIS and not adaptive:
+            _row_acceleration(i, x3, v3, m, rho, P, H, False, offsets, count, pair_j, pair_dWr,
+                              lengths3, periodic3, dim, nu, MORRIS, a3)
+        elif viscosity == MORRIS:
+            _row_acceleration(i, x3, v3, m, rho, P, H, True, offsets, count, pair_j, pair_dWr,
+                              lengths3, periodic3, dim, nu, MORRIS, a3)
+        elif not adaptive:
+            _row_acceleration(i, x3, v3, m, rho, P, H, False, offsets, count, pair_j, pair_dWr,
+                              lengths3, periodic3, dim, nu, MCG, a3)
+        else:
+            _row_acceleration(i, x3, v3, m, rho, P, H, True, offsets, count, pair_j, pair_dWr,
+                              lengths3, periodic3, dim, nu, MCG, a3)
 
 
 @nb.njit(cache=True, parallel=True)
