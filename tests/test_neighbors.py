@@ -157,6 +157,26 @@ def test_mirror_slots_pair_each_slot_with_its_partner(rng, periodic):
         neighbor_lists(x, x, H, box, sort=True).mirror()
 
 
+@pytest.mark.nojit
+@pytest.mark.parametrize("dim", [2, 3])
+def test_renumbered_lists_are_the_lists_of_the_renumbered_particles(rng, dim):
+    """Lists renumbered by a permutation equal the lists built afresh from the permuted
+    positions (same pairs, rows sorted); a wrong permutation or lists over other points are
+    refused."""
+    box = Box([1.0, 0.6, 0.8][:dim], periodic=True)
+    x = rng.uniform(0, 1, (400, dim)) * box.lengths
+    nl = neighbor_lists(x, x, 0.2, box, sort=True)
+    order = rng.permutation(len(x))
+    back = nl.renumbered(order)
+    fresh = neighbor_lists(x[order], x[order], 0.2, box, sort=True)
+    np.testing.assert_array_equal(back.offsets, fresh.offsets)
+    np.testing.assert_array_equal(back.indices, fresh.indices)
+    with pytest.raises(ValueError, match="permutation"):
+        nl.renumbered(order[:-1])
+    with pytest.raises(ValueError, match="permutation"):
+        neighbor_lists(x[:10], x, 0.2, box).renumbered(np.arange(10))
+
+
 def _pairs_within(x, R, box):
     """Set of pairs (i < j) closer than R (brute force, minimum image)."""
     d = box.minimum_image(x[:, None, :] - x[None, :, :])

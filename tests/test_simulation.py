@@ -1,6 +1,7 @@
 """The engine with WCSPH (and MFM where the engine is under test): analytic laminar flow,
 conservation, restart, threads, blow-up."""
 
+import math
 import os
 import signal
 import subprocess
@@ -15,7 +16,9 @@ from molstress import config
 from molstress.io import read_snapshot
 from molstress.io.checkpoint import read_checkpoint
 from molstress.io.timeseries import read_timeseries
-from molstress.simulation import CHECKPOINT, Interrupted, Simulation, SimulationError
+from molstress.neighbors import grid_shape
+from molstress.simulation import (CHECKPOINT, PER_PARTICLE, Interrupted, Simulation,
+                                  SimulationError)
 
 from .conftest import JIT_DISABLED
 
@@ -70,7 +73,7 @@ def test_mass_and_momentum_are_conserved_without_forcing(tmp_path, scheme):
     rng = np.random.default_rng(3)
     sim.state.v3[:, :2] += 0.3 * rng.normal(size=(len(sim.state.m), 2))
     p0 = (sim.state.m[:, None] * sim.state.v3).sum(0)
-    M0 = sim.state.m.sum()
+    M0 = math.fsum(sim.state.m)      # as the time series sums: exactly, in any order
     res = sim.run()
     assert res.finished and res.steps > 20
     ts = read_timeseries(tmp_path / "run" / "timeseries.csv")
@@ -81,8 +84,9 @@ def test_mass_and_momentum_are_conserved_without_forcing(tmp_path, scheme):
 
 @pytest.mark.parametrize("variant", [*SCHEMES, "wcsph-tvf"])
 def test_resume_is_bit_identical(tmp_path, variant):
+    # re-sorted every 5 steps: the stop at step 17 falls between two sortings
     sets = ["output.snapshot_interval=0.02", "output.checkpoint_interval=0.01",
-            "output.timeseries_interval=0.005"]
+            "output.timeseries_interval=0.005", "scheme.sort_interval=5"]
     sets += SCHEMES.get(variant, ["scheme.transport_velocity=true"])
     a = Simulation(small_tgv(tmp_path, *sets, name="a"), tmp_path / "a").run()
     part = Simulation(small_tgv(tmp_path, *sets, name="b"), tmp_path / "b").run(max_steps=17)
@@ -110,15 +114,61 @@ def test_results_do_not_depend_on_thread_count(tmp_path, scheme):
 
     before = numba.get_num_threads()
     try:
+        sets = [*SCHEMES[scheme], "scheme.sort_interval=7"]
         numba.set_num_threads(1)
-        one = Simulation(small_tgv(tmp_path, *SCHEMES[scheme], name="one"), tmp_path / "one").run()
+        one = Simulation(small_tgv(tmp_path, *sets, name="one"), tmp_path / "one").run()
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-        many = Simulation(small_tgv(tmp_path, *SCHEMES[scheme], name="many"),
-                          tmp_path / "many").run()
+        many = Simulation(small_tgv(tmp_path, *sets, name="many"), tmp_path / "many").run()
     finally:
         numba.set_num_threads(before)
     np.testing.assert_array_equal(one.state.x3, many.state.x3)
     np.testing.assert_array_equal(one.state.v3, many.state.v3)
+
+
+def _cells_of(sim):
+    """Flat cell index of each particle on the grid the sorting bins into (numpy, not the
+    compiled binning)."""
+    box = sim.box
+    n3 = grid_shape(box, float(sim.state.H.max()), max(8, 2 * len(sim.state.m)))[:box.dim]
+    k = np.minimum((sim.state.x3[:, :box.dim] / box.lengths * n3).astype(np.int64), n3 - 1)
+    return np.ravel_multi_index(k.T, n3)
+
+
+@pytest.mark.parametrize("scheme", ["wcsph", "mfm"])
+def test_sorting_renumbers_whole_particles_and_keeps_the_flow(tmp_path, scheme):
+    """A run from a shuffled numbering, re-sorted into cell order every 4 steps, against one
+    that never sorts: matched by ID the states agree to round-off (the sums only run in
+    another order); a sorting leaves the particles in cell order with each particle's data
+    together, and a second one changes nothing."""
+    sets = SCHEMES[scheme]
+    ref = Simulation(small_tgv(tmp_path, *sets, "scheme.sort_interval=0", name="ref"),
+                     tmp_path / "ref")
+    sim = Simulation(small_tgv(tmp_path, *sets, "scheme.sort_interval=4", name="sorted"),
+                     tmp_path / "sorted")
+    s = sim.state
+    perm = np.random.default_rng(5).permutation(len(s.m))
+    for name in PER_PARTICLE:
+        if getattr(s, name) is not None:
+            setattr(s, name, np.ascontiguousarray(getattr(s, name)[perm]))
+    sim.m, sim.H_now = s.m, s.H
+    sim.lists.renumber(perm)
+    assert np.any(np.diff(_cells_of(sim)) < 0)
+    a, b = ref.run(), sim.run()
+    assert a.finished and b.finished and a.steps == b.steps > 8
+    ia, ib = np.argsort(a.state.ids), np.argsort(b.state.ids)
+    for name in ("x3", "v3", "rho"):      # all of order 1 (L = U = ρ = 1)
+        np.testing.assert_allclose(getattr(b.state, name)[ib], getattr(a.state, name)[ia],
+                                   rtol=0, atol=1e-11)
+    before = {name: getattr(s, name)[np.argsort(s.ids)].copy() for name in PER_PARTICLE
+              if getattr(s, name) is not None}
+    sim._sort()
+    assert np.all(np.diff(_cells_of(sim)) >= 0)
+    after = np.argsort(s.ids)
+    for name, values in before.items():
+        np.testing.assert_array_equal(getattr(s, name)[after], values)
+    again = s.x3.copy()
+    sim._sort()
+    np.testing.assert_array_equal(s.x3, again)
 
 
 def test_snapshots_carry_accelerations_and_analyse(tmp_path):

@@ -136,6 +136,7 @@ def check(cfg: Config) -> Config:
     nonneg = [("fluid.nu", cfg.fluid.nu), ("forcing.mu", cfg.forcing.mu),
               ("lattice.jitter", cfg.lattice.jitter), ("time.dt", cfg.time.dt),
               ("scheme.skin", cfg.scheme.skin), ("scheme.delta", cfg.scheme.delta),
+              ("scheme.sort_interval", cfg.scheme.sort_interval),
               ("fluid.p_ref", cfg.fluid.p_ref),
               ("output.snapshot_interval", cfg.output.snapshot_interval)]
     for name, value in nonneg:

@@ -77,6 +77,9 @@ class Scheme:
     skin: float = F(0.15, "neighbour-list skin as a fraction of H (lists are reused while no "
                           "pair can have crossed it: particles that move alike, as in a smooth "
                           "flow, use it up slower than the fastest particle)")
+    sort_interval: int = F(200, "steps between re-sortings of the particles into cell order, "
+                                "which keeps neighbours near each other in memory once the "
+                                "flow has mixed them (IDs go with the particles); 0: never")
 
 
 @dataclass(frozen=True)

@@ -79,6 +79,22 @@ class NeighborLists:
     def of(self, i: int) -> np.ndarray:
         return self.indices[self.offsets[i]: self.offsets[i + 1]]
 
+    def renumbered(self, order: np.ndarray) -> NeighborLists:
+        """The same lists for the particles renumbered so that new particle r is old particle
+        ``order[r]`` (lists over the particles themselves), rows sorted ascending: what
+        ``neighbor_lists(x[order], x[order], H, box, sort=True)`` would build from the same
+        positions, without the search."""
+        n = len(self)
+        if order.shape != (n,) or self.indices.size and self.indices.max() >= n:
+            raise ValueError("renumbering needs lists over the particles themselves and a "
+                             f"permutation of their {n} indices")
+        inv = np.empty(n, dtype=np.int64)
+        inv[order] = np.arange(n)
+        offsets = np.empty(n + 1, dtype=np.int64)
+        indices = np.empty_like(self.indices)
+        _cells.renumber_rows(self.offsets, self.indices, order, inv, offsets, indices)
+        return NeighborLists(offsets, indices)
+
     def mirror(self) -> np.ndarray:
         """(len(indices),) int64: for the slot q of pair (i, j), the slot of (j, i) in row j,
         so that a pass over the pairs i < j can fill both rows (symmetric lists with sorted

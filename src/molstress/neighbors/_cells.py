@@ -206,6 +206,25 @@ def sort_rows(offsets, idx):
             idx[b + 1] = v
 
 
+@nb.njit(cache=True, parallel=True)
+def renumber_rows(offsets, idx, order, inv, new_offsets, new_idx):
+    """The CSR lists of particles renumbered so that new particle r is old particle order[r]
+    (inv[order[r]] = r): new row r holds inv of old row order[r], sorted ascending. new_offsets
+    (N + 1,), new_idx as long as idx."""
+    n = order.shape[0]
+    new_offsets[0] = 0
+    for r in range(n):
+        o = order[r]
+        new_offsets[r + 1] = new_offsets[r] + offsets[o + 1] - offsets[o]
+    for r in nb.prange(n):
+        o = order[r]
+        k = new_offsets[r]
+        for q in range(offsets[o], offsets[o + 1]):
+            new_idx[k] = inv[idx[q]]
+            k += 1
+    sort_rows(new_offsets, new_idx)
+
+
 @nb.njit(cache=True)
 def fold(x3, lengths3, periodic3):
     """Fold padded positions (N, 3) back into [0, L) in place on periodic axes, for particles

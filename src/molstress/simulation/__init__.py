@@ -1,6 +1,6 @@
-"""The run loop: state, neighbour lists with a skin, outputs on schedules, checkpoints, restart,
-signals and blow-up detection. The scheme computes rates, the integrator advances, writers
-write; this module only decides when."""
+"""The run loop: state (re-sorted into cell order on a schedule), neighbour lists with a skin,
+outputs on schedules, checkpoints, restart, signals and blow-up detection. The scheme computes
+rates, the integrator advances, writers write; this module only decides when."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from ..io.atomic import atomic_path
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
 from ..io.gizmo import Snapshot, write_snapshot
 from ..io.timeseries import TimeSeriesWriter
-from ..neighbors import MotionBound, _cells, neighbor_lists
+from ..neighbors import CellList, MotionBound, _cells, neighbor_lists
 from ..physics.forcing import add_body_acceleration, forcing
 from . import _checks
 from .progress import Progress, _hms
@@ -63,6 +63,10 @@ class State:
     t: float = 0.0
     step: int = 0
     ids: np.ndarray | None = None
+
+
+#: The State fields that hold one entry per particle (renumbered together by sorting).
+PER_PARTICLE = ("x3", "v3", "a3", "ab3", "m", "rho", "p", "H", "vsig", "ids")
 
 
 class Rates(NamedTuple):
@@ -114,6 +118,16 @@ class _Lists:
         self.builds += 1
         return self.nl, self.radius
 
+    def renumber(self, order: np.ndarray) -> None:
+        """Follow a renumbering of the particles (new particle r is old order[r]): the same
+        pairs, so the reuse rule and the results are as they would have been."""
+        if self.nl is None:
+            return
+        self.nl = self.nl.renumbered(order)
+        self._mirror = None
+        self.motion = MotionBound(np.ascontiguousarray(self.motion.x_ref3[order]), self.box,
+                                  self.radius)
+
     def mirror(self) -> np.ndarray:
         """The current lists' mirror slots (``NeighborLists.mirror``), made once per build."""
         if self._mirror is None:
@@ -161,6 +175,25 @@ class Simulation:
         add_body_acceleration(x3, v3, r.a3, f.chi, f.k2, f.mu, self.box.dim)
         return r
 
+    def _sort(self) -> None:
+        """Renumber the particles in cell order (cells of side max H, as the list build bins
+        them), in place so that every view of the state stays valid; IDs go with the
+        particles. Neighbours then lie near each other in memory, which the pair loops need
+        once a flow has mixed them: on a shuffled order a 336² WCSPH step took 2.5 times as
+        long. The lists are renumbered, not rebuilt (the same pairs, so the results and the
+        rebuilds are those of a run that never sorts, up to the order of the sums). The counting
+        sort is stable, so a sorted state stays as it is, and the order depends on the state
+        alone: a resumed run sorts as the uninterrupted one did."""
+        s = self.state
+        order = CellList.build(s.x3[:, :self.box.dim], self.box, float(s.H.max())).order
+        if np.array_equal(order, np.arange(order.size)):
+            return                       # in order still: keep the lists
+        for name in PER_PARTICLE:
+            a = getattr(s, name)
+            if a is not None:
+                a[...] = a[order]
+        self.lists.renumber(order)
+
     def _wrap(self, x3):
         _cells.fold(x3, self.lists.lengths3, self.lists.periodic3)
 
@@ -172,7 +205,7 @@ class Simulation:
         s, d = self.state, self.box.dim
         v = s.v3[:, :d]
         v2 = np.einsum("ij,ij->i", v, v)
-        M = float(s.m.sum())
+        M = math.fsum(s.m)      # exactly rounded: the same whatever the particle order
         f = self.cfg.forcing
         mom = (s.m[:, None] * v).sum(axis=0)
         row = {"step": s.step, "t": s.t, "dt": dt, "kinetic_energy": 0.5 * float(s.m @ v2),
@@ -295,6 +328,9 @@ class Simulation:
                         f"continue with molstress run --resume {self.out}")
                 if max_steps is not None and steps >= max_steps:
                     break
+                every = self.cfg.scheme.sort_interval
+                if every and s.step % every == 0:
+                    self._sort()
                 dt_limit = self._dt()
                 dt = min(dt_limit, t_end - s.t)      # the last step lands on t_end
                 r = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap, self._rates, s.rho)
