@@ -129,7 +129,7 @@ def _cells_of(sim):
     """Flat cell index of each particle on the grid the sorting bins into (numpy, not the
     compiled binning)."""
     box = sim.box
-    n3 = grid_shape(box, float(sim.state.H.max()), max(8, 2 * len(sim.state.m)))[:box.dim]
+    n3 = grid_shape(box, sim.sort_cell, max(8, 2 * len(sim.state.m)))[:box.dim]
     k = np.minimum((sim.state.x3[:, :box.dim] / box.lengths * n3).astype(np.int64), n3 - 1)
     return np.ravel_multi_index(k.T, n3)
 
@@ -153,6 +153,7 @@ def test_sorting_renumbers_whole_particles_and_keeps_the_flow(tmp_path, scheme):
     sim.m, sim.H_now = s.m, s.H
     sim.lists.renumber(perm)
     assert np.any(np.diff(_cells_of(sim)) < 0)
+    assert np.all(np.diff(_cells_of(ref)) >= 0)      # the jittered lattice: one point per cell
     a, b = ref.run(), sim.run()
     assert a.finished and b.finished and a.steps == b.steps > 8
     ia, ib = np.argsort(a.state.ids), np.argsort(b.state.ids)

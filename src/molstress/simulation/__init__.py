@@ -163,6 +163,12 @@ class Simulation:
             state = State(x3, v3, r.a3, r.ab3, m, r.rho, r.p, self.H_now, r.vsig, ids=ids)
         self.m = state.m
         self.H_now = state.H      # adaptive schemes update it in place
+        # Cells of the mean spacing, a hair under it so that a lattice of that spacing has one
+        # point per cell: its numbering (axis by axis, the last fastest) is then already in
+        # cell order and stays as it is, with the regular pattern of pairs along each row that
+        # the pair loops' branches predict well (coarser cells cost 10 % on a TGV lattice).
+        self.sort_cell = (1 - 1e-9) * (float(np.prod(self.box.lengths)) / len(state.m)) ** (
+            1.0 / self.box.dim)
         self.state = state
         self._series_step = None
         self.dt0 = self._dt()
@@ -176,16 +182,15 @@ class Simulation:
         return r
 
     def _sort(self) -> None:
-        """Renumber the particles in cell order (cells of side max H, as the list build bins
-        them), in place so that every view of the state stays valid; IDs go with the
-        particles. Neighbours then lie near each other in memory, which the pair loops need
-        once a flow has mixed them: on a shuffled order a 336² WCSPH step took 2.5 times as
-        long. The lists are renumbered, not rebuilt (the same pairs, so the results and the
+        """Renumber the particles in cell order (cells of ``sort_cell``), in place so that every
+        view of the state stays valid; IDs go with the particles. Neighbours then lie near each
+        other in memory, which the pair loops need once a flow has mixed them: on a shuffled
+        order a 336² WCSPH step took 2.5 times as long. The lists are renumbered, not rebuilt (the same pairs, so the results and the
         rebuilds are those of a run that never sorts, up to the order of the sums). The counting
         sort is stable, so a sorted state stays as it is, and the order depends on the state
         alone: a resumed run sorts as the uninterrupted one did."""
         s = self.state
-        order = CellList.build(s.x3[:, :self.box.dim], self.box, float(s.H.max())).order
+        order = CellList.build(s.x3[:, :self.box.dim], self.box, self.sort_cell).order
         if np.array_equal(order, np.arange(order.size)):
             return                       # in order still: keep the lists
         for name in PER_PARTICLE:
