@@ -185,10 +185,11 @@ class Simulation:
         """Renumber the particles in cell order (cells of ``sort_cell``), in place so that every
         view of the state stays valid; IDs go with the particles. Neighbours then lie near each
         other in memory, which the pair loops need once a flow has mixed them: on a shuffled
-        order a 336² WCSPH step took 2.5 times as long. The lists are renumbered, not rebuilt (the same pairs, so the results and the
-        rebuilds are those of a run that never sorts, up to the order of the sums). The counting
-        sort is stable, so a sorted state stays as it is, and the order depends on the state
-        alone: a resumed run sorts as the uninterrupted one did."""
+        order a 336² WCSPH step took 2.5 times as long. The lists are renumbered, not rebuilt
+        (the same pairs, so the results and the rebuilds are those of a run that never sorts,
+        up to the order of the sums). The counting sort is stable, so a sorted state stays as
+        it is, and the order depends on the state alone: a resumed run sorts as the
+        uninterrupted one did."""
         s = self.state
         order = CellList.build(s.x3[:, :self.box.dim], self.box, self.sort_cell).order
         if np.array_equal(order, np.arange(order.size)):
