@@ -2,12 +2,13 @@
 
     bash benchmarks/install_pysph.sh /tmp/pysph-venv          # once (PySPH is not a dependency)
     python benchmarks/bench_pysph.py --pysph /tmp/pysph-venv/bin/pysph [--n 100] [--steps 500]
-                                     [--pysph-schemes tvf edac] [--schemes wcsph mfm]
+                                     [--pysph-schemes tvf edac] [--schemes wcsph mfm edac]
 
 PySPH runs ``pysph run taylor_green --nx N --max-steps S --disable-output`` (its TVF default,
 or any scheme of the example) serially (``--no-openmp``) and with OpenMP on 2 threads; its own
 "Run took" line times the steps, without set-up and compilation. molstress runs its
-``taylor-green`` case at the same N × N particles for S steps after compilation, 1 and 2 threads.
+``taylor-green`` case at the same N × N particles for S steps after compilation, 1 and 2 threads
+(``tvf`` and ``edac``: our WCSPH set up as PySPH's schemes of those names).
 Prints particle-updates per second (N² × S / wall s) for each, in one run, and each molstress
 scheme's ratio to each PySPH scheme at the same thread count. Without ``--pysph`` only molstress
 runs.
@@ -43,11 +44,18 @@ def pysph_rate(exe: str, scheme: str, n: int, steps: int, threads: int) -> float
     return n * n * steps / float(took.group(1))
 
 
-def molstress_rate(scheme: str, n: int, steps: int, threads: int) -> tuple[float, float]:
+#: molstress's variants by name: the schemes, and WCSPH set up as PySPH's TVF and EDAC schemes
+#: (transport velocity with the background pressure ρ c_s² of PySPH's example)
+VARIANTS = {"wcsph": [], "mfm": ["scheme.name=mfm"],
+            "tvf": ["scheme.transport_velocity=true", "fluid.p_ref=100"],
+            "edac": ["scheme.transport_velocity=true", "scheme.pressure=edac", "fluid.p_ref=100"]}
+
+
+def molstress_rate(variant: str, n: int, steps: int, threads: int) -> tuple[float, float]:
     """(particle-updates/s, dt) of the taylor-green case at n × n for ``steps`` steps."""
-    out = tempfile.mkdtemp(prefix=f"bench-tgv-{scheme}-")
+    out = tempfile.mkdtemp(prefix=f"bench-tgv-{variant}-")
     cfg = config.load("taylor-green", [
-        f"lattice.spacing={1.0 / n!r}", f"scheme.name={scheme}", f'output.dir="{out}"',
+        f"lattice.spacing={1.0 / n!r}", *VARIANTS[variant], f'output.dir="{out}"',
         "output.progress=false", "output.snapshot_interval=0", "output.checkpoint_interval=1e9",
         "output.timeseries_interval=1e9"])
     sim = Simulation(cfg, out)
@@ -67,7 +75,9 @@ def main() -> None:
     p.add_argument("--pysph", default="", help="the pysph executable of its own venv")
     p.add_argument("--n", type=int, default=100)
     p.add_argument("--steps", type=int, default=500)
-    p.add_argument("--schemes", nargs="+", default=["wcsph", "mfm"])
+    p.add_argument("--schemes", nargs="+", default=["wcsph", "mfm"], choices=VARIANTS,
+                   help="molstress variants: the schemes, or tvf and edac (WCSPH set up as "
+                        "PySPH's)")
     p.add_argument("--pysph-schemes", nargs="+", default=["tvf", "edac"])
     args = p.parse_args()
     threads = sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)})

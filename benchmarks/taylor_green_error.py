@@ -1,6 +1,8 @@
 """Taylor–Green vortex at Re = 100 (the ``taylor-green`` case): decay error of max|v| at t_end.
 
     python benchmarks/taylor_green_error.py [--n 50 100] [--set scheme.transport_velocity=true]
+    python benchmarks/taylor_green_error.py --set scheme.transport_velocity=true \
+        --set scheme.pressure=edac --set fluid.p_ref=100        # PySPH's EDAC set-up
 
 Prints, per lattice, the relative error of max|v| against U e^{bt}, b = -2 ν k², at t_end (the
 metric of PySPH's example), the largest such error on the way, the error of the amplitude of

@@ -98,6 +98,11 @@ def test_bad_files(tmp_path):
     (["run", "kolmogorov", "--set", "scheme.name=mfm", "--set",
       "scheme.transport_velocity=true"], "is a WCSPH option"),
     (["run", "kolmogorov", "--set", 'initial.snapshot="/no/such.hdf5"'], "no such file"),
+    (["run", "kolmogorov", "--set", "scheme.pressure=edca"], "did you mean 'edac'"),
+    (["run", "kolmogorov", "--set", "scheme.pressure=edac"], "with the transport velocity"),
+    (["run", "kolmogorov", "--set", "scheme.transport_velocity=true", "--set",
+      "scheme.pressure=edac", "--set", "scheme.edac_alpha=-0.5"],
+     "scheme.edac_alpha must be >= 0"),
 ])
 def test_cli_errors_are_one_line_and_quick(args, msg):
     # no numba compilation happens before the check: these return in well under a second of

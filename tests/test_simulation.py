@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 
 from molstress import config
+from molstress.cases.initial import taylor_green_velocity
+from molstress.core.box import Box
 from molstress.io import read_snapshot
 from molstress.io.checkpoint import read_checkpoint
 from molstress.io.timeseries import read_timeseries
@@ -35,9 +37,13 @@ def small_tgv(tmp_path, *sets, name="run"):
 SCHEMES = {"wcsph": [], "wcsph-adaptive": ["kernel.smoothing=adaptive"],
            "wcsph-delta": ["scheme.density=continuity", "scheme.delta=0.1"],
            "mfm": ["scheme.name=mfm", "kernel.smoothing=adaptive"]}
+#: variants that do not conserve momentum to round-off (EDAC's neighbourhood-mean pressure)
+#: or need more than the scheme's own keys
+VARIANTS = {**SCHEMES, "wcsph-tvf": ["scheme.transport_velocity=true"],
+            "wcsph-edac": ["scheme.transport_velocity=true", "scheme.pressure=edac"]}
 
 
-@pytest.mark.parametrize("variant", ["plain", "tvf", "delta"])
+@pytest.mark.parametrize("variant", ["plain", "tvf", "delta", "edac"])
 def test_laminar_kolmogorov_follows_the_analytic_spin_up(tmp_path, variant):
     """From rest, u1 = χ/(νk²+μ)(1 - e^{-(νk²+μ)t}) sin(k x2). Table I fluid, forcing and k2 in a
     box of one wavelength on a 24 x 24 lattice; μ = 8 1/s so that spin-up takes 0.5 s (with the
@@ -47,7 +53,8 @@ def test_laminar_kolmogorov_follows_the_analytic_spin_up(tmp_path, variant):
         "forcing.chi=1.75", "forcing.mu=8", "lattice.spacing=250e-6", "time.t_end=0.5",
         f'output.dir="{tmp_path}"', "output.progress=false", "output.snapshot_interval=0.25",
         *{"plain": [], "tvf": ["scheme.transport_velocity=true"],
-          "delta": ["scheme.density=continuity", "scheme.delta=0.1"]}[variant]])
+          "delta": ["scheme.density=continuity", "scheme.delta=0.1"],
+          "edac": ["scheme.transport_velocity=true", "scheme.pressure=edac"]}[variant]])
     sim = Simulation(cfg, tmp_path)
     k, chi = cfg.forcing.k2, cfg.forcing.chi
     lam = cfg.fluid.nu * k * k + cfg.forcing.mu
@@ -82,12 +89,12 @@ def test_mass_and_momentum_are_conserved_without_forcing(tmp_path, scheme):
     np.testing.assert_allclose((sim.state.m[:, None] * sim.state.v3).sum(0), p0, atol=1e-14 * scale)
 
 
-@pytest.mark.parametrize("variant", [*SCHEMES, "wcsph-tvf"])
+@pytest.mark.parametrize("variant", VARIANTS)
 def test_resume_is_bit_identical(tmp_path, variant):
     # re-sorted every 5 steps: the stop at step 17 falls between two sortings
     sets = ["output.snapshot_interval=0.02", "output.checkpoint_interval=0.01",
             "output.timeseries_interval=0.005", "scheme.sort_interval=5"]
-    sets += SCHEMES.get(variant, ["scheme.transport_velocity=true"])
+    sets += VARIANTS[variant]
     a = Simulation(small_tgv(tmp_path, *sets, name="a"), tmp_path / "a").run()
     part = Simulation(small_tgv(tmp_path, *sets, name="b"), tmp_path / "b").run(max_steps=17)
     assert not part.finished
@@ -108,13 +115,13 @@ def test_resume_is_bit_identical(tmp_path, variant):
         np.testing.assert_array_equal(sa.a, sb.a)
 
 
-@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("scheme", VARIANTS)
 def test_results_do_not_depend_on_thread_count(tmp_path, scheme):
     import numba
 
     before = numba.get_num_threads()
     try:
-        sets = [*SCHEMES[scheme], "scheme.sort_interval=7"]
+        sets = [*VARIANTS[scheme], "scheme.sort_interval=7"]
         numba.set_num_threads(1)
         one = Simulation(small_tgv(tmp_path, *sets, name="one"), tmp_path / "one").run()
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
@@ -272,6 +279,24 @@ def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):
     assert res.state.step == ck.step + 3
 
 
+def test_edac_taylor_green_decays_at_the_viscous_rate(tmp_path):
+    """Taylor–Green at Re = 100 on 32 x 32 to t = 1 with the EDAC pressure (background
+    pressure ρ c_s², as PySPH's example): the amplitude of the velocities projected onto the
+    vortex (mass-weighted least squares) and max|v| follow U e^{-2νk²t}. Measured +2.2 % and
+    +0.4 %; the EOS pressure with the same transport velocity loses 27 % and 24 % here."""
+    cfg = config.load("taylor-green", [
+        "lattice.spacing=0.03125", "scheme.transport_velocity=true", "scheme.pressure=edac",
+        "fluid.p_ref=100", "time.t_end=1", f'output.dir="{tmp_path}"', "output.progress=false",
+        "output.snapshot_interval=0"])
+    res = Simulation(cfg, tmp_path).run(progress=False)
+    s = res.state
+    decay = cfg.initial.amplitude * np.exp(-2 * cfg.fluid.nu * (2 * np.pi) ** 2 * s.t)
+    e = taylor_green_velocity(s.x3[:, :2], Box(cfg.domain.lengths), 1.0)
+    amp = np.sum(s.m[:, None] * s.v3[:, :2] * e) / np.sum(s.m[:, None] * e * e)
+    assert amp == pytest.approx(decay, rel=0.04)
+    assert np.sqrt(np.max(np.sum(s.v3**2, axis=1))) == pytest.approx(decay, rel=0.03)
+
+
 @pytest.mark.slow
 def test_laminar_kolmogorov_at_the_paper_resolution(tmp_path):
     """The same check at Δl = 125 µm (48 x 48, the kolmogorov-laminar lattice): make validate.
@@ -301,7 +326,7 @@ def test_delta_sph_damps_a_sound_wave_at_its_diffusion_rate(tmp_path, delta):
     s = sim.state
     k, rho0, c = 2 * np.pi, cfg.fluid.rho_ref, cfg.fluid.c_s
     s.rho[:] = rho0 * (1 + 1e-3 * np.sin(k * s.x3[:, 0]))
-    r = sim._rates(s.x3, s.v3, None, s.rho.copy(), 0.0)
+    r = sim._rates(s.x3, s.v3, None, s.rho.copy(), dt=0.0)
     s.p, s.a3[...] = r.p, r.a3
 
     def energy():

@@ -60,3 +60,38 @@ def test_pairs_are_every_pair_inside_the_support_with_its_kernel_gradient(smooth
         # (near the edge of a support W' -> 0 and the relative rounding grows)
         np.testing.assert_allclose(pair_dWr[row], g[i, js], rtol=1e-12,
                                    atol=1e-12 * np.abs(g[i, js]).max())
+
+
+@pytest.mark.parametrize("n", [32, 64])
+def test_edac_pressure_rate_is_compression_plus_diffusion(n):
+    """EDAC's dp/dt = -ρ c_s² ∇·v + ν_e ∇²p on a lattice (uniform masses): for
+    v = A sin(kx) e_x at uniform p, -ρ c_s² A k cos(kx); for p = p_ref + P sin(kx) at rest,
+    -ν_e k² P sin(kx), ν_e = α c_s (H/2)/8; amplitudes fitted by least squares. Measured:
+    the divergence is 1.7 % (32²) and 0.9 % (64²) low, going to the 0.7 % floor of the lattice
+    sums at 128²; the Laplacian 2.8 % and 2.4 % low, most of it the 0.01 h² in r² + ε²."""
+    cfg = config.load("taylor-green", [f"lattice.spacing={1.0 / n!r}",
+                                       "scheme.transport_velocity=true",
+                                       "scheme.pressure=edac", "output.progress=false"])
+    x, _, _, H0, box = initial_state(cfg)
+    f = cfg.fluid
+    m = np.full(len(x), f.rho_ref / n**2)
+    H = np.full(len(m), H0)
+    k = 2 * np.pi
+    scheme = WCSPH(cfg)
+
+    def dpdt(v, p):
+        rates = scheme.rates(pad3(x), pad3(v), np.zeros((len(m), 3)), m, H,
+                             _Lists(cfg.scheme.skin, box), p_old=p, dt=1.0)
+        return rates[1] - p, rates[0]
+
+    A, P = 0.1, 0.2
+    v = np.zeros_like(x)
+    v[:, 0] = A * np.sin(k * x[:, 0])
+    dp, rho = dpdt(v, np.full(len(m), f.p_ref))
+    e = np.cos(k * x[:, 0])
+    amp = (dp @ e) / (e @ e)
+    assert amp == pytest.approx(-rho.mean() * f.c_s**2 * A * k, rel=0.02 if n == 32 else 0.01)
+    e = np.sin(k * x[:, 0])
+    dp, _ = dpdt(np.zeros_like(x), f.p_ref + P * e)
+    nu_e = cfg.scheme.edac_alpha * f.c_s * H0 / 2 / 8
+    assert (dp @ e) / (e @ e) == pytest.approx(-nu_e * k**2 * P, rel=0.03)

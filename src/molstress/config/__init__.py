@@ -136,6 +136,7 @@ def check(cfg: Config) -> Config:
     nonneg = [("fluid.nu", cfg.fluid.nu), ("forcing.mu", cfg.forcing.mu),
               ("lattice.jitter", cfg.lattice.jitter), ("time.dt", cfg.time.dt),
               ("scheme.skin", cfg.scheme.skin), ("scheme.delta", cfg.scheme.delta),
+              ("scheme.edac_alpha", cfg.scheme.edac_alpha),
               ("scheme.sort_interval", cfg.scheme.sort_interval),
               ("fluid.p_ref", cfg.fluid.p_ref),
               ("output.snapshot_interval", cfg.output.snapshot_interval)]
@@ -143,7 +144,7 @@ def check(cfg: Config) -> Config:
         if value < 0:
             raise ValueError(f"{name} must be >= 0, got {value!r}")
     kernels.get(cfg.kernel.name)
-    from ..schemes import DENSITIES, LIMITERS, SCHEMES, SMOOTHINGS, VISCOSITIES
+    from ..schemes import DENSITIES, LIMITERS, PRESSURES, SCHEMES, SMOOTHINGS, VISCOSITIES
     if cfg.scheme.name not in SCHEMES:
         raise ValueError(f"unknown scheme {cfg.scheme.name!r}"
                          f"{did_you_mean(cfg.scheme.name, SCHEMES)}; choose from "
@@ -171,6 +172,14 @@ def check(cfg: Config) -> Config:
                                                or cfg.scheme.transport_velocity):
         raise ValueError("scheme.density = \"continuity\" is for plain WCSPH (no "
                          "transport velocity)")
+    if cfg.scheme.pressure not in PRESSURES:
+        raise ValueError(f"unknown scheme.pressure {cfg.scheme.pressure!r}"
+                         f"{did_you_mean(cfg.scheme.pressure, PRESSURES)}; choose from "
+                         f"{', '.join(PRESSURES)}")
+    if cfg.scheme.pressure == "edac" and not (cfg.scheme.name == "wcsph"
+                                              and cfg.scheme.transport_velocity):
+        raise ValueError("scheme.pressure = \"edac\" is for WCSPH with the transport velocity "
+                         "(scheme.transport_velocity = true)")
     if cfg.scheme.delta > 0 and cfg.scheme.density != "continuity":
         raise ValueError("scheme.delta (δ-SPH) needs scheme.density = \"continuity\"")
     if cfg.scheme.transport_velocity and cfg.kernel.smoothing != "constant":

@@ -69,6 +69,13 @@ class Scheme:
                                         "2013): p_ref acts only on the particle transport")
     density: str = F("summation", "WCSPH density: summation (Eq. 1/2) | continuity "
                                   "(dρ/dt = Σ m_j v_ij·∇W, integrated in time)")
+    pressure: str = F("eos", "WCSPH pressure: eos (the Cole EOS of the density, Eq. 17) | edac "
+                             "(entropically damped artificial compressibility, Ramachandran & "
+                             "Puri 2019: p integrated in time from dp/dt = -ρ c_s² ∇·v + ν_e "
+                             "∇²p, the neighbours' mean pressure taken out of the force as Basa, "
+                             "Quinlan & Lastiwka 2009; needs transport_velocity)")
+    edac_alpha: float = F(0.5, "EDAC pressure diffusion ν_e = α c_s h / 8, h = H/2 "
+                               "(Ramachandran & Puri 2019 use α = 0.5)")
     delta: float = F(0.0, "δ-SPH density diffusion δ (Molteni & Colagrossi 2009; 0.1 is usual; "
                           "needs density = continuity); 0: off")
     slope_limiter: str = F("standard", "MFM slope limiters, GIZMO's SLOPE_LIMITER_TOLERANCE: "

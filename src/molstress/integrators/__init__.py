@@ -19,15 +19,16 @@ def time_step(crossing: float, H: float, nu: float, cfl: float, cfl_visc: float,
     return dt
 
 
-def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates, rho):
+def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates, rho, p):
     """One second-order KDK step in place: v += a dt/2; x += ṽ dt; a = rates(...); v += a dt/2.
 
     ṽ = v (plain) or, with a transport velocity, ṽ = v + ab dt/2 (ab3 not None; Adami et al.
-    2013). ``rates(x3, v_half, ṽ - v, rho, dt)`` returns the scheme's rates (with fields a3,
-    ab3) at the new positions; velocity-dependent terms (viscosity, drag) see the half-step
-    velocity, and a density integrated in time advances from ``rho`` with the rate at the
-    half-step velocity, ρ^{n+1} = ρ^n + dt ρ̇(x^{n+1}, v^{n+1/2}) (the staggered leapfrog of
-    the acoustic system: v and ρ a half step apart). Returns those rates.
+    2013). ``rates(x3, v_half, ṽ - v, rho, p, dt)`` returns the scheme's rates (with fields
+    a3, ab3) at the new positions; velocity-dependent terms (viscosity, drag) see the half-step
+    velocity, and a density (or pressure) integrated in time advances from ``rho`` (``p``)
+    with the rate at the half-step velocity, ρ^{n+1} = ρ^n + dt ρ̇(x^{n+1}, v^{n+1/2}) (the
+    staggered leapfrog of the acoustic system: v and ρ a half step apart). Returns those
+    rates.
     """
     _kdk.add_scaled(v3, a3, 0.5 * dt)
     if ab3 is None:
@@ -37,7 +38,7 @@ def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates, rho):
         dv3 = 0.5 * dt * ab3
         _kdk.drift_transport(x3, v3, dv3, dt)
     wrap(x3)
-    r = rates(x3, v3, dv3, rho, dt)
+    r = rates(x3, v3, dv3, rho, p, dt)
     _kdk.add_scaled(v3, r.a3, 0.5 * dt)
     a3[...] = r.a3
     if ab3 is not None:

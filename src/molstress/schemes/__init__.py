@@ -3,10 +3,11 @@ pressure and internal (pressure + viscous) accelerations over shared neighbour l
 time step.
 
 The interface (what simulation.Simulation calls):
-``rates(x3, v3, dv3, m, H, lists, rho_old=None, dt=0.0) -> (rho, p, a3, ab3 | None,
-vsig | None)`` with H (N,) the support radii (updated in place by adaptive schemes),
-``lists.get(x3, radius)`` returning (neighbour lists, the radius they are complete to), and
-rho_old, dt the density and step a density integrated in time advances from;
+``rates(x3, v3, dv3, m, H, lists, rho_old=None, p_old=None, dt=0.0) -> (rho, p, a3,
+ab3 | None, vsig | None)`` with H (N,) the support radii (updated in place by adaptive
+schemes), ``lists.get(x3, radius)`` returning (neighbour lists, the radius they are complete
+to), and rho_old, p_old, dt the density, pressure and step that a density or pressure
+integrated in time advances from (None at the start);
 ``time_step(state, time_cfg) -> dt``.
 """
 
@@ -19,6 +20,7 @@ SCHEMES = {"wcsph": WCSPH, "mfm": MFM}
 VISCOSITIES = ("morris", "mcg")
 SMOOTHINGS = ("constant", "adaptive")
 DENSITIES = ("summation", "continuity")
+PRESSURES = ("eos", "edac")
 
 
 def make(cfg):
@@ -26,5 +28,5 @@ def make(cfg):
     return SCHEMES[cfg.scheme.name](cfg)
 
 
-__all__ = ["DENSITIES", "LIMITERS", "MFM", "SCHEMES", "SMOOTHINGS", "VISCOSITIES", "WCSPH",
-           "make"]
+__all__ = ["DENSITIES", "LIMITERS", "MFM", "PRESSURES", "SCHEMES", "SMOOTHINGS", "VISCOSITIES",
+           "WCSPH", "make"]

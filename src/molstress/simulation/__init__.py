@@ -32,7 +32,8 @@ CHECKPOINT = "checkpoint.hdf5"
 #: A run has blown up when a particle moves faster than this many sound speeds ...
 RUNAWAY_MACH = 5.0
 #: ... or a density departs from rho_ref by more than this fraction (a weakly compressible
-#: scheme is meant to stay within about 1 %).
+#: scheme is meant to stay within about 1 %); with an EDAC pressure, the density that the
+#: pressure stands for, rho_ref + (p - p_ref)/c_s² (the summation density only gives volumes).
 RUNAWAY_DENSITY = 0.5
 TIMESERIES = "timeseries.csv"
 
@@ -174,9 +175,9 @@ class Simulation:
         self.dt0 = self._dt()
 
     # -- physics -------------------------------------------------------------------------------
-    def _rates(self, x3, v3, dv3=None, rho_old=None, dt=0.0):
+    def _rates(self, x3, v3, dv3=None, rho_old=None, p_old=None, dt=0.0):
         r = Rates(*self.scheme.rates(x3, v3, dv3 if dv3 is not None else np.zeros_like(x3),
-                                     self.m, self.H_now, self.lists, rho_old, dt))
+                                     self.m, self.H_now, self.lists, rho_old, p_old, dt))
         f = self.cfg.forcing
         add_body_acceleration(x3, v3, r.a3, f.chi, f.k2, f.mu, self.box.dim)
         return r
@@ -275,13 +276,15 @@ class Simulation:
         """Raise SimulationError on a blown-up state; dt is the step the limits allowed."""
         s = self.state
         cause = None
-        finite, rho_ok, max_v, max_drho = _checks.extremes(s.x3, s.v3, s.rho,
-                                                           self.cfg.fluid.rho_ref)
+        fl = self.cfg.fluid
+        finite, rho_ok, max_v, max_drho = _checks.extremes(s.x3, s.v3, s.rho, fl.rho_ref)
+        if self.cfg.scheme.pressure == "edac":
+            max_drho = float(np.max(np.abs(s.p - fl.p_ref))) / (fl.rho_ref * fl.c_s**2)
         if not finite:
             cause = "NaN or inf in positions or velocities"
         elif not rho_ok:
             cause = "non-positive or non-finite density"
-        elif max_v > RUNAWAY_MACH * self.cfg.fluid.c_s:
+        elif max_v > RUNAWAY_MACH * fl.c_s:
             cause = f"runaway velocity {max_v:.3g} m/s, more than {RUNAWAY_MACH:g} c_s"
         elif max_drho > RUNAWAY_DENSITY:
             cause = f"density deviation {max_drho:.3g} of rho_ref, far from weakly compressible"
@@ -339,7 +342,8 @@ class Simulation:
                     self._sort()
                 dt_limit = self._dt()
                 dt = min(dt_limit, t_end - s.t)      # the last step lands on t_end
-                r = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap, self._rates, s.rho)
+                r = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap, self._rates, s.rho,
+                                    s.p)
                 s.rho, s.p, s.vsig = r.rho, r.p, r.vsig
                 s.t += dt
                 s.step += 1

@@ -57,9 +57,9 @@ class MFM:
         return time_step(float(np.min(2.0 * state.H / state.vsig)), float(state.H.min()),
                          self.nu, t.cfl, t.cfl_visc, t.dt)
 
-    def rates(self, x3, v3, dv3, m, H, lists, rho_old=None, dt=0.0):
+    def rates(self, x3, v3, dv3, m, H, lists, rho_old=None, p_old=None, dt=0.0):
         """Rates at (x3, v3): H (N,) is updated in place when adaptive. Returns
-        (rho, p, a3, None, vsig); the density is the kernel one (rho_old, dt unused)."""
+        (rho, p, a3, None, vsig); the density is the kernel one (rho_old, p_old, dt unused)."""
         n = x3.shape[0]
         lengths3, periodic3 = lists.lengths3, lists.periodic3
         nl, nd = self.support.number_density(x3, H, lists)

@@ -15,6 +15,16 @@ With ``transport_velocity`` the scheme is the transport-velocity formulation of 
 Adams (JCP 241, 292, 2013): the momentum equation sees p - p_ref with the density-weighted pair
 pressure and the extra stress ρ v (ṽ - v)^T, and the background pressure p_ref only pushes the
 transport velocity ṽ that moves the particles, which keeps them evenly spread (Morris viscosity).
+
+With ``pressure = "edac"`` on top (Ramachandran & Puri, Comput. Fluids 179, 579, 2019; PySPH's
+EDAC scheme) the pressure is no longer the EOS of the density but integrated in time,
+dp/dt = -ρ c_s² ∇·v + ν_e ∇²p with ν_e = α c_s h / 8, whose diffusion damps the acoustic noise
+that a density-based pressure makes on disordered particles; each particle's pressure force
+takes the pressures from its neighbourhood's mean (Basa, Quinlan & Lastiwka 2009), so that the
+large uniform part does not push particles where they are unevenly spread. The summation
+density then only gives the volumes and may stray far from ρ_ref where the flow leaves voids
+(the run's blow-up check watches the pressure instead). The pair force is no longer exactly
+antisymmetric: momentum is conserved to the truncation error, not to round-off.
 """
 
 from __future__ import annotations
@@ -44,6 +54,8 @@ class WCSPH:
         self.transport_velocity = cfg.scheme.transport_velocity
         self.continuity = cfg.scheme.density == "continuity"
         self.delta = cfg.scheme.delta
+        self.edac = cfg.scheme.pressure == "edac"
+        self.nu_e = cfg.scheme.edac_alpha * cfg.fluid.c_s * self.H / 2 / 8     # h = H/2
         self._pairs = None
 
     def time_step(self, state, t) -> float:
@@ -52,13 +64,15 @@ class WCSPH:
         H = float(state.H.min())
         return time_step(H / (self.c_s + vmax), H, self.nu, t.cfl, t.cfl_visc, t.dt)
 
-    def rates(self, x3, v3, dv3, m, H, lists, rho_old=None, dt=0.0):
-        """(rho (N,), p (N,), a3 (N, 3), ab3 (N, 3) or None, None): density, Cole pressure,
+    def rates(self, x3, v3, dv3, m, H, lists, rho_old=None, p_old=None, dt=0.0):
+        """(rho (N,), p (N,), a3 (N, 3), ab3 (N, 3) or None, None): density, pressure,
         internal acceleration and, with the transport velocity, the background acceleration of
         ṽ (dv3 = ṽ - v at the half step). H (N,) [m]: constant, or solved in place (adaptive);
         lists.get(x3, R) gives neighbour lists that hold every pair closer than R. With
         ``density = "continuity"`` the density is rho_old + dt dρ/dt at (x3, v3), the δ-SPH
-        term taken on rho_old (the summation density when rho_old is None, at the start)."""
+        term taken on rho_old (the summation density when rho_old is None, at the start).
+        With ``pressure = "edac"`` the pressure is p_old + dt dp/dt at (x3, v3) (the Cole
+        pressure of the density when p_old is None, at the start)."""
         n = x3.shape[0]
         adaptive = self.support.adaptive
         if adaptive:
@@ -88,7 +102,19 @@ class WCSPH:
                                  self.nu, self.viscosity, a3)
             return rho, p, a3, None, None
         ab3 = np.empty((n, 3))
-        _loops.accelerations_tvf(x3, v3, dv3, m, rho, p - self.p_ref, self.H, *pairs, self.nu,
+        if self.edac:
+            if p_old is not None:
+                dp = np.empty(n)
+                _loops.pressure_rate(x3, v3, m, rho, p_old, self.H, *pairs, self.c_s,
+                                     self.nu_e, dp)
+                p = p_old + dt * dp
+            # pressures measured from the neighbourhood's mean: a uniform part pushes no
+            # particle even where the particles are not evenly spread (Basa et al. 2009)
+            p0 = np.empty(n)
+            _loops.neighbour_mean(p, nl.offsets, count, pair_j, p0)
+        else:
+            p0 = np.full(n, self.p_ref)
+        _loops.accelerations_tvf(x3, v3, dv3, m, rho, p, p0, self.H, *pairs, self.nu,
                                  self.p_ref, a3, ab3)
         return rho, p, a3, ab3, None
 

@@ -17,7 +17,8 @@ import numba as nb
 from ...kernels._eval import shape_and_slope
 from ...neighbors._cells import separation
 from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
-                               mcg_pair, morris_pair, pressure_pair, tvf_pressure_pair)
+                               edac_pair, mcg_pair, morris_pair, pressure_pair,
+                               tvf_pressure_pair)
 
 MORRIS = 0
 MCG = 1
@@ -185,12 +186,13 @@ def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_d
 
 
 @nb.njit(cache=True, parallel=True)
-def accelerations_tvf(x3, v3, dv3, m, rho, p, H, offsets, count, pair_j, pair_dWr, lengths3,
-                      periodic3, nu, p_b, a3, ab3):
+def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pair_dWr,
+                      lengths3, periodic3, nu, p_b, a3, ab3):
     """Transport-velocity formulation (Adami, Hu & Adams 2013): momentum a3 with the pair
     pressure, the extra stress A = ρ v (ṽ - v)^T (dv3 = ṽ - v) and Morris viscosity; ab3 is
     the background-pressure acceleration of the transport velocity ṽ; over the pairs of
-    ``pairs_density``. p excludes p_b; H is the common support radius [m]."""
+    ``pairs_density``. Row i takes the pressures p (N,) [Pa] from p0[i] (p_b, or with EDAC
+    the mean of its neighbourhood); H is the common support radius [m]."""
     n = x3.shape[0]
     eta2 = 0.01 * H * H / 4.0
     for i in nb.prange(n):
@@ -202,7 +204,7 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, H, offsets, count, pair_j, pair_dW
             dWr = pair_dWr[q]
             d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
             rj = rho[j]; Vj = m[j] / rj
-            s = tvf_pressure_pair(p[i], ri, Vi, p[j], rj, Vj, m[i], dWr)
+            s = tvf_pressure_pair(p[i] - p0[i], ri, Vi, p[j] - p0[i], rj, Vj, m[i], dWr)
             a0 += s * d0; a1 += s * d1; a2 += s * d2
             # ½ (A_i + A_j) · ∇W with A_ab = ρ v_a (ṽ - v)_b
             g = 0.5 * (Vi * Vi + Vj * Vj) / m[i] * dWr
@@ -219,3 +221,34 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, H, offsets, count, pair_j, pair_dW
             b0 += sb * d0; b1 += sb * d1; b2 += sb * d2
         a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
         ab3[i, 0] = b0; ab3[i, 1] = b1; ab3[i, 2] = b2
+
+
+@nb.njit(cache=True, parallel=True)
+def pressure_rate(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3,
+                  c_s, nu_e, dp):
+    """dp_i/dt [Pa/s] of EDAC (physics._terms.edac_pair) over the pairs of ``pairs_density``,
+    with ε² = 0.01 h², h = H/2 as in the Morris viscosity; H is the common support radius
+    [m], nu_e the pressure diffusivity [m²/s]."""
+    eps2 = 0.01 * H * H / 4.0
+    for i in nb.prange(x3.shape[0]):
+        acc = 0.0
+        ri = rho[i]; Vi = m[i] / ri
+        for q in range(offsets[i], offsets[i] + count[i]):
+            j = pair_j[q]
+            d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
+            vx = ((v3[i, 0] - v3[j, 0]) * d0 + (v3[i, 1] - v3[j, 1]) * d1
+                  + (v3[i, 2] - v3[j, 2]) * d2)
+            acc += edac_pair(ri, rho[j], p[i], p[j], Vi, m[j] / rho[j], m[i], m[j], c_s, nu_e,
+                             pair_dWr[q], vx, r2, eps2)
+        dp[i] = acc
+
+
+@nb.njit(cache=True, parallel=True)
+def neighbour_mean(p, offsets, count, pair_j, mean):
+    """mean[i]: the mean of p over particle i and its neighbours inside the support (the
+    reference pressure of Basa, Quinlan & Lastiwka 2009) from the pairs of ``pairs_density``."""
+    for i in nb.prange(p.shape[0]):
+        acc = p[i]
+        for q in range(offsets[i], offsets[i] + count[i]):
+            acc += p[pair_j[q]]
+        mean[i] = acc / (count[i] + 1)
