@@ -23,8 +23,8 @@ from ...physics._terms import (background_pair, cole_pressure, continuity_pair, 
 MORRIS = 0
 MCG = 1
 
-#: LLVM may reorder the force pass's sums (and contract a * b + c) so that it can vectorise
-#: them over a row's pairs: about a fifth off that pass. Each row is still summed
+#: LLVM may reorder the force passes' sums (and contract a * b + c) so that it can vectorise
+#: them over a row's pairs: about a fifth off those passes. Each row is still summed
 #: by one thread in an order fixed by the compiled code, so results do not depend on the
 #: thread count and a restart continues bit for bit; NaN and inf keep their meaning (the
 #: blow-up checks need them).
@@ -185,7 +185,7 @@ def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_d
                               lengths3, periodic3, dim, nu, MCG, a3)
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, fastmath=RATE_MATH)
 def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pair_dWr,
                       lengths3, periodic3, nu, p_b, a3, ab3):
     """Transport-velocity formulation (Adami, Hu & Adams 2013): momentum a3 with the pair
@@ -223,7 +223,7 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pai
         ab3[i, 0] = b0; ab3[i, 1] = b1; ab3[i, 2] = b2
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, fastmath=RATE_MATH)
 def pressure_rate(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3,
                   c_s, nu_e, dp):
     """dp_i/dt [Pa/s] of EDAC (physics._terms.edac_pair) over the pairs of ``pairs_density``,
