@@ -37,8 +37,8 @@ def small_tgv(tmp_path, *sets, name="run"):
 SCHEMES = {"wcsph": [], "wcsph-adaptive": ["kernel.smoothing=adaptive"],
            "wcsph-delta": ["scheme.density=continuity", "scheme.delta=0.1"],
            "mfm": ["scheme.name=mfm", "kernel.smoothing=adaptive"]}
-#: variants that do not conserve momentum to round-off (EDAC's neighbourhood-mean pressure)
-#: or need more than the scheme's own keys
+#: ... and variants of WCSPH; EDAC's neighbourhood-mean pressure does not conserve momentum to
+#: round-off (1.8e-3 of Σ m|v| drifted in the conservation test's 72 steps)
 VARIANTS = {**SCHEMES, "wcsph-tvf": ["scheme.transport_velocity=true"],
             "wcsph-edac": ["scheme.transport_velocity=true", "scheme.pressure=edac"]}
 
@@ -73,9 +73,9 @@ def test_laminar_kolmogorov_follows_the_analytic_spin_up(tmp_path, variant):
     assert np.sqrt(np.mean(s.v3[:, 1] ** 2)) < 0.01 * abs(A)
 
 
-@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("scheme", [*SCHEMES, "wcsph-tvf"])
 def test_mass_and_momentum_are_conserved_without_forcing(tmp_path, scheme):
-    cfg = small_tgv(tmp_path, "time.t_end=0.1", *SCHEMES[scheme])
+    cfg = small_tgv(tmp_path, "time.t_end=0.1", *VARIANTS[scheme])
     sim = Simulation(cfg, cfg.output.dir)
     rng = np.random.default_rng(3)
     sim.state.v3[:, :2] += 0.3 * rng.normal(size=(len(sim.state.m), 2))
