@@ -229,6 +229,19 @@ def test_each_blow_up_cause_is_named(tmp_path, cause, spoil):
         sim._check(sim.dt0)
 
 
+def test_edac_blow_up_reads_the_pressure_not_the_volumes(tmp_path):
+    """With an EDAC pressure the summation density only gives volumes (it strays far in the
+    voids a flow opens): the check reads the density the pressure stands for,
+    ρ_ref + (p - p_ref)/c_s², instead."""
+    sim = Simulation(small_tgv(tmp_path, *VARIANTS["wcsph-edac"]), tmp_path / "run")
+    s, f = sim.state, sim.cfg.fluid
+    s.rho[9] = 0.4 * f.rho_ref                   # a void: not a blow-up
+    sim._check(sim.dt0)
+    s.p[4] = f.p_ref - 0.6 * f.rho_ref * f.c_s**2
+    with pytest.raises(SimulationError, match="density deviation 0.6 of rho_ref"):
+        sim._check(sim.dt0)
+
+
 def test_a_short_last_step_is_not_a_blow_up(tmp_path):
     """The last step is shortened to land on t_end; that must not read as a collapsed Δt."""
     cfg = small_tgv(tmp_path, "time.dt=0.001", "time.t_end=0.005000000001")
