@@ -73,7 +73,7 @@ def edac_pair(rho_i, rho_j, p_i, p_j, V_i, V_j, m_i, m_j, c_s, nu_e, dWr, vx, r2
     """EDAC pressure rate (Ramachandran & Puri 2019), dp_i/dt = -ρ c_s² ∇·v + ν_e ∇²p:
     dp_i/dt += c_s² (ρ_i/ρ_j) m_j v_ij · ∇_i W_ij + (V_i² + V_j²)/m_i η_ij (p_i - p_j)
     (x_ij · ∇_i W_ij)/(r² + ε²) with η_ij = 2 ν_e ρ_i ρ_j/(ρ_i + ρ_j), x_ij · ∇_i W_ij = dWr r²
-    (vx = v_ij · x_ij)."""
+    (vx = v_ij · x_ij); the first term is c_s² ρ_i/ρ_j times the continuity pair's."""
     eta = 2.0 * nu_e * rho_i * rho_j / (rho_i + rho_j)
-    return (c_s * c_s * rho_i / rho_j * m_j * dWr * vx
+    return (c_s * c_s * rho_i / rho_j * continuity_pair(m_j, dWr, vx)
             + (V_i * V_i + V_j * V_j) / m_i * eta * (p_i - p_j) * dWr * r2 / (r2 + eps2))
