@@ -5,61 +5,148 @@ import pytest
 
 from molstress import config, kernels
 from molstress.cases.initial import initial_state
-from molstress.core.box import pad3
+from molstress.cases.synthetic import lattice
+from molstress.core.box import Box, pad3, padded_box
 from molstress.schemes.wcsph import WCSPH, _loops
 from molstress.simulation import _Lists
 
 
-@pytest.mark.nojit
-@pytest.mark.parametrize("smoothing", ["constant", "adaptive"])
-def test_pairs_are_every_pair_inside_the_support_with_its_kernel_gradient(smoothing):
-    """pair_kernels (each pair once, written to both rows) and pairs_density keep, per row,
-    exactly the j != i with r < H_i (constant H) or r < max(H_i, H_j) (adaptive; symmetrised
-    gradient), with dWr = (dW/dr)/r, out of candidate lists that reach beyond (a skin); the
-    density is Σ_j m_j W(r_ij, H_i), self included."""
-    cfg = config.load("taylor-green", ["lattice.spacing=0.1", "lattice.jitter=0.3",
-                                       "lattice.seed=7", "output.progress=false"])
-    x, _, m, H0, box = initial_state(cfg)
-    n = len(m)
+#: (kernel, smoothing, dim): the one-pass density of the Wendland kernels at common H (in the
+#: plane, and in space with one closed axis), and the two-pass one of every other case
+PAIR_CASES = [("wendland_c4", "constant", 2), ("wendland_c2", "constant", 2),
+              ("wendland_c6", "constant", 2), ("wendland_c4", "constant", 3),
+              ("wendland_c2", "constant", 3), ("wendland_c6", "constant", 3),
+              ("wendland_c4", "adaptive", 2), ("cubic_spline", "constant", 2),
+              ("quintic_spline", "adaptive", 3)]
+
+
+def _pairs(kernel, smoothing, dim, one_pass):
+    """(x, m, H, box, nl, rho, p, count, pair_j, pair_dWr) of a jittered lattice with unequal
+    masses (and H in adaptive), from ``density_pairs_one_piece`` or from ``pair_kernels`` and
+    ``pairs_density``."""
+    box = Box([1.0, 0.9, 0.8][:dim], periodic=[True, True, False][:dim])
+    x = lattice([7, 6, 6][:dim] if dim == 3 else [12, 11], box, jitter=0.3, seed=7)
+    n = len(x)
     rng = np.random.default_rng(1)
+    H0 = kernels.support_radius(32, 0.14 if dim == 3 else 0.085, dim)
     H = np.full(n, H0) if smoothing == "constant" else H0 * rng.uniform(0.8, 1.2, n)
-    m = m * rng.uniform(0.5, 1.5, n)
-    scheme = WCSPH(cfg)
+    m = rng.uniform(0.5, 1.5, n)
+    sigma, table = kernels.get(kernel).tables(dim)
     lists = _Lists(0.3, box)
     x3 = pad3(x)
     nl, _ = lists.get(x3, float(H.max()))
     size = nl.indices.size
     rho, p = np.empty(n), np.empty(n)
-    f, g = np.full(size, np.nan), np.full(size, np.nan)
     count, pair_j, pair_dWr = np.empty(n, np.int64), np.empty(size, np.int64), np.empty(size)
-    _loops.pair_kernels(x3, H, smoothing == "adaptive", nl.offsets, nl.indices, lists.mirror(),
-                        lists.lengths3, lists.periodic3, 2, scheme.sigma, scheme.table, f, g)
-    _loops.pairs_density(m, H, nl.offsets, nl.indices, f, g, 2, scheme.sigma, scheme.table,
-                         scheme.rho_ref, scheme.p_ref, scheme.c_s, rho, p, count, pair_j,
-                         pair_dWr)
-    kern = kernels.get(cfg.kernel.name)
+    fluid = (1.0, 1.0, 10.0)                                # rho_ref, p_ref, c_s
+    if one_pass:
+        _loops.density_pairs_one_piece(x3, m, H, nl.offsets, nl.indices, lists.lengths3,
+                                       lists.periodic3, dim, sigma, table, *fluid, rho, p,
+                                       count, pair_j, pair_dWr)
+    else:
+        f, g = np.full(size, np.nan), np.full(size, np.nan)
+        _loops.pair_kernels(x3, H, smoothing == "adaptive", nl.offsets, nl.indices,
+                            lists.mirror(), lists.lengths3, lists.periodic3, dim, sigma, table,
+                            f, g)
+        _loops.pairs_density(m, H, nl.offsets, nl.indices, f, g, dim, sigma, table, *fluid,
+                             rho, p, count, pair_j, pair_dWr)
+    return x, m, H, box, nl, rho, p, count, pair_j, pair_dWr
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("kernel, smoothing, dim", PAIR_CASES)
+def test_pairs_are_every_pair_inside_the_support_with_its_kernel_gradient(kernel, smoothing,
+                                                                           dim):
+    """The density passes keep, per row, exactly the j != i with r < H_i (constant H) or
+    r < max(H_i, H_j) (adaptive; symmetrised gradient), with dWr = (dW/dr)/r, out of candidate
+    lists that reach beyond (a skin), across a periodic and a closed axis; the density is
+    Σ_j m_j W(r_ij, H_i), self included. The Wendland kernels at common H take the one-pass
+    density, the rest the pair pass with mirror slots."""
+    one_pass = smoothing == "constant" and kernel.startswith("wendland")
+    x, m, H, box, nl, rho, p, count, pair_j, pair_dWr = _pairs(kernel, smoothing, dim,
+                                                               one_pass)
+    kern = kernels.get(kernel)
     d = box.minimum_image(x[:, None, :] - x[None, :, :])
     r = np.sqrt(np.einsum("ijk,ijk->ij", d, d))
     Hi, Hj = H[:, None], H[None, :]
-    np.testing.assert_allclose(rho, (m[None, :] * kern.w(r, Hi, 2)).sum(axis=1), rtol=1e-13)
-    np.testing.assert_allclose(p, cfg.fluid.p_ref + cfg.fluid.c_s**2 * (rho - cfg.fluid.rho_ref),
-                               rtol=1e-13)
+    np.testing.assert_allclose(rho, (m[None, :] * kern.w(r, Hi, dim)).sum(axis=1), rtol=1e-13)
+    np.testing.assert_allclose(p, 1.0 + 10.0**2 * (rho - 1.0), rtol=1e-13)
     with np.errstate(divide="ignore", invalid="ignore"):
         if smoothing == "constant":
             inside = r < Hi
-            g = kern.dwdr(r, Hi, 2) / r
+            g = kern.dwdr(r, Hi, dim) / r
         else:
             inside = (r < Hi) | (r < Hj)
-            g = 0.5 * (kern.dwdr(r, Hi, 2) + kern.dwdr(r, Hj, 2)) / r
+            g = 0.5 * (kern.dwdr(r, Hi, dim) + kern.dwdr(r, Hj, dim)) / r
     np.fill_diagonal(inside, False)
-    assert count.sum() == inside.sum() < size
-    for i in range(n):
+    assert count.sum() == inside.sum() < nl.indices.size
+    for i in range(len(x)):
         row = slice(nl.offsets[i], nl.offsets[i] + count[i])
         js = pair_j[row]
         assert list(js) == sorted(np.flatnonzero(inside[i]))
         # (near the edge of a support W' -> 0 and the relative rounding grows)
         np.testing.assert_allclose(pair_dWr[row], g[i, js], rtol=1e-12,
                                    atol=1e-12 * np.abs(g[i, js]).max())
+
+
+@pytest.mark.parametrize("kernel, dim", [("wendland_c4", 2), ("wendland_c6", 3)])
+def test_one_pass_density_is_the_pair_pass_bit_for_bit(kernel, dim):
+    """The vectorised one-pass density evaluates each kernel with the same operations as the
+    pair pass, so the two agree exactly (the run's results do not depend on which one ran)."""
+    one = _pairs(kernel, "constant", dim, True)
+    two = _pairs(kernel, "constant", dim, False)
+    nl = one[4]
+    assert np.array_equal(one[5], two[5]) and np.array_equal(one[7], two[7])
+    for i in range(len(one[0])):
+        row = slice(nl.offsets[i], nl.offsets[i] + one[7][i])
+        assert np.array_equal(one[8][row], two[8][row])
+        assert np.array_equal(one[9][row], two[9][row])
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("viscosity", [_loops.MORRIS, _loops.MCG])
+@pytest.mark.parametrize("smoothing, dim", [("constant", 2), ("adaptive", 2), ("constant", 3)])
+def test_accelerations_are_the_pressure_and_viscous_sums(viscosity, smoothing, dim):
+    """The force pass against the sums written out over all pairs: -Σ m_j (P_i + P_j) ∇_i W_ij
+    plus Morris' Σ m_j 4ν/(ρ_i + ρ_j) (x_ij·∇_i W_ij)/(r² + η²) v_ij or the MCG form
+    2(d+2)ν Σ m_j 2/(ρ_i + ρ_j) (v_ij·x_ij)/(r² + η²) ∇_i W_ij, η² = 0.01 H_ij²/4, across a
+    periodic and a closed axis; both conserve momentum (antisymmetric pair forces)."""
+    kernel = "wendland_c4"
+    x, m, H, box, nl, rho, p, count, pair_j, pair_dWr = _pairs(kernel, smoothing, dim,
+                                                               smoothing == "constant")
+    n = len(x)
+    v = np.random.default_rng(3).normal(size=(n, dim))
+    P = p / rho**2
+    nu = 0.3
+    a3 = np.empty((n, 3))
+    lengths3, periodic3 = padded_box(box)
+    _loops.accelerations(pad3(x), pad3(v), m, rho, P, H, smoothing == "adaptive", nl.offsets,
+                         count, pair_j, pair_dWr, lengths3, periodic3, dim, nu, viscosity, a3)
+    kern = kernels.get(kernel)
+    xij = box.minimum_image(x[:, None, :] - x[None, :, :])
+    vij = v[:, None, :] - v[None, :, :]
+    r2 = np.einsum("ijk,ijk->ij", xij, xij)
+    r = np.sqrt(r2)
+    Hi, Hj = H[:, None], H[None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if smoothing == "constant":
+            dWr, Hij = kern.dwdr(r, Hi, dim) / r, Hi
+        else:
+            dWr, Hij = 0.5 * (kern.dwdr(r, Hi, dim) + kern.dwdr(r, Hj, dim)) / r, 0.5 * (Hi + Hj)
+    np.fill_diagonal(dWr, 0.0)
+    mj, rs = m[None, :], rho[:, None] + rho[None, :]
+    eta2 = 0.01 * Hij**2 / 4
+    a = (-mj * (P[:, None] + P[None, :]) * dWr)[..., None] * xij
+    if viscosity == _loops.MORRIS:
+        a += (mj * 4 * nu / rs * dWr * r2 / (r2 + eta2))[..., None] * vij
+    else:
+        vx = np.einsum("ijk,ijk->ij", vij, xij)
+        a += (2 * (dim + 2) * nu * mj * 2 / rs * vx / (r2 + eta2) * dWr)[..., None] * xij
+    a = a.sum(axis=1)
+    scale = np.abs(a).max()
+    np.testing.assert_allclose(a3[:, :dim], a, rtol=0, atol=1e-12 * scale)
+    assert np.all(a3[:, dim:] == 0.0)
+    assert np.abs(m @ a3).max() < 1e-12 * scale * m.sum()
 
 
 @pytest.mark.parametrize("n", [32, 64])

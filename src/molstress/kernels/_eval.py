@@ -73,6 +73,32 @@ def _power_unrolled(t, e):
 
 
 @nb.njit(cache=True, inline="always")
+def piece_coefs(table, k):
+    """Piece k's first four coefficients as scalars (0 past its count), read once ahead of a
+    loop over pairs: coefficients loaded inside it could alias the loop's stores, which keeps
+    LLVM from vectorising it."""
+    n = int(table[k, NCOEF])
+    return (table[k, COEF0] if n > 0 else 0.0, table[k, COEF0 + 1] if n > 1 else 0.0,
+            table[k, COEF0 + 2] if n > 2 else 0.0, table[k, COEF0 + 3] if n > 3 else 0.0)
+
+
+@nb.njit(cache=True, inline="always")
+def piece_and_slope(t, coefs, n, lead):
+    """(f, df/dq) at t = b_k - q >= 0 of a piece with n <= 4 coefficients ``coefs``
+    (``piece_coefs``) and leading power ``lead`` >= 2; both 0 at t = 0, so t = max(b_k - q, 0)
+    evaluates a one-piece kernel beyond its support without a branch. Called with literal n
+    and lead, the Horner chain and the power unroll and a loop over pairs vectorises; the same
+    operations in the same order as ``shape_and_slope``."""
+    acc = 0.0
+    dacc = 0.0
+    for c in range(n):
+        dacc = dacc * t + acc
+        acc = acc * t + coefs[n - 1 - c]
+    u = _power(t, lead - 1)
+    return u * t * acc, -u * (lead * acc + t * dacc)
+
+
+@nb.njit(cache=True, inline="always")
 def shape_and_slope(q, table):
     """(f(q), df/dq); both 0 for q >= the last break."""
     for k in range(table.shape[0]):

@@ -118,9 +118,10 @@ def gather(p0, p1, p2, H, xs3, start, lengths3, periodic3, ncell3, buf):
                     d0 = min_image(p0 - xs3[j, 0], lengths3[0], periodic3[0])
                     d1 = min_image(p1 - xs3[j, 1], lengths3[1], periodic3[1])
                     d2 = min_image(p2 - xs3[j, 2], lengths3[2], periodic3[2])
-                    if d0 * d0 + d1 * d1 + d2 * d2 < H2:
-                        buf[n] = j
-                        n += 1
+                    # written always, kept when inside: no branch to mispredict on about
+                    # half the candidates (buf holds every candidate, so it cannot overflow)
+                    buf[n] = j
+                    n += d0 * d0 + d1 * d1 + d2 * d2 < H2
     return n
 
 

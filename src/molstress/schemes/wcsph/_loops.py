@@ -6,16 +6,19 @@ may hold particles beyond H, a skin: skipped on r² >= H² before any square roo
 to both rows through the lists' mirror slots; ``pairs_density`` sums the density per row and
 gathers, for every pair inside the support, j and the kernel-gradient factor dWr = (dW/dr)/r in
 the row's own slots (``count[i]`` of them, from ``offsets[i]``); the rate passes read those
-pairs without a square root or a kernel evaluation. The results equal a per-row evaluation of
-every pair bit for bit.
+pairs without a square root or a kernel evaluation. For the Wendland kernels at common H,
+``density_pairs_one_piece`` does both in one vectorised pass. The results equal a per-row
+evaluation of every pair bit for bit.
 """
 
 import math
 
 import numba as nb
+import numpy as np
 
-from ...kernels._eval import shape_and_slope
-from ...neighbors._cells import separation
+from ...kernels._eval import (BREAK, LEAD, NCOEF, piece_and_slope, piece_coefs,
+                              shape_and_slope)
+from ...neighbors._cells import CHUNK, min_image, separation
 from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
                                edac_pair, mcg_pair, morris_pair, pressure_pair,
                                tvf_pressure_pair)
@@ -38,6 +41,25 @@ def _pair_H2(Hi, Hj, adaptive):
         return Hi * Hi
     Hm = 0.5 * (Hi + Hj)
     return Hm * Hm
+
+
+@nb.njit(cache=True, inline="always")
+def _wraps(lengths3, periodic3):
+    """(wrap0, wrap1, wrap2): the lengths at which the axes wrap [m], inf where one is not
+    periodic, for a branch-free ``min_image`` (a run-time periodic flag inside a pair loop
+    keeps it from vectorising)."""
+    return (lengths3[0] if periodic3[0] else math.inf, lengths3[1] if periodic3[1] else math.inf,
+            lengths3[2] if periodic3[2] else math.inf)
+
+
+@nb.njit(cache=True, inline="always")
+def _longest(offsets, count, lo, hi):
+    """The longest row among lo <= i < hi: count[i], or offsets[i + 1] - offsets[i] when count
+    is None."""
+    longest = 0
+    for i in range(lo, hi):
+        longest = max(longest, offsets[i + 1] - offsets[i] if count is None else count[i])
+    return longest
 
 
 @nb.njit(cache=True, parallel=True)
@@ -89,6 +111,29 @@ def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim
             g[mirror[q]] = gij
 
 
+@nb.njit(cache=True, inline="always")
+def _density_row(i, m, H, offsets, idx, f, g, base, f0, dim, sigma, rho_ref, p_ref, c_s, rho,
+                 p, count, pair_j, pair_dWr):
+    """Row i of ``pairs_density`` from kernels f, g of its slots q held at q - base (the self
+    slot's taken as f0)."""
+    acc = 0.0
+    k = offsets[i]
+    for q in range(offsets[i], offsets[i + 1]):
+        j = idx[q]
+        if j == i:
+            acc += m[i] * f0
+            continue
+        if f[q - base] < 0.0:
+            continue
+        acc += m[j] * f[q - base]
+        pair_j[k] = j
+        pair_dWr[k] = g[q - base]
+        k += 1
+    count[i] = k - offsets[i]
+    rho[i] = sigma / H[i] ** dim * acc
+    p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)
+
+
 @nb.njit(cache=True, parallel=True)
 def pairs_density(m, H, offsets, idx, f, g, dim, sigma, table, rho_ref, p_ref, c_s, rho, p,
                   count, pair_j, pair_dWr):
@@ -98,22 +143,103 @@ def pairs_density(m, H, offsets, idx, f, g, dim, sigma, table, rho_ref, p_ref, c
     k < count[i] (self excluded). H (N,) [m]; pair_j, pair_dWr as long as idx."""
     f0 = shape_and_slope(0.0, table)[0]
     for i in nb.prange(m.shape[0]):
-        acc = 0.0
-        k = offsets[i]
-        for q in range(offsets[i], offsets[i + 1]):
-            j = idx[q]
-            if j == i:
-                acc += m[i] * f0
-                continue
-            if f[q] < 0.0:
-                continue
-            acc += m[j] * f[q]
-            pair_j[k] = j
-            pair_dWr[k] = g[q]
-            k += 1
-        count[i] = k - offsets[i]
-        rho[i] = sigma / H[i] ** dim * acc
-        p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)
+        _density_row(i, m, H, offsets, idx, f, g, 0, f0, dim, sigma, rho_ref, p_ref, c_s, rho,
+                     p, count, pair_j, pair_dWr)
+
+
+@nb.njit(cache=True, inline="always")
+def _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
+                           n_coef, lead, planar, f, g, d):
+    """Kernels of row i's candidates at common H for a one-piece table (break b, ``coefs``;
+    literal n_coef and lead; literal ``planar``: the third axis is empty, as in 2D), k = q -
+    offsets[i]: f[k] = f(r/H) (the unnormalised shape; -1 beyond the support) and g[k] = dWr
+    of ∇_i W_ij = dWr x_ij [1/m^(dim+2)] (undefined in the self slot). The neighbours'
+    separations are first copied into the buffer d (3, longest), so that the kernels are a
+    loop over contiguous memory with no branch, which LLVM vectorises (a loop that gathers
+    from x3 itself is vectorised or not at the whim of its cost model). The axes wrap at
+    wrap0..2 [m] (inf where not periodic)."""
+    Hi = H[i]
+    H2 = Hi * Hi
+    inv_h = 1.0 / Hi
+    gnorm_i = sigma / Hi ** (dim + 1)
+    o = offsets[i]
+    k = offsets[i + 1] - o
+    for q in range(k):
+        j = idx[o + q]
+        d[0, q] = x3[i, 0] - x3[j, 0]
+        d[1, q] = x3[i, 1] - x3[j, 1]
+        if not planar:
+            d[2, q] = x3[i, 2] - x3[j, 2]
+    for q in range(k):
+        d0 = min_image(d[0, q], wrap0, True)
+        d1 = min_image(d[1, q], wrap1, True)
+        r2 = d0 * d0 + d1 * d1
+        if not planar:
+            d2 = min_image(d[2, q], wrap2, True)
+            r2 += d2 * d2
+        r = math.sqrt(r2)
+        fi, dfi = piece_and_slope(max(b - r * inv_h, 0.0), coefs, n_coef, lead)
+        f[q] = fi if r2 < H2 else -1.0
+        g[q] = gnorm_i * dfi / r
+
+
+@nb.njit(cache=True, inline="always")
+def _row_kernels_fast(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
+                      n_coef, lead, f, g, d):
+    """``_row_kernels_one_piece`` with literal arguments for the one-piece tables of
+    ``ONE_PIECE`` (the Wendland kernels), in the plane and in space."""
+    planar = dim == 2
+    if n_coef == 3 and lead == 6 and planar:                # Wendland C4 (the default)
+        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
+                               coefs, 3, 6, True, f, g, d)
+    elif n_coef == 3 and lead == 6:
+        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                               coefs, 3, 6, False, f, g, d)
+    elif n_coef == 2 and lead == 4 and planar:              # Wendland C2
+        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
+                               coefs, 2, 4, True, f, g, d)
+    elif n_coef == 2 and lead == 4:
+        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                               coefs, 2, 4, False, f, g, d)
+    elif n_coef == 4 and lead == 8 and planar:              # Wendland C6
+        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
+                               coefs, 4, 8, True, f, g, d)
+    else:
+        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                               coefs, 4, 8, False, f, g, d)
+
+
+#: (coefficients, leading power) of the one-piece tables with a vectorised density pass:
+#: Wendland C4, C2, C6
+ONE_PIECE = ((3, 6), (2, 4), (4, 8))
+
+
+@nb.njit(cache=True, parallel=True)
+def density_pairs_one_piece(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, table,
+                            rho_ref, p_ref, c_s, rho, p, count, pair_j, pair_dWr):
+    """``pair_kernels`` and ``pairs_density`` in one pass for a one-piece table of
+    ``ONE_PIECE`` at common H: each row evaluates its own candidates (twice the kernels of
+    the pairs i < j, but vectorised, ``_row_kernels_one_piece``) into buffers of its chunk,
+    then sums the density and gathers the pairs inside the support as ``pairs_density`` does,
+    with the same results."""
+    n = x3.shape[0]
+    n_coef = int(table[0, NCOEF])
+    lead = int(table[0, LEAD])
+    b, coefs = table[0, BREAK], piece_coefs(table, 0)
+    f0 = shape_and_slope(0.0, table)[0]
+    wrap0, wrap1, wrap2 = _wraps(lengths3, periodic3)
+    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
+        lo = ch * CHUNK
+        hi = min(n, lo + CHUNK)
+        longest = _longest(offsets, None, lo, hi)
+        f = np.empty(longest)
+        g = np.empty(longest)
+        d = np.empty((3, longest))
+        for i in range(lo, hi):
+            _row_kernels_fast(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                              coefs, n_coef, lead, f, g, d)
+            _density_row(i, m, H, offsets, idx, f, g, offsets[i], f0, dim, sigma, rho_ref,
+                         p_ref, c_s, rho, p, count, pair_j, pair_dWr)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -121,7 +247,7 @@ def density_rate(x3, v3, m, rho, H, adaptive, offsets, count, pair_j, pair_dWr, 
                  periodic3, delta, c_s, drho):
     """dρ_i/dt [kg/m^dim/s] of the continuity equation, Σ_j m_j v_ij · ∇_i W_ij, plus δ-SPH
     diffusion δ (H/2) c_s ∇²ρ (delta = δ; 0 switches it off), over the pairs of
-    ``pairs_density``."""
+    ``density_pairs``."""
     n = x3.shape[0]
     for i in nb.prange(n):
         acc = 0.0
@@ -142,25 +268,48 @@ def density_rate(x3, v3, m, rho, H, adaptive, offsets, count, pair_j, pair_dWr, 
 
 @nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
 def _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_dWr,
-                      lengths3, periodic3, dim, nu, viscosity, a3):
-    """Row i of ``accelerations``; called with literal ``adaptive`` and ``viscosity`` so that
-    each copy is one branch-free loop that LLVM vectorises."""
+                      wrap0, wrap1, wrap2, planar, dim, nu, viscosity, a3, buf):
+    """Row i of ``accelerations``, called with literal ``planar`` and ``viscosity`` so that
+    each copy is one branch-free loop. The neighbours' data are first gathered into the rows
+    of buf (10, longest row), so that the pair loop reads contiguous memory only and LLVM
+    vectorises it."""
+    o = offsets[i]
+    k = count[i]
+    for q in range(k):
+        j = pair_j[o + q]
+        buf[0, q] = x3[i, 0] - x3[j, 0]
+        buf[1, q] = x3[i, 1] - x3[j, 1]
+        buf[3, q] = v3[i, 0] - v3[j, 0]
+        buf[4, q] = v3[i, 1] - v3[j, 1]
+        if not planar:
+            buf[2, q] = x3[i, 2] - x3[j, 2]
+            buf[5, q] = v3[i, 2] - v3[j, 2]
+        buf[6, q] = m[j]
+        buf[7, q] = rho[j]
+        buf[8, q] = P[j]
+        if adaptive:
+            buf[9, q] = H[j]
     a0 = 0.0; a1 = 0.0; a2 = 0.0
     Pi = P[i]; ri = rho[i]
     Hi = H[i]
-    for q in range(offsets[i], offsets[i] + count[i]):
-        j = pair_j[q]
-        dWr = pair_dWr[q]
-        d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-        eta2 = 0.01 * _pair_H2(Hi, H[j], adaptive) / 4.0    # 0.01 h², h = H/2 (Morris 1997)
-        s = pressure_pair(Pi, P[j], m[j], dWr)
+    for q in range(k):
+        dWr = pair_dWr[o + q]
+        d0 = min_image(buf[0, q], wrap0, True)
+        d1 = min_image(buf[1, q], wrap1, True)
+        d2 = 0.0 if planar else min_image(buf[2, q], wrap2, True)
+        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        w0 = buf[3, q]; w1 = buf[4, q]; w2 = 0.0 if planar else buf[5, q]
+        mj = buf[6, q]
+        Hj = buf[9, q] if adaptive else Hi
+        eta2 = 0.01 * _pair_H2(Hi, Hj, adaptive) / 4.0      # 0.01 h², h = H/2 (Morris 1997)
+        s = pressure_pair(Pi, buf[8, q], mj, dWr)
         a0 += s * d0; a1 += s * d1; a2 += s * d2
-        w0 = v3[i, 0] - v3[j, 0]; w1 = v3[i, 1] - v3[j, 1]; w2 = v3[i, 2] - v3[j, 2]
         if viscosity == MORRIS:
-            c = morris_pair(ri, rho[j], m[j], nu, dWr, r2, eta2)
+            c = morris_pair(ri, buf[7, q], mj, nu, dWr, r2, eta2)
             a0 += c * w0; a1 += c * w1; a2 += c * w2
         else:
-            c = mcg_pair(ri, rho[j], m[j], nu, dWr, w0 * d0 + w1 * d1 + w2 * d2, r2, eta2, dim)
+            c = mcg_pair(ri, buf[7, q], mj, nu, dWr, w0 * d0 + w1 * d1 + w2 * d2, r2, eta2,
+                         dim)
             a0 += c * d0; a1 += c * d1; a2 += c * d2
     a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
 
@@ -170,19 +319,30 @@ def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_d
                   periodic3, dim, nu, viscosity, a3):
     """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms)
     over the pairs of ``pairs_density``; P = p/ρ² per particle; H (N,) [m]."""
-    for i in nb.prange(x3.shape[0]):
-        if viscosity == MORRIS and not adaptive:
-            _row_acceleration(i, x3, v3, m, rho, P, H, False, offsets, count, pair_j, pair_dWr,
-                              lengths3, periodic3, dim, nu, MORRIS, a3)
-        elif viscosity == MORRIS:
-            _row_acceleration(i, x3, v3, m, rho, P, H, True, offsets, count, pair_j, pair_dWr,
-                              lengths3, periodic3, dim, nu, MORRIS, a3)
-        elif not adaptive:
-            _row_acceleration(i, x3, v3, m, rho, P, H, False, offsets, count, pair_j, pair_dWr,
-                              lengths3, periodic3, dim, nu, MCG, a3)
-        else:
-            _row_acceleration(i, x3, v3, m, rho, P, H, True, offsets, count, pair_j, pair_dWr,
-                              lengths3, periodic3, dim, nu, MCG, a3)
+    n = x3.shape[0]
+    wrap0, wrap1, wrap2 = _wraps(lengths3, periodic3)
+    planar = dim == 2
+    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
+        lo = ch * CHUNK
+        hi = min(n, lo + CHUNK)
+        buf = np.empty((10, _longest(offsets, count, lo, hi)))
+        for i in range(lo, hi):
+            if viscosity == MORRIS and planar and not adaptive:
+                _row_acceleration(i, x3, v3, m, rho, P, H, False, offsets, count, pair_j,
+                                  pair_dWr, wrap0, wrap1, wrap2, True, 2, nu, MORRIS, a3, buf)
+            elif viscosity == MORRIS and planar:
+                _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j,
+                                  pair_dWr, wrap0, wrap1, wrap2, True, 2, nu, MORRIS, a3, buf)
+            elif viscosity == MORRIS:
+                _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j,
+                                  pair_dWr, wrap0, wrap1, wrap2, False, dim, nu, MORRIS, a3,
+                                  buf)
+            elif planar:
+                _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j,
+                                  pair_dWr, wrap0, wrap1, wrap2, True, 2, nu, MCG, a3, buf)
+            else:
+                _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j,
+                                  pair_dWr, wrap0, wrap1, wrap2, False, dim, nu, MCG, a3, buf)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=RATE_MATH)
@@ -191,7 +351,7 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pai
     """Transport-velocity formulation (Adami, Hu & Adams 2013): momentum a3 with the pair
     pressure, the extra stress A = ρ v (ṽ - v)^T (dv3 = ṽ - v) and Morris viscosity; ab3 is
     the background-pressure acceleration of the transport velocity ṽ; over the pairs of
-    ``pairs_density``. Row i takes the pressures p (N,) [Pa] from p0[i] (p_b, or with EDAC
+    ``density_pairs``. Row i takes the pressures p (N,) [Pa] from p0[i] (p_b, or with EDAC
     the mean of its neighbourhood); H is the common support radius [m]."""
     n = x3.shape[0]
     eta2 = 0.01 * H * H / 4.0
@@ -226,7 +386,7 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pai
 @nb.njit(cache=True, parallel=True, fastmath=RATE_MATH)
 def pressure_rate(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3,
                   c_s, nu_e, dp):
-    """dp_i/dt [Pa/s] of EDAC (physics._terms.edac_pair) over the pairs of ``pairs_density``,
+    """dp_i/dt [Pa/s] of EDAC (physics._terms.edac_pair) over the pairs of ``density_pairs``,
     with ε² = 0.01 h², h = H/2 as in the Morris viscosity; H is the common support radius
     [m], nu_e the pressure diffusivity [m²/s]."""
     eps2 = 0.01 * H * H / 4.0
@@ -246,7 +406,7 @@ def pressure_rate(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, length
 @nb.njit(cache=True, parallel=True)
 def neighbour_mean(p, offsets, count, pair_j, mean):
     """mean[i]: the mean of p over particle i and its neighbours inside the support (the
-    reference pressure of Basa, Quinlan & Lastiwka 2009) from the pairs of ``pairs_density``."""
+    reference pressure of Basa, Quinlan & Lastiwka 2009) from the pairs of ``density_pairs``."""
     for i in nb.prange(p.shape[0]):
         acc = p[i]
         for q in range(offsets[i], offsets[i] + count[i]):
