@@ -149,6 +149,48 @@ def test_accelerations_are_the_pressure_and_viscous_sums(viscosity, smoothing, d
     assert np.abs(m @ a3).max() < 1e-12 * scale * m.sum()
 
 
+@pytest.mark.nojit
+@pytest.mark.parametrize("dim", [2, 3])
+def test_transport_velocity_accelerations_are_their_sums(dim):
+    """The transport-velocity force pass against its sums over all pairs (Adami, Hu & Adams
+    2013): -(1/m_i) Σ (V_i² + V_j²) p̃_ij ∇_i W_ij with p̃_ij = (ρ_j p_i + ρ_i p_j)/(ρ_i + ρ_j)
+    and pressures taken from p0_i, the extra stress (1/2m_i) Σ (V_i² + V_j²) (A_i + A_j) ·
+    ∇_i W_ij with A = ρ v (ṽ - v)^T, Morris viscosity, and the background acceleration
+    -(p_b/m_i) Σ (V_i² + V_j²) ∇_i W_ij of ṽ."""
+    kernel = "wendland_c4"
+    x, m, H, box, nl, rho, p, count, pair_j, pair_dWr = _pairs(kernel, "constant", dim, True)
+    n = len(x)
+    rng = np.random.default_rng(4)
+    v, u = rng.normal(size=(n, dim)), 0.1 * rng.normal(size=(n, dim))
+    p = p + rng.normal(size=n)
+    p0 = rng.normal(size=n)
+    nu, p_b = 0.3, 50.0
+    a3, ab3 = np.empty((n, 3)), np.empty((n, 3))
+    lengths3, periodic3 = padded_box(box)
+    _loops.accelerations_tvf(pad3(x), pad3(v), pad3(u), m, rho, p, p0, H[0], nl.offsets, count,
+                             pair_j, pair_dWr, lengths3, periodic3, dim, nu, p_b, a3, ab3)
+    kern = kernels.get(kernel)
+    xij = box.minimum_image(x[:, None, :] - x[None, :, :])
+    r2 = np.einsum("ijk,ijk->ij", xij, xij)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dWr = kern.dwdr(np.sqrt(r2), H[0], dim) / np.sqrt(r2)
+    np.fill_diagonal(dWr, 0.0)
+    V = m / rho
+    V2 = V[:, None] ** 2 + V[None, :] ** 2
+    ri, rj = rho[:, None], rho[None, :]
+    pt = (rj * (p - p0)[:, None] + ri * (p[None, :] - p0[:, None])) / (ri + rj)
+    a = (-V2 * pt * dWr / m[:, None])[..., None] * xij
+    ux = np.einsum("ik,ijk->ij", u, xij)                          # u_i · x_ij
+    uxj = np.einsum("jk,ijk->ij", u, xij)                         # u_j · x_ij
+    g = 0.5 * V2 / m[:, None] * dWr
+    a += (g * ri * ux)[..., None] * v[:, None, :] + (g * rj * uxj)[..., None] * v[None, :, :]
+    morris = m[None, :] * 4 * nu / (ri + rj) * dWr * r2 / (r2 + 0.01 * H[0] ** 2 / 4)
+    a += morris[..., None] * (v[:, None, :] - v[None, :, :])
+    a, b = a.sum(axis=1), ((-p_b * V2 * dWr / m[:, None])[..., None] * xij).sum(axis=1)
+    np.testing.assert_allclose(a3[:, :dim], a, rtol=0, atol=1e-12 * np.abs(a).max())
+    np.testing.assert_allclose(ab3[:, :dim], b, rtol=0, atol=1e-12 * np.abs(b).max())
+
+
 @pytest.mark.parametrize("n", [32, 64])
 def test_edac_pressure_rate_is_compression_plus_diffusion(n):
     """EDAC's dp/dt = -ρ c_s² ∇·v + ν_e ∇²p on a lattice (uniform masses): for

@@ -116,7 +116,7 @@ class WCSPH:
         if self.edac:
             if p_old is not None:
                 dp = np.empty(n)
-                _loops.pressure_rate(x3, v3, m, rho, p_old, self.H, *pairs, self.c_s,
+                _loops.pressure_rate(x3, v3, m, rho, p_old, self.H, *pairs, self.dim, self.c_s,
                                      self.nu_e, dp)
                 p = p_old + dt * dp
             # pressures measured from the neighbourhood's mean: a uniform part pushes no
@@ -125,8 +125,8 @@ class WCSPH:
             _loops.neighbour_mean(p, nl.offsets, count, pair_j, p0)
         else:
             p0 = np.full(n, self.p_ref)
-        _loops.accelerations_tvf(x3, v3, dv3, m, rho, p, p0, self.H, *pairs, self.nu,
-                                 self.p_ref, a3, ab3)
+        _loops.accelerations_tvf(x3, v3, dv3, m, rho, p, p0, self.H, *pairs, self.dim,
+                                 self.nu, self.p_ref, a3, ab3)
         return rho, p, a3, ab3, None
 
     def _pair_buffers(self, n, size):

@@ -247,7 +247,7 @@ def density_rate(x3, v3, m, rho, H, adaptive, offsets, count, pair_j, pair_dWr, 
                  periodic3, delta, c_s, drho):
     """dρ_i/dt [kg/m^dim/s] of the continuity equation, Σ_j m_j v_ij · ∇_i W_ij, plus δ-SPH
     diffusion δ (H/2) c_s ∇²ρ (delta = δ; 0 switches it off), over the pairs of
-    ``density_pairs``."""
+    ``pairs_density``."""
     n = x3.shape[0]
     for i in nb.prange(n):
         acc = 0.0
@@ -345,68 +345,150 @@ def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_d
                                   pair_dWr, wrap0, wrap1, wrap2, False, dim, nu, MCG, a3, buf)
 
 
+@nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
+def _row_acceleration_tvf(i, x3, v3, dv3, m, rho, p, p0, offsets, count, pair_j, pair_dWr,
+                          wrap0, wrap1, wrap2, planar, nu, p_b, eta2, a3, ab3, buf):
+    """Row i of ``accelerations_tvf`` (literal ``planar``): the neighbours' data gathered
+    into the rows of buf (12, longest row), then one contiguous pair loop that vectorises."""
+    o = offsets[i]
+    k = count[i]
+    for q in range(k):
+        j = pair_j[o + q]
+        buf[0, q] = x3[i, 0] - x3[j, 0]
+        buf[1, q] = x3[i, 1] - x3[j, 1]
+        buf[3, q] = v3[j, 0]
+        buf[4, q] = v3[j, 1]
+        buf[6, q] = dv3[j, 0]
+        buf[7, q] = dv3[j, 1]
+        if not planar:
+            buf[2, q] = x3[i, 2] - x3[j, 2]
+            buf[5, q] = v3[j, 2]
+            buf[8, q] = dv3[j, 2]
+        buf[9, q] = m[j]
+        buf[10, q] = rho[j]
+        buf[11, q] = p[j]
+    a0 = 0.0; a1 = 0.0; a2 = 0.0
+    b0 = 0.0; b1 = 0.0; b2 = 0.0
+    ri = rho[i]; mi = m[i]; Vi = mi / ri
+    p0i = p0[i]
+    pi = p[i] - p0i
+    vi0 = v3[i, 0]; vi1 = v3[i, 1]; vi2 = v3[i, 2]
+    ui0 = dv3[i, 0]; ui1 = dv3[i, 1]; ui2 = dv3[i, 2]
+    for q in range(k):
+        dWr = pair_dWr[o + q]
+        d0 = min_image(buf[0, q], wrap0, True)
+        d1 = min_image(buf[1, q], wrap1, True)
+        d2 = 0.0 if planar else min_image(buf[2, q], wrap2, True)
+        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        vj0 = buf[3, q]; vj1 = buf[4, q]; vj2 = 0.0 if planar else buf[5, q]
+        uj0 = buf[6, q]; uj1 = buf[7, q]; uj2 = 0.0 if planar else buf[8, q]
+        mj = buf[9, q]; rj = buf[10, q]; Vj = mj / rj
+        s = tvf_pressure_pair(pi, ri, Vi, buf[11, q] - p0i, rj, Vj, mi, dWr)
+        a0 += s * d0; a1 += s * d1; a2 += s * d2
+        # ½ (A_i + A_j) · ∇W with A_ab = ρ v_a (ṽ - v)_b
+        g = 0.5 * (Vi * Vi + Vj * Vj) / mi * dWr
+        ei = ri * (ui0 * d0 + ui1 * d1 + ui2 * d2)
+        ej = rj * (uj0 * d0 + uj1 * d1 + uj2 * d2)
+        a0 += g * (ei * vi0 + ej * vj0)
+        a1 += g * (ei * vi1 + ej * vj1)
+        a2 += g * (ei * vi2 + ej * vj2)
+        cv = morris_pair(ri, rj, mj, nu, dWr, r2, eta2)
+        a0 += cv * (vi0 - vj0)
+        a1 += cv * (vi1 - vj1)
+        a2 += cv * (vi2 - vj2)
+        sb = background_pair(p_b, Vi, Vj, mi, dWr)
+        b0 += sb * d0; b1 += sb * d1; b2 += sb * d2
+    a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
+    ab3[i, 0] = b0; ab3[i, 1] = b1; ab3[i, 2] = b2
+
+
 @nb.njit(cache=True, parallel=True, fastmath=RATE_MATH)
 def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pair_dWr,
-                      lengths3, periodic3, nu, p_b, a3, ab3):
+                      lengths3, periodic3, dim, nu, p_b, a3, ab3):
     """Transport-velocity formulation (Adami, Hu & Adams 2013): momentum a3 with the pair
     pressure, the extra stress A = ρ v (ṽ - v)^T (dv3 = ṽ - v) and Morris viscosity; ab3 is
     the background-pressure acceleration of the transport velocity ṽ; over the pairs of
-    ``density_pairs``. Row i takes the pressures p (N,) [Pa] from p0[i] (p_b, or with EDAC
+    ``pairs_density``. Row i takes the pressures p (N,) [Pa] from p0[i] (p_b, or with EDAC
     the mean of its neighbourhood); H is the common support radius [m]."""
     n = x3.shape[0]
     eta2 = 0.01 * H * H / 4.0
-    for i in nb.prange(n):
-        a0 = 0.0; a1 = 0.0; a2 = 0.0
-        b0 = 0.0; b1 = 0.0; b2 = 0.0
-        ri = rho[i]; Vi = m[i] / ri
-        for q in range(offsets[i], offsets[i] + count[i]):
-            j = pair_j[q]
-            dWr = pair_dWr[q]
-            d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-            rj = rho[j]; Vj = m[j] / rj
-            s = tvf_pressure_pair(p[i] - p0[i], ri, Vi, p[j] - p0[i], rj, Vj, m[i], dWr)
-            a0 += s * d0; a1 += s * d1; a2 += s * d2
-            # ½ (A_i + A_j) · ∇W with A_ab = ρ v_a (ṽ - v)_b
-            g = 0.5 * (Vi * Vi + Vj * Vj) / m[i] * dWr
-            ei = ri * (dv3[i, 0] * d0 + dv3[i, 1] * d1 + dv3[i, 2] * d2)
-            ej = rj * (dv3[j, 0] * d0 + dv3[j, 1] * d1 + dv3[j, 2] * d2)
-            a0 += g * (ei * v3[i, 0] + ej * v3[j, 0])
-            a1 += g * (ei * v3[i, 1] + ej * v3[j, 1])
-            a2 += g * (ei * v3[i, 2] + ej * v3[j, 2])
-            cv = morris_pair(ri, rj, m[j], nu, dWr, r2, eta2)
-            a0 += cv * (v3[i, 0] - v3[j, 0])
-            a1 += cv * (v3[i, 1] - v3[j, 1])
-            a2 += cv * (v3[i, 2] - v3[j, 2])
-            sb = background_pair(p_b, Vi, Vj, m[i], dWr)
-            b0 += sb * d0; b1 += sb * d1; b2 += sb * d2
-        a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
-        ab3[i, 0] = b0; ab3[i, 1] = b1; ab3[i, 2] = b2
+    wrap0, wrap1, wrap2 = _wraps(lengths3, periodic3)
+    planar = dim == 2
+    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
+        lo = ch * CHUNK
+        hi = min(n, lo + CHUNK)
+        buf = np.empty((12, _longest(offsets, count, lo, hi)))
+        for i in range(lo, hi):
+            if planar:
+                _row_acceleration_tvf(i, x3, v3, dv3, m, rho, p, p0, offsets, count, pair_j,
+                                      pair_dWr, wrap0, wrap1, wrap2, True, nu, p_b, eta2, a3,
+                                      ab3, buf)
+            else:
+                _row_acceleration_tvf(i, x3, v3, dv3, m, rho, p, p0, offsets, count, pair_j,
+                                      pair_dWr, wrap0, wrap1, wrap2, False, nu, p_b, eta2, a3,
+                                      ab3, buf)
+
+
+@nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
+def _row_pressure_rate(i, x3, v3, m, rho, p, offsets, count, pair_j, pair_dWr, wrap0, wrap1,
+                       wrap2, planar, c_s, nu_e, eps2, dp, buf):
+    """Row i of ``pressure_rate`` (literal ``planar``): the neighbours' data gathered into
+    the rows of buf (9, longest row), then one contiguous pair loop that vectorises."""
+    o = offsets[i]
+    k = count[i]
+    for q in range(k):
+        j = pair_j[o + q]
+        buf[0, q] = x3[i, 0] - x3[j, 0]
+        buf[1, q] = x3[i, 1] - x3[j, 1]
+        buf[3, q] = v3[i, 0] - v3[j, 0]
+        buf[4, q] = v3[i, 1] - v3[j, 1]
+        if not planar:
+            buf[2, q] = x3[i, 2] - x3[j, 2]
+            buf[5, q] = v3[i, 2] - v3[j, 2]
+        buf[6, q] = m[j]
+        buf[7, q] = rho[j]
+        buf[8, q] = p[j]
+    acc = 0.0
+    ri = rho[i]; Vi = m[i] / ri
+    for q in range(k):
+        d0 = min_image(buf[0, q], wrap0, True)
+        d1 = min_image(buf[1, q], wrap1, True)
+        d2 = 0.0 if planar else min_image(buf[2, q], wrap2, True)
+        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        vx = buf[3, q] * d0 + buf[4, q] * d1 + (0.0 if planar else buf[5, q] * d2)
+        mj = buf[6, q]; rj = buf[7, q]
+        acc += edac_pair(ri, rj, p[i], buf[8, q], Vi, mj / rj, m[i], mj, c_s, nu_e,
+                         pair_dWr[o + q], vx, r2, eps2)
+    dp[i] = acc
 
 
 @nb.njit(cache=True, parallel=True, fastmath=RATE_MATH)
 def pressure_rate(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3,
-                  c_s, nu_e, dp):
-    """dp_i/dt [Pa/s] of EDAC (physics._terms.edac_pair) over the pairs of ``density_pairs``,
+                  dim, c_s, nu_e, dp):
+    """dp_i/dt [Pa/s] of EDAC (physics._terms.edac_pair) over the pairs of ``pairs_density``,
     with ε² = 0.01 h², h = H/2 as in the Morris viscosity; H is the common support radius
     [m], nu_e the pressure diffusivity [m²/s]."""
+    n = x3.shape[0]
     eps2 = 0.01 * H * H / 4.0
-    for i in nb.prange(x3.shape[0]):
-        acc = 0.0
-        ri = rho[i]; Vi = m[i] / ri
-        for q in range(offsets[i], offsets[i] + count[i]):
-            j = pair_j[q]
-            d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-            vx = ((v3[i, 0] - v3[j, 0]) * d0 + (v3[i, 1] - v3[j, 1]) * d1
-                  + (v3[i, 2] - v3[j, 2]) * d2)
-            acc += edac_pair(ri, rho[j], p[i], p[j], Vi, m[j] / rho[j], m[i], m[j], c_s, nu_e,
-                             pair_dWr[q], vx, r2, eps2)
-        dp[i] = acc
+    wrap0, wrap1, wrap2 = _wraps(lengths3, periodic3)
+    planar = dim == 2
+    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
+        lo = ch * CHUNK
+        hi = min(n, lo + CHUNK)
+        buf = np.empty((9, _longest(offsets, count, lo, hi)))
+        for i in range(lo, hi):
+            if planar:
+                _row_pressure_rate(i, x3, v3, m, rho, p, offsets, count, pair_j, pair_dWr,
+                                   wrap0, wrap1, wrap2, True, c_s, nu_e, eps2, dp, buf)
+            else:
+                _row_pressure_rate(i, x3, v3, m, rho, p, offsets, count, pair_j, pair_dWr,
+                                   wrap0, wrap1, wrap2, False, c_s, nu_e, eps2, dp, buf)
 
 
 @nb.njit(cache=True, parallel=True)
 def neighbour_mean(p, offsets, count, pair_j, mean):
     """mean[i]: the mean of p over particle i and its neighbours inside the support (the
-    reference pressure of Basa, Quinlan & Lastiwka 2009) from the pairs of ``density_pairs``."""
+    reference pressure of Basa, Quinlan & Lastiwka 2009) from the pairs of ``pairs_density``."""
     for i in nb.prange(p.shape[0]):
         acc = p[i]
         for q in range(offsets[i], offsets[i] + count[i]):
