@@ -224,3 +224,17 @@ def test_edac_pressure_rate_is_compression_plus_diffusion(n):
     dp, _ = dpdt(np.zeros_like(x), f.p_ref + P * e)
     nu_e = cfg.scheme.edac_alpha * f.c_s * H0 / 2 / 8
     assert (dp @ e) / (e @ e) == pytest.approx(-nu_e * k**2 * P, rel=0.03)
+
+
+def test_one_pass_density_refuses_other_tables():
+    """The one-pass density has copies for the tables of ONE_PIECE only; any other table is
+    refused, not evaluated as one of them."""
+    x, m, H, box, nl, rho, p, count, pair_j, pair_dWr = _pairs("wendland_c4", "constant", 2,
+                                                               True)
+    lengths3, periodic3 = padded_box(box)
+    for name in ("cubic_spline", "quintic_spline"):
+        sigma, table = kernels.get(name).tables(2)
+        with pytest.raises(ValueError, match="ONE_PIECE"):
+            _loops.density_pairs_one_piece(pad3(x), m, H, nl.offsets, nl.indices, lengths3,
+                                           periodic3, 2, sigma, table, 1.0, 1.0, 10.0, rho, p,
+                                           count, pair_j, pair_dWr)

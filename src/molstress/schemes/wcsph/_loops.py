@@ -225,6 +225,9 @@ def density_pairs_one_piece(x3, m, H, offsets, idx, lengths3, periodic3, dim, si
     n = x3.shape[0]
     n_coef = int(table[0, NCOEF])
     lead = int(table[0, LEAD])
+    if table.shape[0] != 1 or not ((n_coef == 3 and lead == 6) or (n_coef == 2 and lead == 4)
+                                   or (n_coef == 4 and lead == 8)):
+        raise ValueError("density_pairs_one_piece needs a one-piece table of ONE_PIECE")
     b, coefs = table[0, BREAK], piece_coefs(table, 0)
     f0 = shape_and_slope(0.0, table)[0]
     wrap0, wrap1, wrap2 = _wraps(lengths3, periodic3)
@@ -269,8 +272,9 @@ def density_rate(x3, v3, m, rho, H, adaptive, offsets, count, pair_j, pair_dWr, 
 @nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
 def _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_dWr,
                       wrap0, wrap1, wrap2, planar, dim, nu, viscosity, a3, buf):
-    """Row i of ``accelerations``, called with literal ``planar`` and ``viscosity`` so that
-    each copy is one branch-free loop. The neighbours' data are first gathered into the rows
+    """Row i of ``accelerations``, called with literal ``planar`` and ``viscosity`` (and
+    ``adaptive`` for the default, Morris at common H in the plane) so that each copy is one
+    branch-free loop. The neighbours' data are first gathered into the rows
     of buf (10, longest row), so that the pair loop reads contiguous memory only and LLVM
     vectorises it."""
     o = offsets[i]
