@@ -3,12 +3,14 @@
     bash benchmarks/install_pysph.sh /tmp/pysph-venv          # once (PySPH is not a dependency)
     python benchmarks/bench_pysph.py --pysph /tmp/pysph-venv/bin/pysph [--n 100] [--steps 500]
                                      [--pysph-schemes tvf edac] [--schemes wcsph mfm edac]
+                                     [--repeat 3]
 
 PySPH runs ``pysph run taylor_green --nx N --max-steps S --disable-output`` (its TVF default,
 or any scheme of the example) serially (``--no-openmp``) and with OpenMP on 2 threads; its own
 "Run took" line times the steps, without set-up and compilation. molstress runs its
 ``taylor-green`` case at the same N × N particles for S steps after compilation, 1 and 2 threads
-(``tvf`` and ``edac``: our WCSPH set up as PySPH's schemes of those names).
+(``tvf`` and ``edac``: our WCSPH set up as PySPH's schemes of those names), the median of
+``--repeat`` runs.
 Prints particle-updates per second (N² × S / wall s) for each, in one run, and each molstress
 scheme's ratio to each PySPH scheme at the same thread count. Without ``--pysph`` only molstress
 runs.
@@ -19,6 +21,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import statistics
 import subprocess
 import tempfile
 import time
@@ -51,8 +54,11 @@ VARIANTS = {"wcsph": [], "mfm": ["scheme.name=mfm"],
             "edac": ["scheme.transport_velocity=true", "scheme.pressure=edac", "fluid.p_ref=100"]}
 
 
-def molstress_rate(variant: str, n: int, steps: int, threads: int) -> tuple[float, float]:
-    """(particle-updates/s, dt) of the taylor-green case at n × n for ``steps`` steps."""
+def molstress_rate(variant: str, n: int, steps: int, threads: int,
+                   repeat: int = 3) -> tuple[float, float]:
+    """(particle-updates/s, dt) of the taylor-green case at n × n: the median over ``repeat``
+    runs of ``steps`` steps, each going on from the last (a first run can still compile code
+    the five warm-up steps did not reach, such as the re-sorting every 200 steps)."""
     out = tempfile.mkdtemp(prefix=f"bench-tgv-{variant}-")
     cfg = config.load("taylor-green", [
         f"lattice.spacing={1.0 / n!r}", *VARIANTS[variant], f'output.dir="{out}"',
@@ -61,13 +67,15 @@ def molstress_rate(variant: str, n: int, steps: int, threads: int) -> tuple[floa
     sim = Simulation(cfg, out)
     sim.run(max_steps=5, progress=False)                 # compile
     numba.set_num_threads(threads)
+    walls = []
     try:
-        t0 = time.perf_counter()
-        sim.run(max_steps=steps, progress=False)
-        wall = time.perf_counter() - t0
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            sim.run(max_steps=steps, progress=False)
+            walls.append(time.perf_counter() - t0)
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    return n * n * steps / wall, sim._dt()
+    return n * n * steps / statistics.median(walls), sim._dt()
 
 
 def main() -> None:
@@ -79,6 +87,8 @@ def main() -> None:
                    help="molstress variants: the schemes, or tvf and edac (WCSPH set up as "
                         "PySPH's)")
     p.add_argument("--pysph-schemes", nargs="+", default=["tvf", "edac"])
+    p.add_argument("--repeat", type=int, default=3,
+                   help="molstress runs per figure (their median); PySPH runs once")
     args = p.parse_args()
     threads = sorted({1, min(2, numba.config.NUMBA_NUM_THREADS)})
     print(f"Taylor–Green, {args.n} x {args.n} particles, {args.steps} steps, "
@@ -92,7 +102,8 @@ def main() -> None:
                 print(f"{'PySPH':>9} {scheme:>6} {t:>7} {rates['pysph', scheme, t]:>10.3g}")
     for scheme in args.schemes:
         for t in threads:
-            rates["ours", scheme, t], dt = molstress_rate(scheme, args.n, args.steps, t)
+            rates["ours", scheme, t], dt = molstress_rate(scheme, args.n, args.steps, t,
+                                                          args.repeat)
             print(f"{'molstress':>9} {scheme:>6} {t:>7} {rates['ours', scheme, t]:>10.3g}"
                   f"   (dt {dt:.3g} s)")
     if args.pysph:
