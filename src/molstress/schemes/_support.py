@@ -1,13 +1,14 @@
-"""Support radii and kernel number densities shared by the schemes (compiled; arrays and
-scalars only)."""
+"""Support radii, kernel number densities and the vectorised kernel rows shared by the schemes
+(compiled; arrays and scalars only)."""
 
 import math
 
 import numba as nb
 import numpy as np
 
-from ..kernels._eval import shape, solve_support
-from ..neighbors._cells import CHUNK, separation
+from ..kernels._eval import (BREAK, LEAD, NCOEF, piece_and_slope, piece_coefs, shape,
+                             solve_support)
+from ..neighbors._cells import CHUNK, min_image, separation
 from ..physics._terms import cole_pressure
 
 
@@ -41,6 +42,132 @@ def number_density(x3, H, grow, adaptive, offsets, idx, lengths3, periodic3, dim
                 for q in range(k):
                     acc += shape(r[q] * inv_h, table)
                 N = Cd_sigma * acc
+            n_eff[i] = N
+            nd[i] = N / Cd_sigma * sigma / H[i] ** dim
+
+
+@nb.njit(cache=True, inline="always")
+def wraps(lengths3, periodic3):
+    """(wrap0, wrap1, wrap2): the lengths at which the axes wrap [m], inf where one is not
+    periodic, for a branch-free ``min_image`` (a run-time periodic flag inside a pair loop
+    keeps it from vectorising)."""
+    return (lengths3[0] if periodic3[0] else math.inf, lengths3[1] if periodic3[1] else math.inf,
+            lengths3[2] if periodic3[2] else math.inf)
+
+
+@nb.njit(cache=True, inline="always")
+def longest_row(offsets, count, lo, hi):
+    """The longest row among lo <= i < hi: count[i], or offsets[i + 1] - offsets[i] when count
+    is None."""
+    longest = 0
+    for i in range(lo, hi):
+        longest = max(longest, offsets[i + 1] - offsets[i] if count is None else count[i])
+    return longest
+
+
+@nb.njit(cache=True, inline="always")
+def row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
+                          n_coef, lead, planar, f, g, d):
+    """Kernels of row i's candidates at common H for a one-piece table (break b, ``coefs``;
+    literal n_coef and lead; literal ``planar``: the third axis is empty, as in 2D), k = q -
+    offsets[i]: f[k] = f(r/H) (the unnormalised shape; -1 beyond the support) and g[k] = dWr
+    of ∇_i W_ij = dWr x_ij [1/m^(dim+2)] (undefined in the self slot). The neighbours'
+    separations are first copied into the buffer d (3, longest), so that the kernels are a
+    loop over contiguous memory with no branch, which LLVM vectorises (a loop that gathers
+    from x3 itself is vectorised or not at the whim of its cost model). The axes wrap at
+    wrap0..2 [m] (inf where not periodic)."""
+    Hi = H[i]
+    H2 = Hi * Hi
+    inv_h = 1.0 / Hi
+    gnorm_i = sigma / Hi ** (dim + 1)
+    o = offsets[i]
+    k = offsets[i + 1] - o
+    for q in range(k):
+        j = idx[o + q]
+        d[0, q] = x3[i, 0] - x3[j, 0]
+        d[1, q] = x3[i, 1] - x3[j, 1]
+        if not planar:
+            d[2, q] = x3[i, 2] - x3[j, 2]
+    for q in range(k):
+        d0 = min_image(d[0, q], wrap0, True)
+        d1 = min_image(d[1, q], wrap1, True)
+        r2 = d0 * d0 + d1 * d1
+        if not planar:
+            d2 = min_image(d[2, q], wrap2, True)
+            r2 += d2 * d2
+        r = math.sqrt(r2)
+        fi, dfi = piece_and_slope(max(b - r * inv_h, 0.0), coefs, n_coef, lead)
+        f[q] = fi if r2 < H2 else -1.0
+        g[q] = gnorm_i * dfi / r
+
+
+@nb.njit(cache=True, inline="always")
+def row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs, n_coef,
+                lead, f, g, d):
+    """``row_kernels_one_piece`` with literal arguments for the one-piece tables of
+    ``ONE_PIECE`` (the Wendland kernels), in the plane and in space."""
+    planar = dim == 2
+    if n_coef == 3 and lead == 6 and planar:                # Wendland C4 (the default)
+        row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
+                              coefs, 3, 6, True, f, g, d)
+    elif n_coef == 3 and lead == 6:
+        row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                              coefs, 3, 6, False, f, g, d)
+    elif n_coef == 2 and lead == 4 and planar:              # Wendland C2
+        row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
+                              coefs, 2, 4, True, f, g, d)
+    elif n_coef == 2 and lead == 4:
+        row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                              coefs, 2, 4, False, f, g, d)
+    elif n_coef == 4 and lead == 8 and planar:              # Wendland C6
+        row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
+                              coefs, 4, 8, True, f, g, d)
+    else:
+        row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                              coefs, 4, 8, False, f, g, d)
+
+
+#: (coefficients, leading power) of the one-piece tables with vectorised kernel rows
+#: (``row_kernels``): Wendland C4, C2, C6
+ONE_PIECE = ((3, 6), (2, 4), (4, 8))
+
+
+@nb.njit(cache=True, inline="always")
+def is_one_piece(table):
+    """Whether ``row_kernels`` has a copy for ``table`` (a one-piece table of ONE_PIECE)."""
+    n_coef = int(table[0, NCOEF])
+    lead = int(table[0, LEAD])
+    return table.shape[0] == 1 and ((n_coef == 3 and lead == 6) or (n_coef == 2 and lead == 4)
+                                    or (n_coef == 4 and lead == 8))
+
+
+@nb.njit(cache=True, parallel=True)
+def number_density_one_piece(x3, H, offsets, idx, lengths3, periodic3, dim, sigma, Cd_sigma,
+                             table, nd, n_eff):
+    """``number_density`` at common H for a table of ONE_PIECE, vectorised (``row_kernels``),
+    with the same results: nd_i = Σ_j W(r_ij, H_i) (self included) and n_eff."""
+    if not is_one_piece(table):
+        raise ValueError("number_density_one_piece needs a one-piece table of ONE_PIECE")
+    n = x3.shape[0]
+    n_coef = int(table[0, NCOEF])
+    lead = int(table[0, LEAD])
+    b, coefs = table[0, BREAK], piece_coefs(table, 0)
+    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
+    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
+        lo = ch * CHUNK
+        hi = min(n, lo + CHUNK)
+        longest = longest_row(offsets, None, lo, hi)
+        f = np.empty(longest)
+        g = np.empty(longest)
+        d = np.empty((3, longest))
+        for i in range(lo, hi):
+            row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
+                        n_coef, lead, f, g, d)
+            acc = 0.0
+            for k in range(offsets[i + 1] - offsets[i]):
+                if f[k] >= 0.0:
+                    acc += f[k]
+            N = Cd_sigma * acc
             n_eff[i] = N
             nd[i] = N / Cd_sigma * sigma / H[i] ** dim
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import kernels
+from ..kernels import _eval
 from . import _support
 
 #: Convergence of the adaptive H: |N_eff - N_NGB| <= RTOL N_NGB (GIZMO stops at 0.05 / 32;
@@ -25,6 +26,10 @@ class Support:
         self.Cd_sigma = kernels.NGB_FACTOR[self.dim] * self.sigma
         self.n_ngb = float(cfg.kernel.n_ngb)
         self.adaptive = cfg.kernel.smoothing == "adaptive"
+        # the Wendland kernels have vectorised passes at common H (``_support.row_kernels``)
+        self.one_piece = (self.table.shape[0] == 1 and (int(self.table[0, _eval.NCOEF]),
+                                                        int(self.table[0, _eval.LEAD]))
+                          in _support.ONE_PIECE)
 
     def number_density(self, x3, H, lists):
         """(lists, nd): neighbour lists complete to max H and nd_i = Σ_j W(r_ij, H_i) (N,)
@@ -36,6 +41,11 @@ class Support:
         grow = GROW
         while True:
             nl, _ = lists.get(x3, grow * float(H.max()) if self.adaptive else float(H.max()))
+            if self.one_piece and not self.adaptive:
+                _support.number_density_one_piece(x3, H, nl.offsets, nl.indices, lengths3,
+                                                  periodic3, self.dim, self.sigma,
+                                                  self.Cd_sigma, self.table, nd, n_eff)
+                return nl, nd
             max_row = int(np.max(np.diff(nl.offsets)))
             _support.number_density(x3, H, grow, self.adaptive, nl.offsets, nl.indices,
                                     lengths3, periodic3, self.dim, self.sigma, self.Cd_sigma,

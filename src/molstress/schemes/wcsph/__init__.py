@@ -32,7 +32,6 @@ from __future__ import annotations
 import numpy as np
 
 from ... import kernels
-from ...kernels import _eval
 from ...integrators import time_step
 from .. import _support
 from ..smoothing import Support
@@ -48,10 +47,6 @@ class WCSPH:
         self.support = Support(cfg)
         self.dim = cfg.domain.dim
         self.sigma, self.table = self.support.sigma, self.support.table
-        # the Wendland kernels have a one-pass, vectorised density
-        self.one_piece = (self.table.shape[0] == 1 and (int(self.table[0, _eval.NCOEF]),
-                                                        int(self.table[0, _eval.LEAD]))
-                          in _loops.ONE_PIECE)
         self.H = kernels.support_radius(cfg.kernel.n_ngb, cfg.lattice.spacing, self.dim)
         f = cfg.fluid
         self.rho_ref, self.p_ref, self.c_s, self.nu = f.rho_ref, f.p_ref, f.c_s, f.nu
@@ -89,7 +84,7 @@ class WCSPH:
         rho, p = np.empty(n), np.empty(n)
         # the summation density comes with the pairs at next to no cost; the continuity
         # density uses it only to start
-        if self.one_piece and not adaptive:
+        if self.support.one_piece and not adaptive:
             _loops.density_pairs_one_piece(x3, m, H, nl.offsets, nl.indices, lengths3,
                                            periodic3, self.dim, self.sigma, self.table,
                                            self.rho_ref, self.p_ref, self.c_s, rho, p, count,
@@ -134,7 +129,7 @@ class WCSPH:
         pairs (f and g for ``pair_kernels`` only), kept between calls (every slot that is read
         is written first) and grown with the lists."""
         if self._pairs is None or self._pairs[2].size != n or self._pairs[3].size < size:
-            kernels_pass = not self.one_piece or self.support.adaptive
+            kernels_pass = not self.support.one_piece or self.support.adaptive
             self._pairs = (np.empty(size) if kernels_pass else None,
                            np.empty(size) if kernels_pass else None,
                            np.empty(n, dtype=np.int64), np.empty(size, dtype=np.int64),

@@ -16,12 +16,12 @@ import math
 import numba as nb
 import numpy as np
 
-from ...kernels._eval import (BREAK, LEAD, NCOEF, piece_and_slope, piece_coefs,
-                              shape_and_slope)
+from ...kernels._eval import BREAK, LEAD, NCOEF, piece_coefs, shape_and_slope
 from ...neighbors._cells import CHUNK, min_image, separation
 from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
                                edac_pair, mcg_pair, morris_pair, pressure_pair,
                                tvf_pressure_pair)
+from .._support import is_one_piece, longest_row, row_kernels, wraps
 
 MORRIS = 0
 MCG = 1
@@ -41,25 +41,6 @@ def _pair_H2(Hi, Hj, adaptive):
         return Hi * Hi
     Hm = 0.5 * (Hi + Hj)
     return Hm * Hm
-
-
-@nb.njit(cache=True, inline="always")
-def _wraps(lengths3, periodic3):
-    """(wrap0, wrap1, wrap2): the lengths at which the axes wrap [m], inf where one is not
-    periodic, for a branch-free ``min_image`` (a run-time periodic flag inside a pair loop
-    keeps it from vectorising)."""
-    return (lengths3[0] if periodic3[0] else math.inf, lengths3[1] if periodic3[1] else math.inf,
-            lengths3[2] if periodic3[2] else math.inf)
-
-
-@nb.njit(cache=True, inline="always")
-def _longest(offsets, count, lo, hi):
-    """The longest row among lo <= i < hi: count[i], or offsets[i + 1] - offsets[i] when count
-    is None."""
-    longest = 0
-    for i in range(lo, hi):
-        longest = max(longest, offsets[i + 1] - offsets[i] if count is None else count[i])
-    return longest
 
 
 @nb.njit(cache=True, parallel=True)
@@ -147,100 +128,32 @@ def pairs_density(m, H, offsets, idx, f, g, dim, sigma, table, rho_ref, p_ref, c
                      p, count, pair_j, pair_dWr)
 
 
-@nb.njit(cache=True, inline="always")
-def _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
-                           n_coef, lead, planar, f, g, d):
-    """Kernels of row i's candidates at common H for a one-piece table (break b, ``coefs``;
-    literal n_coef and lead; literal ``planar``: the third axis is empty, as in 2D), k = q -
-    offsets[i]: f[k] = f(r/H) (the unnormalised shape; -1 beyond the support) and g[k] = dWr
-    of ∇_i W_ij = dWr x_ij [1/m^(dim+2)] (undefined in the self slot). The neighbours'
-    separations are first copied into the buffer d (3, longest), so that the kernels are a
-    loop over contiguous memory with no branch, which LLVM vectorises (a loop that gathers
-    from x3 itself is vectorised or not at the whim of its cost model). The axes wrap at
-    wrap0..2 [m] (inf where not periodic)."""
-    Hi = H[i]
-    H2 = Hi * Hi
-    inv_h = 1.0 / Hi
-    gnorm_i = sigma / Hi ** (dim + 1)
-    o = offsets[i]
-    k = offsets[i + 1] - o
-    for q in range(k):
-        j = idx[o + q]
-        d[0, q] = x3[i, 0] - x3[j, 0]
-        d[1, q] = x3[i, 1] - x3[j, 1]
-        if not planar:
-            d[2, q] = x3[i, 2] - x3[j, 2]
-    for q in range(k):
-        d0 = min_image(d[0, q], wrap0, True)
-        d1 = min_image(d[1, q], wrap1, True)
-        r2 = d0 * d0 + d1 * d1
-        if not planar:
-            d2 = min_image(d[2, q], wrap2, True)
-            r2 += d2 * d2
-        r = math.sqrt(r2)
-        fi, dfi = piece_and_slope(max(b - r * inv_h, 0.0), coefs, n_coef, lead)
-        f[q] = fi if r2 < H2 else -1.0
-        g[q] = gnorm_i * dfi / r
-
-
-@nb.njit(cache=True, inline="always")
-def _row_kernels_fast(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
-                      n_coef, lead, f, g, d):
-    """``_row_kernels_one_piece`` with literal arguments for the one-piece tables of
-    ``ONE_PIECE`` (the Wendland kernels), in the plane and in space."""
-    planar = dim == 2
-    if n_coef == 3 and lead == 6 and planar:                # Wendland C4 (the default)
-        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
-                               coefs, 3, 6, True, f, g, d)
-    elif n_coef == 3 and lead == 6:
-        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
-                               coefs, 3, 6, False, f, g, d)
-    elif n_coef == 2 and lead == 4 and planar:              # Wendland C2
-        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
-                               coefs, 2, 4, True, f, g, d)
-    elif n_coef == 2 and lead == 4:
-        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
-                               coefs, 2, 4, False, f, g, d)
-    elif n_coef == 4 and lead == 8 and planar:              # Wendland C6
-        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
-                               coefs, 4, 8, True, f, g, d)
-    else:
-        _row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
-                               coefs, 4, 8, False, f, g, d)
-
-
-#: (coefficients, leading power) of the one-piece tables with a vectorised density pass:
-#: Wendland C4, C2, C6
-ONE_PIECE = ((3, 6), (2, 4), (4, 8))
-
-
 @nb.njit(cache=True, parallel=True)
 def density_pairs_one_piece(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, table,
                             rho_ref, p_ref, c_s, rho, p, count, pair_j, pair_dWr):
     """``pair_kernels`` and ``pairs_density`` in one pass for a one-piece table of
     ``ONE_PIECE`` at common H: each row evaluates its own candidates (twice the kernels of
-    the pairs i < j, but vectorised, ``_row_kernels_one_piece``) into buffers of its chunk,
+    the pairs i < j, but vectorised, ``_support.row_kernels``) into buffers of its chunk,
     then sums the density and gathers the pairs inside the support as ``pairs_density`` does,
     with the same results."""
     n = x3.shape[0]
     n_coef = int(table[0, NCOEF])
     lead = int(table[0, LEAD])
-    if table.shape[0] != 1 or not ((n_coef == 3 and lead == 6) or (n_coef == 2 and lead == 4)
-                                   or (n_coef == 4 and lead == 8)):
+    if not is_one_piece(table):
         raise ValueError("density_pairs_one_piece needs a one-piece table of ONE_PIECE")
     b, coefs = table[0, BREAK], piece_coefs(table, 0)
     f0 = shape_and_slope(0.0, table)[0]
-    wrap0, wrap1, wrap2 = _wraps(lengths3, periodic3)
+    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo = ch * CHUNK
         hi = min(n, lo + CHUNK)
-        longest = _longest(offsets, None, lo, hi)
+        longest = longest_row(offsets, None, lo, hi)
         f = np.empty(longest)
         g = np.empty(longest)
         d = np.empty((3, longest))
         for i in range(lo, hi):
-            _row_kernels_fast(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
-                              coefs, n_coef, lead, f, g, d)
+            row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
+                        n_coef, lead, f, g, d)
             _density_row(i, m, H, offsets, idx, f, g, offsets[i], f0, dim, sigma, rho_ref,
                          p_ref, c_s, rho, p, count, pair_j, pair_dWr)
 
@@ -324,12 +237,12 @@ def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_d
     """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms)
     over the pairs of ``pairs_density``; P = p/ρ² per particle; H (N,) [m]."""
     n = x3.shape[0]
-    wrap0, wrap1, wrap2 = _wraps(lengths3, periodic3)
+    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     planar = dim == 2
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo = ch * CHUNK
         hi = min(n, lo + CHUNK)
-        buf = np.empty((10, _longest(offsets, count, lo, hi)))
+        buf = np.empty((10, longest_row(offsets, count, lo, hi)))
         for i in range(lo, hi):
             if viscosity == MORRIS and planar and not adaptive:
                 _row_acceleration(i, x3, v3, m, rho, P, H, False, offsets, count, pair_j,
@@ -416,12 +329,12 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pai
     the mean of its neighbourhood); H is the common support radius [m]."""
     n = x3.shape[0]
     eta2 = 0.01 * H * H / 4.0
-    wrap0, wrap1, wrap2 = _wraps(lengths3, periodic3)
+    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     planar = dim == 2
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo = ch * CHUNK
         hi = min(n, lo + CHUNK)
-        buf = np.empty((12, _longest(offsets, count, lo, hi)))
+        buf = np.empty((12, longest_row(offsets, count, lo, hi)))
         for i in range(lo, hi):
             if planar:
                 _row_acceleration_tvf(i, x3, v3, dv3, m, rho, p, p0, offsets, count, pair_j,
@@ -474,12 +387,12 @@ def pressure_rate(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, length
     [m], nu_e the pressure diffusivity [m²/s]."""
     n = x3.shape[0]
     eps2 = 0.01 * H * H / 4.0
-    wrap0, wrap1, wrap2 = _wraps(lengths3, periodic3)
+    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     planar = dim == 2
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo = ch * CHUNK
         hi = min(n, lo + CHUNK)
-        buf = np.empty((9, _longest(offsets, count, lo, hi)))
+        buf = np.empty((9, longest_row(offsets, count, lo, hi)))
         for i in range(lo, hi):
             if planar:
                 _row_pressure_rate(i, x3, v3, m, rho, p, offsets, count, pair_j, pair_dWr,
