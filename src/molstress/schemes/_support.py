@@ -141,25 +141,35 @@ def is_one_piece(table):
                                     or (n_coef == 4 and lead == 8))
 
 
+@nb.njit(cache=True)
+def row_kernels_setup(table, lengths3, periodic3):
+    """(n_coef, lead, b, coefs, wrap0, wrap1, wrap2): the arguments of ``row_kernels`` that
+    hold for every row; a table it has no copy for is refused."""
+    if not is_one_piece(table):
+        raise ValueError("the vectorised kernel rows need a one-piece table of ONE_PIECE")
+    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
+    return (int(table[0, NCOEF]), int(table[0, LEAD]), table[0, BREAK], piece_coefs(table, 0),
+            wrap0, wrap1, wrap2)
+
+
+@nb.njit(cache=True, inline="always")
+def row_buffers(offsets, lo, hi):
+    """(f, g, d): ``row_kernels``' buffers for the rows lo <= i < hi."""
+    longest = longest_row(offsets, None, lo, hi)
+    return np.empty(longest), np.empty(longest), np.empty((3, longest))
+
+
 @nb.njit(cache=True, parallel=True)
 def number_density_one_piece(x3, H, offsets, idx, lengths3, periodic3, dim, sigma, Cd_sigma,
                              table, nd, n_eff):
     """``number_density`` at common H for a table of ONE_PIECE, vectorised (``row_kernels``),
     with the same results: nd_i = Σ_j W(r_ij, H_i) (self included) and n_eff."""
-    if not is_one_piece(table):
-        raise ValueError("number_density_one_piece needs a one-piece table of ONE_PIECE")
     n = x3.shape[0]
-    n_coef = int(table[0, NCOEF])
-    lead = int(table[0, LEAD])
-    b, coefs = table[0, BREAK], piece_coefs(table, 0)
-    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
+    n_coef, lead, b, coefs, wrap0, wrap1, wrap2 = row_kernels_setup(table, lengths3, periodic3)
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo = ch * CHUNK
         hi = min(n, lo + CHUNK)
-        longest = longest_row(offsets, None, lo, hi)
-        f = np.empty(longest)
-        g = np.empty(longest)
-        d = np.empty((3, longest))
+        f, g, d = row_buffers(offsets, lo, hi)
         for i in range(lo, hi):
             row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
                         n_coef, lead, f, g, d)

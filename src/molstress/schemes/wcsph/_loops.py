@@ -16,12 +16,12 @@ import math
 import numba as nb
 import numpy as np
 
-from ...kernels._eval import BREAK, LEAD, NCOEF, piece_coefs, shape_and_slope
+from ...kernels._eval import shape_and_slope
 from ...neighbors._cells import CHUNK, min_image, separation
 from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
                                edac_pair, mcg_pair, morris_pair, pressure_pair,
                                tvf_pressure_pair)
-from .._support import is_one_piece, longest_row, row_kernels, wraps
+from .._support import longest_row, row_buffers, row_kernels, row_kernels_setup, wraps
 
 MORRIS = 0
 MCG = 1
@@ -137,20 +137,12 @@ def density_pairs_one_piece(x3, m, H, offsets, idx, lengths3, periodic3, dim, si
     then sums the density and gathers the pairs inside the support as ``pairs_density`` does,
     with the same results."""
     n = x3.shape[0]
-    n_coef = int(table[0, NCOEF])
-    lead = int(table[0, LEAD])
-    if not is_one_piece(table):
-        raise ValueError("density_pairs_one_piece needs a one-piece table of ONE_PIECE")
-    b, coefs = table[0, BREAK], piece_coefs(table, 0)
+    n_coef, lead, b, coefs, wrap0, wrap1, wrap2 = row_kernels_setup(table, lengths3, periodic3)
     f0 = shape_and_slope(0.0, table)[0]
-    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo = ch * CHUNK
         hi = min(n, lo + CHUNK)
-        longest = longest_row(offsets, None, lo, hi)
-        f = np.empty(longest)
-        g = np.empty(longest)
-        d = np.empty((3, longest))
+        f, g, d = row_buffers(offsets, lo, hi)
         for i in range(lo, hi):
             row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
                         n_coef, lead, f, g, d)
