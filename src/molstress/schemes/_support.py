@@ -132,13 +132,17 @@ def row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coef
 ONE_PIECE = ((3, 6), (2, 4), (4, 8))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def is_one_piece(table):
     """Whether ``row_kernels`` has a copy for ``table`` (a one-piece table of ONE_PIECE)."""
+    if table.shape[0] != 1:
+        return False
     n_coef = int(table[0, NCOEF])
     lead = int(table[0, LEAD])
-    return table.shape[0] == 1 and ((n_coef == 3 and lead == 6) or (n_coef == 2 and lead == 4)
-                                    or (n_coef == 4 and lead == 8))
+    for c, l in ONE_PIECE:
+        if n_coef == c and lead == l:
+            return True
+    return False
 
 
 @nb.njit(cache=True)

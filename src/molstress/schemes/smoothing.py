@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from .. import kernels
-from ..kernels import _eval
 from . import _support
 
 #: Convergence of the adaptive H: |N_eff - N_NGB| <= RTOL N_NGB (GIZMO stops at 0.05 / 32;
@@ -26,10 +25,8 @@ class Support:
         self.Cd_sigma = kernels.NGB_FACTOR[self.dim] * self.sigma
         self.n_ngb = float(cfg.kernel.n_ngb)
         self.adaptive = cfg.kernel.smoothing == "adaptive"
-        # the Wendland kernels have vectorised passes at common H (``_support.row_kernels``)
-        self.one_piece = (self.table.shape[0] == 1 and (int(self.table[0, _eval.NCOEF]),
-                                                        int(self.table[0, _eval.LEAD]))
-                          in _support.ONE_PIECE)
+        # the Wendland kernels at common H take the vectorised passes (``_support.row_kernels``)
+        self.one_pass = not self.adaptive and bool(_support.is_one_piece(self.table))
 
     def number_density(self, x3, H, lists):
         """(lists, nd): neighbour lists complete to max H and nd_i = Σ_j W(r_ij, H_i) (N,)
@@ -41,7 +38,7 @@ class Support:
         grow = GROW
         while True:
             nl, _ = lists.get(x3, grow * float(H.max()) if self.adaptive else float(H.max()))
-            if self.one_piece and not self.adaptive:
+            if self.one_pass:
                 _support.number_density_one_piece(x3, H, nl.offsets, nl.indices, lengths3,
                                                   periodic3, self.dim, self.sigma,
                                                   self.Cd_sigma, self.table, nd, n_eff)

@@ -84,7 +84,7 @@ class WCSPH:
         rho, p = np.empty(n), np.empty(n)
         # the summation density comes with the pairs at next to no cost; the continuity
         # density uses it only to start
-        if self.support.one_piece and not adaptive:
+        if self.support.one_pass:
             _loops.density_pairs_one_piece(x3, m, H, nl.offsets, nl.indices, lengths3,
                                            periodic3, self.dim, self.sigma, self.table,
                                            self.rho_ref, self.p_ref, self.c_s, rho, p, count,
@@ -129,9 +129,9 @@ class WCSPH:
         pairs (f and g for ``pair_kernels`` only), kept between calls (every slot that is read
         is written first) and grown with the lists."""
         if self._pairs is None or self._pairs[2].size != n or self._pairs[3].size < size:
-            kernels_pass = not self.support.one_piece or self.support.adaptive
-            self._pairs = (np.empty(size) if kernels_pass else None,
-                           np.empty(size) if kernels_pass else None,
+            pair_pass = not self.support.one_pass
+            self._pairs = (np.empty(size) if pair_pass else None,
+                           np.empty(size) if pair_pass else None,
                            np.empty(n, dtype=np.int64), np.empty(size, dtype=np.int64),
                            np.empty(size))
         return self._pairs
