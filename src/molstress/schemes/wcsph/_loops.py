@@ -174,16 +174,12 @@ def density_rate(x3, v3, m, rho, H, adaptive, offsets, count, pair_j, pair_dWr, 
         drho[i] = acc
 
 
-@nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
-def _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_dWr,
-                      wrap0, wrap1, wrap2, planar, dim, nu, viscosity, a3, buf):
-    """Row i of ``accelerations``, called with literal ``planar`` and ``viscosity`` (and
-    ``adaptive`` for the default, Morris at common H in the plane) so that each copy is one
-    branch-free loop. The neighbours' data are first gathered into the rows
-    of buf (10, longest row), so that the pair loop reads contiguous memory only and LLVM
-    vectorises it."""
-    o = offsets[i]
-    k = count[i]
+@nb.njit(cache=True, inline="always")
+def _gather_neighbours(i, o, k, x3, v3, m, rho, s, H, pair_j, planar, adaptive, buf):
+    """Row i's k pairs (from slot o) gathered into the rows of buf for a contiguous pair
+    loop: 0-2 x_i - x_j, 3-5 v_i - v_j (rows 2 and 5 left alone when ``planar``), 6 m_j,
+    7 ρ_j, 8 s_j (the pass's per-particle pressure term), and 9 H_j when ``adaptive``
+    (literal flags)."""
     for q in range(k):
         j = pair_j[o + q]
         buf[0, q] = x3[i, 0] - x3[j, 0]
@@ -195,9 +191,22 @@ def _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j,
             buf[5, q] = v3[i, 2] - v3[j, 2]
         buf[6, q] = m[j]
         buf[7, q] = rho[j]
-        buf[8, q] = P[j]
+        buf[8, q] = s[j]
         if adaptive:
             buf[9, q] = H[j]
+
+
+@nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
+def _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_dWr,
+                      wrap0, wrap1, wrap2, planar, dim, nu, viscosity, a3, buf):
+    """Row i of ``accelerations``, called with literal ``planar`` and ``viscosity`` (and
+    ``adaptive`` for the default, Morris at common H in the plane) so that each copy is one
+    branch-free loop. The neighbours' data are first gathered into the rows of buf (10,
+    longest row, ``_gather_neighbours``), so that the pair loop reads contiguous memory only
+    and LLVM vectorises it."""
+    o = offsets[i]
+    k = count[i]
+    _gather_neighbours(i, o, k, x3, v3, m, rho, P, H, pair_j, planar, adaptive, buf)
     a0 = 0.0; a1 = 0.0; a2 = 0.0
     Pi = P[i]; ri = rho[i]
     Hi = H[i]
@@ -342,21 +351,11 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pai
 def _row_pressure_rate(i, x3, v3, m, rho, p, offsets, count, pair_j, pair_dWr, wrap0, wrap1,
                        wrap2, planar, c_s, nu_e, eps2, dp, buf):
     """Row i of ``pressure_rate`` (literal ``planar``): the neighbours' data gathered into
-    the rows of buf (9, longest row), then one contiguous pair loop that vectorises."""
+    the rows of buf (9, longest row, ``_gather_neighbours``), then one contiguous pair loop
+    that vectorises."""
     o = offsets[i]
     k = count[i]
-    for q in range(k):
-        j = pair_j[o + q]
-        buf[0, q] = x3[i, 0] - x3[j, 0]
-        buf[1, q] = x3[i, 1] - x3[j, 1]
-        buf[3, q] = v3[i, 0] - v3[j, 0]
-        buf[4, q] = v3[i, 1] - v3[j, 1]
-        if not planar:
-            buf[2, q] = x3[i, 2] - x3[j, 2]
-            buf[5, q] = v3[i, 2] - v3[j, 2]
-        buf[6, q] = m[j]
-        buf[7, q] = rho[j]
-        buf[8, q] = p[j]
+    _gather_neighbours(i, o, k, x3, v3, m, rho, p, None, pair_j, planar, False, buf)
     acc = 0.0
     ri = rho[i]; Vi = m[i] / ri
     for q in range(k):
