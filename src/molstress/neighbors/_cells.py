@@ -71,6 +71,16 @@ def _axis_cell(c, o, n, periodic):
 
 
 @nb.njit(cache=True, inline="always")
+def index(j):
+    """A particle index j >= 0 read from memory (a neighbour list), as unsigned: numba wraps a
+    negative signed index with a test and select at every access, which LLVM cannot drop for
+    a value loaded from memory and which keeps a pair loop from vectorising (the density
+    pass ran 30 % faster without it). Loop counters need no cast: LLVM knows their range, so
+    a row is best read through a slice, ``row = idx[o:o + k]``, indexed by the counter."""
+    return nb.uint64(j)
+
+
+@nb.njit(cache=True, inline="always")
 def min_image(d, L, periodic):
     """Nearest-image displacement on one axis; inputs lie in [0, L) so |d| < L (no round())."""
     if periodic:
@@ -115,12 +125,12 @@ def gather(p0, p1, p2, H, xs3, start, lengths3, periodic3, ncell3, buf):
                     continue
                 flat = (k0 * ncell3[1] + k1) * ncell3[2] + k2
                 for j in range(start[flat], start[flat + 1]):
-                    d0 = min_image(p0 - xs3[j, 0], lengths3[0], periodic3[0])
-                    d1 = min_image(p1 - xs3[j, 1], lengths3[1], periodic3[1])
-                    d2 = min_image(p2 - xs3[j, 2], lengths3[2], periodic3[2])
+                    d0 = min_image(p0 - xs3[index(j), 0], lengths3[0], periodic3[0])
+                    d1 = min_image(p1 - xs3[index(j), 1], lengths3[1], periodic3[1])
+                    d2 = min_image(p2 - xs3[index(j), 2], lengths3[2], periodic3[2])
                     # written always, kept when inside: no branch to mispredict on about
                     # half the candidates (buf holds every candidate, so it cannot overflow)
-                    buf[n] = j
+                    buf[index(n)] = j
                     n += d0 * d0 + d1 * d1 + d2 * d2 < H2
     return n
 
@@ -173,8 +183,9 @@ def gather_staged(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity,
             k = gather(points3[i, 0], points3[i, 1], points3[i, 2], H[i], xs3, start,
                        lengths3, periodic3, ncell3, buf)
             counts[i] = k
+            run = stage[w:w + k]
             for q in range(k):
-                stage[w + q] = order[buf[q]]
+                run[q] = order[index(buf[q])]
             w += k
 
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..kernels._eval import (BREAK, LEAD, NCOEF, piece_and_slope, piece_coefs, shape,
                              solve_support)
-from ..neighbors._cells import CHUNK, min_image, separation
+from ..neighbors._cells import CHUNK, index, min_image, separation
 from ..physics._terms import cole_pressure
 
 
@@ -82,8 +82,9 @@ def row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigm
     gnorm_i = sigma / Hi ** (dim + 1)
     o = offsets[i]
     k = offsets[i + 1] - o
+    row = idx[o:o + k]
     for q in range(k):
-        j = idx[o + q]
+        j = index(row[q])
         d[0, q] = x3[i, 0] - x3[j, 0]
         d[1, q] = x3[i, 1] - x3[j, 1]
         if not planar:

@@ -17,7 +17,7 @@ import numba as nb
 import numpy as np
 
 from ...kernels._eval import shape_and_slope
-from ...neighbors._cells import CHUNK, min_image, separation
+from ...neighbors._cells import CHUNK, index, min_image, separation
 from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
                                edac_pair, mcg_pair, morris_pair, pressure_pair,
                                tvf_pressure_pair)
@@ -96,21 +96,29 @@ def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim
 def _density_row(i, m, H, offsets, idx, f, g, base, f0, dim, sigma, rho_ref, p_ref, c_s, rho,
                  p, count, pair_j, pair_dWr):
     """Row i of ``pairs_density`` from kernels f, g of its slots q held at q - base (the self
-    slot's taken as f0)."""
+    slot's taken as f0). The row is read and written through slices and unsigned indices
+    (``_cells.index``)."""
+    o = offsets[i]
+    k = offsets[i + 1] - o
+    row = idx[o:o + k]
+    fr = f[o - base:o - base + k]
+    gr = g[o - base:o - base + k]
+    out_j = pair_j[o:o + k]
+    out_g = pair_dWr[o:o + k]
     acc = 0.0
-    k = offsets[i]
-    for q in range(offsets[i], offsets[i + 1]):
-        j = idx[q]
+    c = index(0)
+    for q in range(k):
+        j = row[q]
         if j == i:
             acc += m[i] * f0
             continue
-        if f[q - base] < 0.0:
+        if fr[q] < 0.0:
             continue
-        acc += m[j] * f[q - base]
-        pair_j[k] = j
-        pair_dWr[k] = g[q - base]
-        k += 1
-    count[i] = k - offsets[i]
+        acc += m[index(j)] * fr[q]
+        out_j[c] = j
+        out_g[c] = gr[q]
+        c += index(1)
+    count[i] = c
     rho[i] = sigma / H[i] ** dim * acc
     p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)
 
@@ -162,7 +170,7 @@ def density_rate(x3, v3, m, rho, H, adaptive, offsets, count, pair_j, pair_dWr, 
         ri = rho[i]
         Hi = H[i]
         for q in range(offsets[i], offsets[i] + count[i]):
-            j = pair_j[q]
+            j = index(pair_j[q])
             dWr = pair_dWr[q]
             d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
             vx = ((v3[i, 0] - v3[j, 0]) * d0 + (v3[i, 1] - v3[j, 1]) * d1
@@ -180,8 +188,9 @@ def _gather_neighbours(i, o, k, x3, v3, m, rho, s, H, pair_j, planar, adaptive, 
     loop: 0-2 x_i - x_j, 3-5 v_i - v_j (rows 2 and 5 left alone when ``planar``), 6 m_j,
     7 ρ_j, 8 s_j (the pass's per-particle pressure term), and 9 H_j when ``adaptive``
     (literal flags)."""
+    row = pair_j[o:o + k]
     for q in range(k):
-        j = pair_j[o + q]
+        j = index(row[q])
         buf[0, q] = x3[i, 0] - x3[j, 0]
         buf[1, q] = x3[i, 1] - x3[j, 1]
         buf[3, q] = v3[i, 0] - v3[j, 0]
@@ -207,11 +216,12 @@ def _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j,
     o = offsets[i]
     k = count[i]
     _gather_neighbours(i, o, k, x3, v3, m, rho, P, H, pair_j, planar, adaptive, buf)
+    dWr_row = pair_dWr[o:o + k]
     a0 = 0.0; a1 = 0.0; a2 = 0.0
     Pi = P[i]; ri = rho[i]
     Hi = H[i]
     for q in range(k):
-        dWr = pair_dWr[o + q]
+        dWr = dWr_row[q]
         d0 = min_image(buf[0, q], wrap0, True)
         d1 = min_image(buf[1, q], wrap1, True)
         d2 = 0.0 if planar else min_image(buf[2, q], wrap2, True)
@@ -270,8 +280,10 @@ def _row_acceleration_tvf(i, x3, v3, dv3, m, rho, p, p0, offsets, count, pair_j,
     into the rows of buf (12, longest row), then one contiguous pair loop that vectorises."""
     o = offsets[i]
     k = count[i]
+    row = pair_j[o:o + k]
+    dWr_row = pair_dWr[o:o + k]
     for q in range(k):
-        j = pair_j[o + q]
+        j = index(row[q])
         buf[0, q] = x3[i, 0] - x3[j, 0]
         buf[1, q] = x3[i, 1] - x3[j, 1]
         buf[3, q] = v3[j, 0]
@@ -293,7 +305,7 @@ def _row_acceleration_tvf(i, x3, v3, dv3, m, rho, p, p0, offsets, count, pair_j,
     vi0 = v3[i, 0]; vi1 = v3[i, 1]; vi2 = v3[i, 2]
     ui0 = dv3[i, 0]; ui1 = dv3[i, 1]; ui2 = dv3[i, 2]
     for q in range(k):
-        dWr = pair_dWr[o + q]
+        dWr = dWr_row[q]
         d0 = min_image(buf[0, q], wrap0, True)
         d1 = min_image(buf[1, q], wrap1, True)
         d2 = 0.0 if planar else min_image(buf[2, q], wrap2, True)
@@ -356,6 +368,7 @@ def _row_pressure_rate(i, x3, v3, m, rho, p, offsets, count, pair_j, pair_dWr, w
     o = offsets[i]
     k = count[i]
     _gather_neighbours(i, o, k, x3, v3, m, rho, p, None, pair_j, planar, False, buf)
+    dWr_row = pair_dWr[o:o + k]
     acc = 0.0
     ri = rho[i]; Vi = m[i] / ri
     for q in range(k):
@@ -366,7 +379,7 @@ def _row_pressure_rate(i, x3, v3, m, rho, p, offsets, count, pair_j, pair_dWr, w
         vx = buf[3, q] * d0 + buf[4, q] * d1 + (0.0 if planar else buf[5, q] * d2)
         mj = buf[6, q]; rj = buf[7, q]
         acc += edac_pair(ri, rj, p[i], buf[8, q], Vi, mj / rj, m[i], mj, c_s, nu_e,
-                         pair_dWr[o + q], vx, r2, eps2)
+                         dWr_row[q], vx, r2, eps2)
     dp[i] = acc
 
 
@@ -400,5 +413,5 @@ def neighbour_mean(p, offsets, count, pair_j, mean):
     for i in nb.prange(p.shape[0]):
         acc = p[i]
         for q in range(offsets[i], offsets[i] + count[i]):
-            acc += p[pair_j[q]]
+            acc += p[index(pair_j[q])]
         mean[i] = acc / (count[i] + 1)
