@@ -8,7 +8,9 @@ gathers, for every pair inside the support, j and the kernel-gradient factor dWr
 the row's own slots (``count[i]`` of them, from ``offsets[i]``); the rate passes read those
 pairs without a square root or a kernel evaluation. For the Wendland kernels at common H,
 ``density_pairs_one_piece`` does both in one vectorised pass. The results equal a per-row
-evaluation of every pair bit for bit.
+evaluation of every pair bit for bit. The rate passes first pack what a neighbour brings into
+one record per particle (``_records``), so that a pair costs one or two cache lines, not one
+per array.
 """
 
 import math
@@ -21,7 +23,7 @@ from ...neighbors._cells import CHUNK, index, min_image, separation
 from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
                                edac_pair, mcg_pair, morris_pair, pressure_pair,
                                tvf_pressure_pair)
-from .._support import longest_row, row_buffers, row_kernels, row_kernels_setup, wraps
+from .._support import row_buffers, row_kernels, row_kernels_setup, wraps
 
 MORRIS = 0
 MCG = 1
@@ -183,61 +185,70 @@ def density_rate(x3, v3, m, rho, H, adaptive, offsets, count, pair_j, pair_dWr, 
 
 
 @nb.njit(cache=True, inline="always")
-def _gather_neighbours(i, o, k, x3, v3, m, rho, s, H, pair_j, planar, adaptive, buf):
-    """Row i's k pairs (from slot o) gathered into the rows of buf for a contiguous pair
-    loop: 0-2 x_i - x_j, 3-5 v_i - v_j (rows 2 and 5 left alone when ``planar``), 6 m_j,
-    7 ρ_j, 8 s_j (the pass's per-particle pressure term), and 9 H_j when ``adaptive``
-    (literal flags)."""
-    row = pair_j[o:o + k]
-    for q in range(k):
-        j = index(row[q])
-        buf[0, q] = x3[i, 0] - x3[j, 0]
-        buf[1, q] = x3[i, 1] - x3[j, 1]
-        buf[3, q] = v3[i, 0] - v3[j, 0]
-        buf[4, q] = v3[i, 1] - v3[j, 1]
-        if not planar:
-            buf[2, q] = x3[i, 2] - x3[j, 2]
-            buf[5, q] = v3[i, 2] - v3[j, 2]
-        buf[6, q] = m[j]
-        buf[7, q] = rho[j]
-        buf[8, q] = s[j]
-        if adaptive:
-            buf[9, q] = H[j]
+def _records(x3, v3, m, rho, s, H, dv3, planar):
+    """What a neighbour brings to a rate pass, one record per particle (a cache line for the
+    force pass in the plane) instead of five to seven arrays, where the gathers of the pair
+    loops went: x (D columns), v (D), m, ρ, s (the pass's per-particle pressure term), H, and
+    with dv3 (not None) ṽ - v (D); D = 2 with literal ``planar``, else 3. H None: its column
+    is not filled."""
+    n = x3.shape[0]
+    D = 2 if planar else 3
+    rec = np.empty((n, 2 * D + 4 + (0 if dv3 is None else D)))
+    for i in nb.prange(n):
+        for a in range(D):
+            rec[i, a] = x3[i, a]
+            rec[i, D + a] = v3[i, a]
+        rec[i, 2 * D] = m[i]
+        rec[i, 2 * D + 1] = rho[i]
+        rec[i, 2 * D + 2] = s[i]
+        if H is not None:
+            rec[i, 2 * D + 3] = H[i]
+        if dv3 is not None:
+            for a in range(D):
+                rec[i, 2 * D + 4 + a] = dv3[i, a]
+    return rec
+
+
+@nb.njit(cache=True, inline="always")
+def _separation(rec, i, j, wrap0, wrap1, wrap2, planar):
+    """(d0, d1, d2, r2): x_i - x_j of two records under the minimum image (wrap lengths, inf
+    where an axis is closed)."""
+    d0 = min_image(rec[i, 0] - rec[j, 0], wrap0, True)
+    d1 = min_image(rec[i, 1] - rec[j, 1], wrap1, True)
+    d2 = 0.0 if planar else min_image(rec[i, 2] - rec[j, 2], wrap2, True)
+    return d0, d1, d2, d0 * d0 + d1 * d1 + d2 * d2
 
 
 @nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
-def _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_dWr,
-                      wrap0, wrap1, wrap2, planar, dim, nu, viscosity, a3, buf):
-    """Row i of ``accelerations``, called with literal ``planar`` and ``viscosity`` (and
-    ``adaptive`` for the default, Morris at common H in the plane) so that each copy is one
-    branch-free loop. The neighbours' data are first gathered into the rows of buf (10,
-    longest row, ``_gather_neighbours``), so that the pair loop reads contiguous memory only
-    and LLVM vectorises it."""
+def _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2, planar,
+                      adaptive, dim, nu, viscosity, a3):
+    """Row i of ``accelerations`` from the records (``_records``), called with literal
+    ``planar``, ``adaptive`` and ``viscosity`` so that each copy is one branch-free loop."""
+    D = 2 if planar else 3
     o = offsets[i]
     k = count[i]
-    _gather_neighbours(i, o, k, x3, v3, m, rho, P, H, pair_j, planar, adaptive, buf)
+    row = pair_j[o:o + k]
     dWr_row = pair_dWr[o:o + k]
+    vi0 = rec[i, D]; vi1 = rec[i, D + 1]; vi2 = 0.0 if planar else rec[i, D + 2]
+    ri = rec[i, 2 * D + 1]; Pi = rec[i, 2 * D + 2]; Hi = rec[i, 2 * D + 3]
     a0 = 0.0; a1 = 0.0; a2 = 0.0
-    Pi = P[i]; ri = rho[i]
-    Hi = H[i]
     for q in range(k):
+        j = index(row[q])
         dWr = dWr_row[q]
-        d0 = min_image(buf[0, q], wrap0, True)
-        d1 = min_image(buf[1, q], wrap1, True)
-        d2 = 0.0 if planar else min_image(buf[2, q], wrap2, True)
-        r2 = d0 * d0 + d1 * d1 + d2 * d2
-        w0 = buf[3, q]; w1 = buf[4, q]; w2 = 0.0 if planar else buf[5, q]
-        mj = buf[6, q]
-        Hj = buf[9, q] if adaptive else Hi
+        d0, d1, d2, r2 = _separation(rec, i, j, wrap0, wrap1, wrap2, planar)
+        w0 = vi0 - rec[j, D]; w1 = vi1 - rec[j, D + 1]
+        w2 = 0.0 if planar else vi2 - rec[j, D + 2]
+        mj = rec[j, 2 * D]
+        Hj = rec[j, 2 * D + 3] if adaptive else Hi
         eta2 = 0.01 * _pair_H2(Hi, Hj, adaptive) / 4.0      # 0.01 h², h = H/2 (Morris 1997)
-        s = pressure_pair(Pi, buf[8, q], mj, dWr)
+        s = pressure_pair(Pi, rec[j, 2 * D + 2], mj, dWr)
         a0 += s * d0; a1 += s * d1; a2 += s * d2
         if viscosity == MORRIS:
-            c = morris_pair(ri, buf[7, q], mj, nu, dWr, r2, eta2)
+            c = morris_pair(ri, rec[j, 2 * D + 1], mj, nu, dWr, r2, eta2)
             a0 += c * w0; a1 += c * w1; a2 += c * w2
         else:
-            c = mcg_pair(ri, buf[7, q], mj, nu, dWr, w0 * d0 + w1 * d1 + w2 * d2, r2, eta2,
-                         dim)
+            c = mcg_pair(ri, rec[j, 2 * D + 1], mj, nu, dWr, w0 * d0 + w1 * d1 + w2 * d2, r2,
+                         eta2, dim)
             a0 += c * d0; a1 += c * d1; a2 += c * d2
     a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
 
@@ -250,70 +261,53 @@ def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_d
     n = x3.shape[0]
     wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     planar = dim == 2
-    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
-        lo = ch * CHUNK
-        hi = min(n, lo + CHUNK)
-        buf = np.empty((10, longest_row(offsets, count, lo, hi)))
-        for i in range(lo, hi):
-            if viscosity == MORRIS and planar and not adaptive:
-                _row_acceleration(i, x3, v3, m, rho, P, H, False, offsets, count, pair_j,
-                                  pair_dWr, wrap0, wrap1, wrap2, True, 2, nu, MORRIS, a3, buf)
-            elif viscosity == MORRIS and planar:
-                _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j,
-                                  pair_dWr, wrap0, wrap1, wrap2, True, 2, nu, MORRIS, a3, buf)
-            elif viscosity == MORRIS:
-                _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j,
-                                  pair_dWr, wrap0, wrap1, wrap2, False, dim, nu, MORRIS, a3,
-                                  buf)
-            elif planar:
-                _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j,
-                                  pair_dWr, wrap0, wrap1, wrap2, True, 2, nu, MCG, a3, buf)
-            else:
-                _row_acceleration(i, x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j,
-                                  pair_dWr, wrap0, wrap1, wrap2, False, dim, nu, MCG, a3, buf)
+    rec = _records(x3, v3, m, rho, P, H, None, True) if planar else \
+        _records(x3, v3, m, rho, P, H, None, False)
+    for i in nb.prange(n):
+        if viscosity == MORRIS and planar and not adaptive:
+            _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
+                              True, False, 2, nu, MORRIS, a3)
+        elif viscosity == MORRIS and planar:
+            _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
+                              True, True, 2, nu, MORRIS, a3)
+        elif viscosity == MORRIS:
+            _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
+                              False, adaptive, dim, nu, MORRIS, a3)
+        elif planar:
+            _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
+                              True, adaptive, 2, nu, MCG, a3)
+        else:
+            _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
+                              False, adaptive, dim, nu, MCG, a3)
 
 
 @nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
-def _row_acceleration_tvf(i, x3, v3, dv3, m, rho, p, p0, offsets, count, pair_j, pair_dWr,
-                          wrap0, wrap1, wrap2, planar, nu, p_b, eta2, a3, ab3, buf):
-    """Row i of ``accelerations_tvf`` (literal ``planar``): the neighbours' data gathered
-    into the rows of buf (12, longest row), then one contiguous pair loop that vectorises."""
+def _row_acceleration_tvf(i, rec, p0, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
+                          planar, nu, p_b, eta2, a3, ab3):
+    """Row i of ``accelerations_tvf`` from the records (``_records`` with ṽ - v; literal
+    ``planar``)."""
+    D = 2 if planar else 3
+    U = 2 * D + 4                   # the first column of ṽ - v
     o = offsets[i]
     k = count[i]
     row = pair_j[o:o + k]
     dWr_row = pair_dWr[o:o + k]
-    for q in range(k):
-        j = index(row[q])
-        buf[0, q] = x3[i, 0] - x3[j, 0]
-        buf[1, q] = x3[i, 1] - x3[j, 1]
-        buf[3, q] = v3[j, 0]
-        buf[4, q] = v3[j, 1]
-        buf[6, q] = dv3[j, 0]
-        buf[7, q] = dv3[j, 1]
-        if not planar:
-            buf[2, q] = x3[i, 2] - x3[j, 2]
-            buf[5, q] = v3[j, 2]
-            buf[8, q] = dv3[j, 2]
-        buf[9, q] = m[j]
-        buf[10, q] = rho[j]
-        buf[11, q] = p[j]
     a0 = 0.0; a1 = 0.0; a2 = 0.0
     b0 = 0.0; b1 = 0.0; b2 = 0.0
-    ri = rho[i]; mi = m[i]; Vi = mi / ri
+    mi = rec[i, 2 * D]; ri = rec[i, 2 * D + 1]; Vi = mi / ri
+    # the row's reference read once, ahead of the loop (read inside, it kept the loop scalar)
     p0i = p0[i]
-    pi = p[i] - p0i
-    vi0 = v3[i, 0]; vi1 = v3[i, 1]; vi2 = v3[i, 2]
-    ui0 = dv3[i, 0]; ui1 = dv3[i, 1]; ui2 = dv3[i, 2]
+    pi = rec[i, 2 * D + 2] - p0i
+    vi0 = rec[i, D]; vi1 = rec[i, D + 1]; vi2 = 0.0 if planar else rec[i, D + 2]
+    ui0 = rec[i, U]; ui1 = rec[i, U + 1]; ui2 = 0.0 if planar else rec[i, U + 2]
     for q in range(k):
+        j = index(row[q])
         dWr = dWr_row[q]
-        d0 = min_image(buf[0, q], wrap0, True)
-        d1 = min_image(buf[1, q], wrap1, True)
-        d2 = 0.0 if planar else min_image(buf[2, q], wrap2, True)
-        r2 = d0 * d0 + d1 * d1 + d2 * d2
-        vj0 = buf[3, q]; vj1 = buf[4, q]; vj2 = 0.0 if planar else buf[5, q]
-        uj0 = buf[6, q]; uj1 = buf[7, q]; uj2 = 0.0 if planar else buf[8, q]
-        mj = buf[9, q]; rj = buf[10, q]; Vj = mj / rj
-        s = tvf_pressure_pair(pi, ri, Vi, buf[11, q] - p0i, rj, Vj, mi, dWr)
+        d0, d1, d2, r2 = _separation(rec, i, j, wrap0, wrap1, wrap2, planar)
+        vj0 = rec[j, D]; vj1 = rec[j, D + 1]; vj2 = 0.0 if planar else rec[j, D + 2]
+        uj0 = rec[j, U]; uj1 = rec[j, U + 1]; uj2 = 0.0 if planar else rec[j, U + 2]
+        mj = rec[j, 2 * D]; rj = rec[j, 2 * D + 1]; Vj = mj / rj
+        s = tvf_pressure_pair(pi, ri, Vi, rec[j, 2 * D + 2] - p0i, rj, Vj, mi, dWr)
         a0 += s * d0; a1 += s * d1; a2 += s * d2
         # ½ (A_i + A_j) · ∇W with A_ab = ρ v_a (ṽ - v)_b
         g = 0.5 * (Vi * Vi + Vj * Vj) / mi * dWr
@@ -344,41 +338,38 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pai
     eta2 = 0.01 * H * H / 4.0
     wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     planar = dim == 2
-    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
-        lo = ch * CHUNK
-        hi = min(n, lo + CHUNK)
-        buf = np.empty((12, longest_row(offsets, count, lo, hi)))
-        for i in range(lo, hi):
-            if planar:
-                _row_acceleration_tvf(i, x3, v3, dv3, m, rho, p, p0, offsets, count, pair_j,
-                                      pair_dWr, wrap0, wrap1, wrap2, True, nu, p_b, eta2, a3,
-                                      ab3, buf)
-            else:
-                _row_acceleration_tvf(i, x3, v3, dv3, m, rho, p, p0, offsets, count, pair_j,
-                                      pair_dWr, wrap0, wrap1, wrap2, False, nu, p_b, eta2, a3,
-                                      ab3, buf)
+    rec = _records(x3, v3, m, rho, p, None, dv3, True) if planar else \
+        _records(x3, v3, m, rho, p, None, dv3, False)
+    for i in nb.prange(n):
+        if planar:
+            _row_acceleration_tvf(i, rec, p0, offsets, count, pair_j, pair_dWr, wrap0, wrap1,
+                                  wrap2, True, nu, p_b, eta2, a3, ab3)
+        else:
+            _row_acceleration_tvf(i, rec, p0, offsets, count, pair_j, pair_dWr, wrap0, wrap1,
+                                  wrap2, False, nu, p_b, eta2, a3, ab3)
 
 
 @nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
-def _row_pressure_rate(i, x3, v3, m, rho, p, offsets, count, pair_j, pair_dWr, wrap0, wrap1,
-                       wrap2, planar, c_s, nu_e, eps2, dp, buf):
-    """Row i of ``pressure_rate`` (literal ``planar``): the neighbours' data gathered into
-    the rows of buf (9, longest row, ``_gather_neighbours``), then one contiguous pair loop
-    that vectorises."""
+def _row_pressure_rate(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2, planar,
+                       c_s, nu_e, eps2, dp):
+    """Row i of ``pressure_rate`` from the records (``_records``; literal ``planar``)."""
+    D = 2 if planar else 3
     o = offsets[i]
     k = count[i]
-    _gather_neighbours(i, o, k, x3, v3, m, rho, p, None, pair_j, planar, False, buf)
+    row = pair_j[o:o + k]
     dWr_row = pair_dWr[o:o + k]
+    vi0 = rec[i, D]; vi1 = rec[i, D + 1]; vi2 = 0.0 if planar else rec[i, D + 2]
+    mi = rec[i, 2 * D]; ri = rec[i, 2 * D + 1]; pi = rec[i, 2 * D + 2]
+    Vi = mi / ri
     acc = 0.0
-    ri = rho[i]; Vi = m[i] / ri
     for q in range(k):
-        d0 = min_image(buf[0, q], wrap0, True)
-        d1 = min_image(buf[1, q], wrap1, True)
-        d2 = 0.0 if planar else min_image(buf[2, q], wrap2, True)
-        r2 = d0 * d0 + d1 * d1 + d2 * d2
-        vx = buf[3, q] * d0 + buf[4, q] * d1 + (0.0 if planar else buf[5, q] * d2)
-        mj = buf[6, q]; rj = buf[7, q]
-        acc += edac_pair(ri, rj, p[i], buf[8, q], Vi, mj / rj, m[i], mj, c_s, nu_e,
+        j = index(row[q])
+        d0, d1, d2, r2 = _separation(rec, i, j, wrap0, wrap1, wrap2, planar)
+        vx = (vi0 - rec[j, D]) * d0 + (vi1 - rec[j, D + 1]) * d1
+        if not planar:
+            vx += (vi2 - rec[j, D + 2]) * d2
+        mj = rec[j, 2 * D]; rj = rec[j, 2 * D + 1]
+        acc += edac_pair(ri, rj, pi, rec[j, 2 * D + 2], Vi, mj / rj, mi, mj, c_s, nu_e,
                          dWr_row[q], vx, r2, eps2)
     dp[i] = acc
 
@@ -393,17 +384,15 @@ def pressure_rate(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, length
     eps2 = 0.01 * H * H / 4.0
     wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     planar = dim == 2
-    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
-        lo = ch * CHUNK
-        hi = min(n, lo + CHUNK)
-        buf = np.empty((9, longest_row(offsets, count, lo, hi)))
-        for i in range(lo, hi):
-            if planar:
-                _row_pressure_rate(i, x3, v3, m, rho, p, offsets, count, pair_j, pair_dWr,
-                                   wrap0, wrap1, wrap2, True, c_s, nu_e, eps2, dp, buf)
-            else:
-                _row_pressure_rate(i, x3, v3, m, rho, p, offsets, count, pair_j, pair_dWr,
-                                   wrap0, wrap1, wrap2, False, c_s, nu_e, eps2, dp, buf)
+    rec = _records(x3, v3, m, rho, p, None, None, True) if planar else \
+        _records(x3, v3, m, rho, p, None, None, False)
+    for i in nb.prange(n):
+        if planar:
+            _row_pressure_rate(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
+                               True, c_s, nu_e, eps2, dp)
+        else:
+            _row_pressure_rate(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
+                               False, c_s, nu_e, eps2, dp)
 
 
 @nb.njit(cache=True, parallel=True)
