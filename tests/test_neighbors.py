@@ -224,3 +224,33 @@ def test_motion_bound_never_misses_a_pair(rng, dim, periodic, field, wide):
     elif field == "vortex" and not wide:
         assert cover > worst + 0.3 * R
     assert cover <= R * (1 + 1e-12)
+
+
+@pytest.mark.nojit
+def test_motion_bound_carries_its_cells_bound_forward(rng):
+    """Once the cells' bound C was taken at x1, the cover at x2 is C - 2 max|x2 - x1| (one
+    pass, no cells) while that reaches the need, and it is still a bound: every pair closer
+    than it at x2 was within R at the build (brute force). When the margin is used up, the
+    cells' bound is taken afresh at the new positions."""
+    box = Box([1.0, 0.8])
+    n, R = 900, 0.08
+    X = rng.uniform(0, 1, (n, 2)) * box.lengths
+    u = 0.25 * R * np.sin(2 * np.pi / box.lengths * X[:, ::-1]) * np.array([1.0, -1.0])
+    x1 = box.wrap(X + u)
+    bound = MotionBound(pad3(X), box, R)
+    C = bound.cover(pad3(x1), np.inf)
+    worst = R - 2 * np.max(np.linalg.norm(u, axis=1))
+    need = 0.5 * (C + worst)
+    assert need > worst             # the fastest particle's bound is used up: cells needed
+    listed = _pairs_within(X, R, box)
+    du = rng.normal(0.0, 0.01 * (C - need), (n, 2))
+    x2 = box.wrap(x1 + du)
+    cover = bound.cover(pad3(x2), need)
+    assert cover == pytest.approx(C - 2 * np.max(np.linalg.norm(du, axis=1)), rel=1e-12)
+    assert need <= cover < C
+    assert _pairs_within(x2, cover, box) <= listed
+    # a step that uses up the margin: the cells' bound is taken at x3, not carried from x1
+    x3 = box.wrap(x1 + 0.6 * (C - need) * np.array([1.0, 0.0]) * np.sin(7 * X[:, 1:]))
+    fresh = MotionBound(pad3(X), box, R).cover(pad3(x3), np.inf)
+    assert bound.cover(pad3(x3), need) == fresh
+    assert _pairs_within(x3, max(fresh, 0.0), box) <= listed

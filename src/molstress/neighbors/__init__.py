@@ -179,16 +179,30 @@ class MotionBound:
                      if np.any(farthest >= span) else None for span in self.SPANS]
         ncells = int(np.prod(ncell3))
         self._boxes = [np.empty((ncells, 3)) for _ in range(4)]
+        self._x_cells3 = np.empty_like(x_ref3)     # where the cells' bound was last taken
+        self._cells = None                         # and that bound [m]
 
     def cover(self, x3: np.ndarray, need: float) -> float:
         """Distance [m] within which every pair at positions x3 (N, 3) is in the lists built at
         x_ref3 to ``radius`` (negative when they no longer bound anything): R - 2 max|u| when
-        that reaches ``need`` [m] (one pass, no cells), else the larger of it and the cells'
-        bound."""
-        moved = math.sqrt(_cells.max_separation2(x3, self.x_ref3, self.lengths3,
-                                                 self.periodic3))
-        worst = self.radius - 2.0 * moved
-        return worst if worst >= need else max(worst, self._cells_cover(x3))
+        that reaches ``need`` [m] (one pass, no cells); else C - 2 max|x - x_C| when that
+        does, from the cells' bound C last taken at x_C (a pair closer than that now was
+        closer than C there: one pass); else the larger of R - 2 max|u| and the cells' bound
+        taken now."""
+        worst = self.radius - 2.0 * self._moved(x3, self.x_ref3)
+        if worst >= need:
+            return worst
+        if self._cells is not None:
+            since = self._cells - 2.0 * self._moved(x3, self._x_cells3)
+            if since >= need:
+                return since
+        self._cells = max(worst, self._cells_cover(x3))
+        self._x_cells3[...] = x3
+        return self._cells
+
+    def _moved(self, x3: np.ndarray, y3: np.ndarray) -> float:
+        """max_i |x_i - y_i| under the minimum image [m]."""
+        return math.sqrt(_cells.max_separation2(x3, y3, self.lengths3, self.periodic3))
 
     def _cells_cover(self, x3: np.ndarray) -> float:
         """The bound from the cells' displacement boxes (class docstring) [m]."""
