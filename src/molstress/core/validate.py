@@ -45,11 +45,16 @@ def positive(name: str, a, n: int) -> np.ndarray:
 
 def inside(name: str, x: np.ndarray, box: Box) -> np.ndarray:
     """Check positions lie in the box on non-periodic axes; fold them in on periodic axes."""
+    contained(name, x, box)
+    return box.wrap(x)
+
+
+def contained(name: str, x: np.ndarray, box: Box) -> None:
+    """Check positions lie in the box on non-periodic axes."""
     ok = box.contains(x)
     if not np.all(ok):
         i = int(np.argmax(~ok))
         raise ValueError(f"{name}[{i}] = {x[i].tolist()} lies outside the non-periodic box {box}")
-    return box.wrap(x)
 
 
 def support_fits(H: np.ndarray, box: Box) -> None:

@@ -119,9 +119,16 @@ def neighbor_lists(points, x, H, box: Box, sort: bool = False) -> NeighborLists:
     points = validate.inside("points", validate.vectors("points", points, box.dim), box)
     H = validate.positive("H", H, points.shape[0])
     validate.support_fits(H, box)
+    return lists_within(pad3(points), x, H, box, sort)
+
+
+def lists_within(p3: np.ndarray, x: np.ndarray, H: np.ndarray, box: Box,
+                 sort: bool = False) -> NeighborLists:
+    """``neighbor_lists`` without its checks, for callers that hold them true (the run loop,
+    whose particles are folded into the box every step): points p3 (n, 3) padded, x (N, dim)
+    inside the box, H (n,) positive and within half the box [m]."""
     cells = CellList.build(x, box, float(H.max()))
-    p3 = pad3(points)
-    n = points.shape[0]
+    n = p3.shape[0]
     offsets = np.zeros(n + 1, dtype=np.int64)
     # one gather when the staging array is affordable: each chunk's rows go to a stretch of it
     # reserved for the worst case but touched only as far as the rows reach, and are copied in
@@ -225,4 +232,5 @@ class MotionBound:
         return min(cover, max(self.radius, gap) - spread)
 
 
-__all__ = ["CellList", "MotionBound", "NeighborLists", "grid_shape", "neighbor_lists", "pad3"]
+__all__ = ["CellList", "MotionBound", "NeighborLists", "grid_shape", "lists_within",
+           "neighbor_lists", "pad3"]

@@ -16,13 +16,14 @@ import numpy as np
 from .. import config as _config
 from .. import schemes
 from ..cases.initial import domain, initial_state
+from ..core import validate
 from ..core.box import Box, pad3, padded_box
 from ..integrators import kick_drift_kick
 from ..io.atomic import atomic_path
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
 from ..io.gizmo import Snapshot, write_snapshot
 from ..io.timeseries import TimeSeriesWriter
-from ..neighbors import CellList, MotionBound, _cells, neighbor_lists
+from ..neighbors import CellList, MotionBound, _cells, lists_within
 from ..physics.forcing import add_body_acceleration, forcing
 from . import _checks
 from .progress import Progress, _hms
@@ -112,8 +113,12 @@ class _Lists:
             if cover >= need:
                 return self.nl, cover
         self.radius = need * (1.0 + self.skin)
-        x = x3[:, :self.box.dim]
-        self.nl = neighbor_lists(x, x, self.radius, self.box, sort=True)
+        x, H = x3[:, :self.box.dim], np.full(len(x3), self.radius)
+        # the checks of neighbor_lists but the fold (the periodic axes are folded every step)
+        if not all(self.box.periodic):
+            validate.contained("x", x, self.box)
+        validate.support_fits(H, self.box)
+        self.nl = lists_within(x3, x, H, self.box, sort=True)
         self._mirror = None
         self.motion = MotionBound(x3.copy(), self.box, self.radius)
         self.builds += 1
