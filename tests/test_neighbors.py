@@ -20,20 +20,29 @@ def brute_force(points, x, H, box):
 
 def check(points, x, H, box):
     """Both ways of building the lists (one staged gather; count then fill, for crowded cells)
-    equal brute force."""
+    equal brute force, and so do sorted lists from grids finer than H (a window of several
+    cells per axis, wrapping round periodic axes): ascending rows of the same sets."""
     ref = brute_force(box.wrap(points), box.wrap(x), H, box)
     limit = neighbors.STAGE_LIMIT
-    for stage_limit in (limit, 0):
-        neighbors.STAGE_LIMIT = stage_limit
-        try:
-            nl = neighbor_lists(points, x, H, box)
-        finally:
-            neighbors.STAGE_LIMIT = limit
-        assert len(nl) == len(ref)
-        for i, r in enumerate(ref):
-            got = nl.of(i)
-            assert len(got) == len(set(got.tolist())), "a neighbour was listed twice"
-            assert set(got.tolist()) == r
+    H = np.array(np.broadcast_to(H, (len(points),)), dtype=float)
+    builds = [lambda: neighbor_lists(points, x, H, box)] + [
+        lambda f=f: neighbors.lists_within(pad3(box.wrap(points)), box.wrap(x), H, box,
+                                           sort=True, cell_size=f * H.max())
+        for f in (0.5, 0.3)]
+    for k, build in enumerate(builds):
+        for stage_limit in (limit, 0):
+            neighbors.STAGE_LIMIT = stage_limit
+            try:
+                nl = build()
+            finally:
+                neighbors.STAGE_LIMIT = limit
+            assert len(nl) == len(ref)
+            for i, r in enumerate(ref):
+                got = nl.of(i)
+                assert len(got) == len(set(got.tolist())), "a neighbour was listed twice"
+                assert set(got.tolist()) == r
+                if k > 0:
+                    assert np.all(np.diff(got) > 0)
 
 
 @pytest.mark.nojit

@@ -6,6 +6,7 @@ For each evaluation point p_i with support H_i, the neighbours are all particles
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -122,12 +123,21 @@ def neighbor_lists(points, x, H, box: Box, sort: bool = False) -> NeighborLists:
     return lists_within(pad3(points), x, H, box, sort)
 
 
-def lists_within(p3: np.ndarray, x: np.ndarray, H: np.ndarray, box: Box,
-                 sort: bool = False) -> NeighborLists:
+def lists_within(p3: np.ndarray, x: np.ndarray, H: np.ndarray, box: Box, sort: bool = False,
+                 cell_size: float | None = None) -> NeighborLists:
     """``neighbor_lists`` without its checks, for callers that hold them true (the run loop,
     whose particles are folded into the box every step): points p3 (n, 3) padded, x (N, dim)
-    inside the box, H (n,) positive and within half the box [m]."""
-    cells = CellList.build(x, box, float(H.max()))
+    inside the box, H (n,) positive and within half the box [m]. The particles are binned in
+    cells of ``cell_size`` [m] (default max H): a finer grid visits fewer candidates, and
+    with cells of the spacing that the particles are kept in order by, the rows come out
+    (nearly) sorted."""
+    H_max = float(H.max())
+    cells = CellList.build(x, box, H_max if cell_size is None else min(cell_size, H_max))
+    spans = [min(2 * _cells.reach(H_max, cells.lengths3[a], cells.ncell3[a]) + 1,
+                 cells.ncell3[a]) for a in range(3)]
+    fullest = int(np.max(np.diff(cells.start), initial=0))
+    capacity = max(1, min(x.shape[0], int(np.prod(spans)) * fullest))
+    cells = dataclasses.replace(cells, capacity=capacity)
     n = p3.shape[0]
     offsets = np.zeros(n + 1, dtype=np.int64)
     # one gather when the staging array is affordable: each chunk's rows go to a stretch of it

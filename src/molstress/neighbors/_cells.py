@@ -2,8 +2,12 @@
 
 Positions arrive padded to three columns (absent axes are zero, length 1, not periodic, one
 cell), so one code path serves 1, 2 and 3 D. Particles are binned by a stable counting sort;
-``gather`` collects, for one evaluation point, the sorted indices of all particles with r < H.
+``gather`` collects, for one evaluation point, the binned indices (ascending) of all particles
+with r < H, on a grid of cells as fine as the caller likes (the window spans ceil(H / width)
+cells each way).
 """
+
+import math
 
 import numba as nb
 import numpy as np
@@ -47,27 +51,29 @@ def _home(x, L, n):
 
 
 @nb.njit(cache=True, inline="always")
-def _offsets(n, periodic):
-    """First and last cell offset to visit along one axis, without visiting a cell twice."""
-    if periodic and n == 1:
-        return 0, 0
-    if periodic and n == 2:
-        return 0, 1
-    return -1, 1
+def _runs(c, w, n, periodic):
+    """The cells within w of cell c along an axis of n cells, each once, as up to two
+    ascending runs of cell indices (lo1, hi1, lo2, hi2); the second is empty (lo2 > hi2)
+    unless the window wraps round a periodic axis."""
+    if periodic and 2 * w + 1 >= n:
+        return 0, n - 1, 1, 0
+    lo = c - w
+    hi = c + w
+    if not periodic:
+        return max(lo, 0), min(hi, n - 1), 1, 0
+    if lo < 0:
+        return 0, hi, lo + n, n - 1
+    if hi >= n:
+        return 0, hi - n, lo, n - 1
+    return lo, hi, 1, 0
 
 
-@nb.njit(cache=True, inline="always")
-def _axis_cell(c, o, n, periodic):
-    """Neighbour cell index along one axis, or -1 beyond a non-periodic wall."""
-    k = c + o
-    if periodic:
-        if k < 0:
-            k += n
-        elif k >= n:
-            k -= n
-    elif k < 0 or k >= n:
-        return -1
-    return k
+@nb.njit(cache=True)
+def reach(H, L, n):
+    """How many cells of an axis of length L cut into n a radius H spans: ceil(H / width),
+    1 for H up to the width (the grid's cells are >= the radius they were cut for, which
+    rounding must not make 2)."""
+    return max(1, int(math.ceil(H * n / L * (1.0 - 1e-12))))
 
 
 @nb.njit(cache=True, inline="always")
@@ -101,37 +107,59 @@ def separation(x3, i, y3, j, lengths3, periodic3):
 
 
 @nb.njit(cache=True, inline="always")
+def _gather_run(p0, p1, p2, H2, xs3, a, b, wrap0, wrap1, wrap2, buf, n):
+    """``gather`` over the binned particles a <= j < b (a run of cells); returns the count."""
+    for j in range(a, b):
+        d0 = min_image(p0 - xs3[index(j), 0], wrap0, True)
+        d1 = min_image(p1 - xs3[index(j), 1], wrap1, True)
+        d2 = min_image(p2 - xs3[index(j), 2], wrap2, True)
+        # written always, kept when inside: no branch to mispredict on about half the
+        # candidates (buf holds every candidate, so it cannot overflow)
+        buf[index(n)] = j
+        n += d0 * d0 + d1 * d1 + d2 * d2 < H2
+    return n
+
+
+@nb.njit(cache=True, inline="always")
 def gather(p0, p1, p2, H, xs3, start, lengths3, periodic3, ncell3, buf):
-    """Fill buf with the sorted indices j of particles with |p - x_j| < H; return their count."""
-    c0 = _home(p0, lengths3[0], ncell3[0])
-    c1 = _home(p1, lengths3[1], ncell3[1])
-    c2 = _home(p2, lengths3[2], ncell3[2])
+    """Fill buf with the binned indices j of the particles with |p - x_j| < H, in ascending
+    order; return their count. The cells within reach of p are visited in ascending order,
+    those along the last axis of more than one cell (where the flat index runs on) as one
+    stretch of binned particles per run of cells, so that a fine grid costs few loops."""
+    n0 = ncell3[0]; n1 = ncell3[1]; n2 = ncell3[2]
+    r0 = _runs(_home(p0, lengths3[0], n0), reach(H, lengths3[0], n0), n0, periodic3[0])
+    r1 = _runs(_home(p1, lengths3[1], n1), reach(H, lengths3[1], n1), n1, periodic3[1])
+    r2 = _runs(_home(p2, lengths3[2], n2), reach(H, lengths3[2], n2), n2, periodic3[2])
+    wrap0 = lengths3[0] if periodic3[0] else math.inf
+    wrap1 = lengths3[1] if periodic3[1] else math.inf
+    wrap2 = lengths3[2] if periodic3[2] else math.inf
     H2 = H * H
     n = 0
-    lo0, hi0 = _offsets(ncell3[0], periodic3[0])
-    lo1, hi1 = _offsets(ncell3[1], periodic3[1])
-    lo2, hi2 = _offsets(ncell3[2], periodic3[2])
-    for o0 in range(lo0, hi0 + 1):
-        k0 = _axis_cell(c0, o0, ncell3[0], periodic3[0])
-        if k0 < 0:
-            continue
-        for o1 in range(lo1, hi1 + 1):
-            k1 = _axis_cell(c1, o1, ncell3[1], periodic3[1])
-            if k1 < 0:
+    if n2 == 1 and n1 == 1:                     # the cells run on along axis 0
+        for s in range(2):
+            lo = r0[2 * s]; hi = r0[2 * s + 1]
+            if lo <= hi:
+                n = _gather_run(p0, p1, p2, H2, xs3, start[lo], start[hi + 1], wrap0, wrap1,
+                                wrap2, buf, n)
+        return n
+    for s0 in range(2):
+        for k0 in range(r0[2 * s0], r0[2 * s0 + 1] + 1):
+            if n2 == 1:                         # along axis 1
+                for s in range(2):
+                    lo = r1[2 * s]; hi = r1[2 * s + 1]
+                    if lo <= hi:
+                        n = _gather_run(p0, p1, p2, H2, xs3, start[k0 * n1 + lo],
+                                        start[k0 * n1 + hi + 1], wrap0, wrap1, wrap2, buf, n)
                 continue
-            for o2 in range(lo2, hi2 + 1):
-                k2 = _axis_cell(c2, o2, ncell3[2], periodic3[2])
-                if k2 < 0:
-                    continue
-                flat = (k0 * ncell3[1] + k1) * ncell3[2] + k2
-                for j in range(start[flat], start[flat + 1]):
-                    d0 = min_image(p0 - xs3[index(j), 0], lengths3[0], periodic3[0])
-                    d1 = min_image(p1 - xs3[index(j), 1], lengths3[1], periodic3[1])
-                    d2 = min_image(p2 - xs3[index(j), 2], lengths3[2], periodic3[2])
-                    # written always, kept when inside: no branch to mispredict on about
-                    # half the candidates (buf holds every candidate, so it cannot overflow)
-                    buf[index(n)] = j
-                    n += d0 * d0 + d1 * d1 + d2 * d2 < H2
+            for s1 in range(2):                 # along axis 2
+                for k1 in range(r1[2 * s1], r1[2 * s1 + 1] + 1):
+                    base = (k0 * n1 + k1) * n2
+                    for s in range(2):
+                        lo = r2[2 * s]; hi = r2[2 * s + 1]
+                        if lo <= hi:
+                            n = _gather_run(p0, p1, p2, H2, xs3, start[base + lo],
+                                            start[base + hi + 1], wrap0, wrap1, wrap2, buf,
+                                            n)
     return n
 
 

@@ -94,11 +94,14 @@ class _Lists:
     """Neighbour lists built to radius R = need (1 + skin) and reused while they still hold every
     pair closer than need: R - 2 max|x - x_built| >= need (each particle of a pair may have
     moved), or, once the fastest particle has used up that margin, while the cell bound of
-    ``neighbors.MotionBound`` (particles that move alike stay apart) still allows it."""
+    ``neighbors.MotionBound`` (particles that move alike stay apart) still allows it. The
+    particles are binned in cells of ``cell_size`` [m] (default the list radius): the cells
+    the run keeps them in order by, so that the rows come out nearly sorted."""
 
-    def __init__(self, skin: float, box: Box):
+    def __init__(self, skin: float, box: Box, cell_size: float | None = None):
         self.skin = skin
         self.box = box
+        self.cell_size = cell_size
         self.lengths3, self.periodic3 = padded_box(box)
         self.nl = None
         self._mirror = None
@@ -118,7 +121,7 @@ class _Lists:
         if not all(self.box.periodic):
             validate.contained("x", x, self.box)
         validate.support_fits(H, self.box)
-        self.nl = lists_within(x3, x, H, self.box, sort=True)
+        self.nl = lists_within(x3, x, H, self.box, sort=True, cell_size=self.cell_size)
         self._mirror = None
         self.motion = MotionBound(x3.copy(), self.box, self.radius)
         self.builds += 1
@@ -150,7 +153,6 @@ class Simulation:
         self.out = Path(out)
         self.scheme = schemes.make(cfg)
         self.box, self.H = domain(cfg)
-        self.lists = _Lists(cfg.scheme.skin, self.box)
         o = cfg.output
         counters = counters or {}
         self.schedules = {
@@ -161,6 +163,17 @@ class Simulation:
         self.fresh = state is None
         if state is None:
             x, v, m, H, _, ids = initial_state(cfg, with_ids=True)
+        # Cells of the mean spacing, a hair under it so that a lattice of that spacing has one
+        # point per cell: its numbering (axis by axis, the last fastest) is then already in
+        # cell order and stays as it is, with the regular pattern of pairs along each row that
+        # the pair loops' branches predict well (coarser cells cost 10 % on a TGV lattice).
+        # The lists bin the particles in the same cells, so that their rows come out nearly
+        # sorted.
+        n = len(m) if state is None else len(state.m)
+        self.sort_cell = (1 - 1e-9) * (float(np.prod(self.box.lengths)) / n) ** (
+            1.0 / self.box.dim)
+        self.lists = _Lists(cfg.scheme.skin, self.box, self.sort_cell)
+        if state is None:
             self.m = m
             x3, v3 = pad3(x), pad3(v)
             self.H_now = np.array(np.broadcast_to(H, m.shape), dtype=float)
@@ -169,12 +182,6 @@ class Simulation:
             state = State(x3, v3, r.a3, r.ab3, m, r.rho, r.p, self.H_now, r.vsig, ids=ids)
         self.m = state.m
         self.H_now = state.H      # adaptive schemes update it in place
-        # Cells of the mean spacing, a hair under it so that a lattice of that spacing has one
-        # point per cell: its numbering (axis by axis, the last fastest) is then already in
-        # cell order and stays as it is, with the regular pattern of pairs along each row that
-        # the pair loops' branches predict well (coarser cells cost 10 % on a TGV lattice).
-        self.sort_cell = (1 - 1e-9) * (float(np.prod(self.box.lengths)) / len(state.m)) ** (
-            1.0 / self.box.dim)
         self.state = state
         self._series_step = None
         self.dt0 = self._dt()
