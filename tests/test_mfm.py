@@ -101,40 +101,50 @@ def test_cell_limiter_scales_overshooting_gradients_only():
 # -- exact properties of the rates --------------------------------------------------------------
 
 @pytest.mark.nojit
-def test_gradients_of_linear_fields_are_exact_on_an_irregular_set():
-    # (with GIZMO's standard cell limiter on: it must leave linear fields alone)
-    cfg = tgv("lattice.jitter=0.35", "lattice.seed=4")
+@pytest.mark.parametrize("kernel, dim", [("wendland_c4", 2), ("cubic_spline", 2),
+                                         ("wendland_c4", 3), ("quintic_spline", 3)])
+def test_gradients_of_linear_fields_are_exact_on_an_irregular_set(kernel, dim):
+    """∇ρ, ∇p, ∇v and the viscous stress of linear fields, exact to round-off on a jittered
+    set, with GIZMO's standard cell limiter on (it must leave linear fields alone); the
+    Wendland rows run vectorised, the splines through the general kernel loop."""
+    sets = [f"kernel.name={kernel}", "lattice.jitter=0.35", "lattice.seed=4"]
+    if dim == 3:
+        sets += ["domain.dim=3", "domain.lengths=[1.0, 1.0, 1.0]", "lattice.spacing=0.1",
+                 "initial.velocity=rest"]
+    cfg = tgv(*sets)
     x, _, m, H, box = initial_state(cfg)
     n = len(m)
     x3 = pad3(x)
     nl, _ = _Lists(0.0, box).get(x3, H)
     lengths3, periodic3 = padded_box(box)
     scheme = mfm.MFM(cfg)
-    G = np.array([[0.3, -1.2], [2.0, 0.5]])
+    rng = np.random.default_rng(dim)
+    G = rng.normal(size=(dim, dim))
+    g_r, g_q = rng.normal(size=dim), rng.normal(size=dim)
     # a linear field unwrapped about each particle: f_j - f_i = g · x_ji holds for the minimum
     # image, so use the local linear field f = g · x with x relative to the box centre and only
     # test particles whose neighbourhoods do not straddle the periodic seam
     c = x - 0.5
-    rho = 1.0 + c @ np.array([0.2, -0.1])
-    p = 3.0 + c @ np.array([-1.0, 4.0])
+    rho = 1.0 + 0.1 * c @ g_r
+    p = 3.0 + c @ g_q
     v3 = pad3(c @ G.T)
     B, g_v, Pi = np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3))
     g_rho, g_p, cond = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
     _loops.gradients(x3, v3, rho, p, np.full(n, H), nl.offsets, nl.indices, lengths3, periodic3,
-                     2, scheme.sigma, scheme.table, scheme.cell_limiter, 1.0, B, g_rho, g_p, g_v,
-                     Pi, cond)
+                     dim, scheme.sigma, scheme.table, scheme.cell_limiter, 1.0, B, g_rho, g_p,
+                     g_v, Pi, cond)
     inner = np.all(np.abs(c) < 0.5 - H, axis=1)
-    assert inner.sum() > 50
-    np.testing.assert_allclose(g_rho[inner, :2], np.broadcast_to([0.2, -0.1], (inner.sum(), 2)),
+    k = inner.sum()
+    assert k > (50 if dim == 2 else 20)
+    np.testing.assert_allclose(g_rho[inner, :dim], np.broadcast_to(0.1 * g_r, (k, dim)),
                                atol=1e-12)
-    np.testing.assert_allclose(g_p[inner, :2], np.broadcast_to([-1.0, 4.0], (inner.sum(), 2)),
-                               atol=1e-12)
-    np.testing.assert_allclose(g_v[inner, :2, :2], np.broadcast_to(G, (inner.sum(), 2, 2)),
+    np.testing.assert_allclose(g_p[inner, :dim], np.broadcast_to(g_q, (k, dim)), atol=1e-12)
+    np.testing.assert_allclose(g_v[inner, :dim, :dim], np.broadcast_to(G, (k, dim, dim)),
                                atol=1e-12)
     assert np.all(cond[inner] < 10)
-    # the viscous stress of a linear field: η (G + G^T) - η tr(G) I in 2D
-    S = (G + G.T) - np.trace(G) * np.eye(2)
-    np.testing.assert_allclose(Pi[inner, :2, :2], np.broadcast_to(S, (inner.sum(), 2, 2)),
+    # the viscous stress of a linear field: η (G + G^T) - (2η/d) tr(G) I
+    S = (G + G.T) - 2.0 / dim * np.trace(G) * np.eye(dim)
+    np.testing.assert_allclose(Pi[inner, :dim, :dim], np.broadcast_to(S, (k, dim, dim)),
                                atol=1e-11)
 
 

@@ -12,6 +12,14 @@ from ..neighbors._cells import CHUNK, index, min_image, separation
 from ..physics._terms import cole_pressure
 
 
+#: LLVM may reorder the rate passes' sums (and contract a * b + c) so that it can vectorise
+#: them over a row's pairs: about a fifth off those passes. Each row is still summed
+#: by one thread in an order fixed by the compiled code, so results do not depend on the
+#: thread count and a restart continues bit for bit; NaN and inf keep their meaning (the
+#: blow-up checks need them).
+RATE_MATH = {"reassoc", "contract", "nsz", "arcp"}
+
+
 @nb.njit(cache=True, parallel=True)
 def number_density(x3, H, grow, adaptive, offsets, idx, lengths3, periodic3, dim, sigma,
                    Cd_sigma, table, n_ngb, rtol, max_row, nd, n_eff):
@@ -126,6 +134,28 @@ def row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coef
     else:
         row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
                               coefs, 4, 8, False, f, g, d)
+
+
+@nb.njit(cache=True, inline="always")
+def row_shapes(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, table, f, d):
+    """``row_kernels``' f and d for any table (a scalar loop: the pieces' branches keep it
+    from vectorising), without g."""
+    Hi = H[i]
+    H2 = Hi * Hi
+    inv_h = 1.0 / Hi
+    o = offsets[i]
+    k = offsets[i + 1] - o
+    row = idx[o:o + k]
+    for q in range(k):
+        j = index(row[q])
+        d[0, q] = x3[i, 0] - x3[j, 0]
+        d[1, q] = x3[i, 1] - x3[j, 1]
+        d[2, q] = x3[i, 2] - x3[j, 2]
+        d0 = min_image(d[0, q], wrap0, True)
+        d1 = min_image(d[1, q], wrap1, True)
+        d2 = min_image(d[2, q], wrap2, True)
+        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        f[q] = shape(math.sqrt(r2) * inv_h, table) if r2 < H2 else -1.0
 
 
 #: (coefficients, leading power) of the one-piece tables with vectorised kernel rows

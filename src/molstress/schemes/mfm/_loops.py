@@ -12,9 +12,11 @@ import math
 import numba as nb
 import numpy as np
 
-from ...kernels._eval import shape
-from ...neighbors._cells import CHUNK, separation
+from ...kernels._eval import BREAK, LEAD, NCOEF, piece_coefs, shape
+from ...neighbors._cells import CHUNK, index, min_image, separation
 from ...physics._riemann import cell_limiter, hllc_pressure, pair_limiter
+from .._support import (RATE_MATH, is_one_piece, row_buffers, row_kernels, row_shapes,
+                       wraps)
 
 #: T is regularised (T + λ I, λ = tr T / (100 d)) when cond(T) = |T|_F |T⁻¹|_F / d exceeds this.
 COND_MAX = 1000.0
@@ -68,56 +70,139 @@ def gradients(x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, 
     reconstruction to alim H_i stays within the neighbours' range, with limiter = (c, s_p, s_v)
     (schemes.mfm.LIMITERS): alim = c/4, rising to c/2 for cond > 100, overshoot 0 for ρ, s_p
     for p and s_v for v.
+
+    A row's kernels come from ``_support.row_kernels`` (vectorised, for the tables of
+    ONE_PIECE) or ``row_shapes``; its neighbours inside the support are gathered into a buffer
+    and summed in one branch-free loop (``_gradient_sums``), compiled on its own under
+    RATE_MATH so that LLVM vectorises it. The kernels must stay outside those flags (an
+    inlined function takes its caller's): reassociated, a candidate's kernel would depend on
+    where in its row it falls, so on how far the lists reach, and a restart would not
+    continue bit for bit.
     """
     n = x3.shape[0]
-    nchunks = (n + CHUNK - 1) // CHUNK
-    for ch in nb.prange(nchunks):
-        sr = np.empty(3)
-        sp = np.empty(3)
-        sv = np.empty((3, 3))
-        lo = np.empty(5)      # smallest f_j - f_i of rho, p, v0, v1, v2 (<= 0)
-        hi = np.empty(5)      # largest (>= 0)
-        for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
-            _gradient(i, x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma,
-                      table, limiter, eta, B, g_rho, g_p, g_v, Pi, cond, sr, sp, sv, lo, hi)
+    planar = dim == 2
+    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
+    one_piece = is_one_piece(table)
+    n_coef = int(table[0, NCOEF]); lead = int(table[0, LEAD])     # read when one_piece
+    b = table[0, BREAK]; coefs = piece_coefs(table, 0)
+    rec = np.empty((n, 5))              # what a neighbour brings: ρ, p, v0, v1, v2
+    for i in nb.prange(n):
+        rec[i, 0] = rho[i]; rec[i, 1] = p[i]
+        rec[i, 2] = v3[i, 0]; rec[i, 3] = v3[i, 1]; rec[i, 4] = v3[i, 2]
+    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
+        lo = ch * CHUNK
+        hi = min(n, lo + CHUNK)
+        f, g, d = row_buffers(offsets, lo, hi)
+        sums = np.empty(SUMS)
+        nbuf = np.empty((9, d.shape[1]))
+        for i in range(lo, hi):
+            if one_piece:
+                row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
+                            n_coef, lead, f, g, d)
+            else:
+                row_shapes(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, table, f, d)
+            wnorm = sigma / H[i] ** dim
+            if planar:
+                _gradient_sums(i, rec, idx, offsets, f, d, wnorm, wrap0, wrap1, wrap2, True,
+                               sums, nbuf)
+            else:
+                _gradient_sums(i, rec, idx, offsets, f, d, wnorm, wrap0, wrap1, wrap2, False,
+                               sums, nbuf)
+            _gradient(i, sums, H, dim, limiter, eta, B, g_rho, g_p, g_v, Pi, cond)
 
 
-@nb.njit(cache=True, inline="always")
-def _gradient(i, x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, table,
-              limiter, eta, B, g_rho, g_p, g_v, Pi, cond, sr, sp, sv, lo, hi):
-    """The gradients of particle i (see ``gradients``) with scratch arrays sr, sp, sv, lo, hi."""
-    sr[:] = 0.0
-    sp[:] = 0.0
-    sv[:, :] = 0.0
-    lo[:] = 0.0
-    hi[:] = 0.0
-    Hi = H[i]
-    H2 = Hi * Hi
-    inv_h = 1.0 / Hi
-    wnorm = sigma / Hi ** dim
+#: ``_gradient_sums``' results: T (t00 t01 t02 t11 t12 t22), the sums of ρ (3), p (3) and
+#: v (3 x 3, [a, b] at 12 + 3 a + b), and the extremes of f_j - f_i (lo: 21-25, hi: 26-30)
+#: of ρ, p, v0, v1, v2
+SUMS = 31
+
+
+@nb.njit(cache=True, fastmath=RATE_MATH)
+def _gradient_sums(i, rec, idx, offsets, f, d, wnorm, wrap0, wrap1, wrap2, planar, sums,
+                   nbuf):
+    """Row i's least-squares sums (``SUMS``) over its neighbours inside the support (f >= 0,
+    the kernels and separations of ``row_kernels``): those are first gathered, in row order,
+    into nbuf (9, longest row: W, d, and f_j - f_i of ρ, p, v), then summed in one loop that
+    vectorises (literal ``planar``: no third axis). The order of the sums so depends on the
+    neighbours only, not on how far the lists reach (a restart rebuilds them). The self slot
+    adds nothing (d = 0, f_i - f_i = 0)."""
+    o = offsets[i]
+    k = offsets[i + 1] - o
+    row = idx[o:o + k]
+    ri = rec[i, 0]; pi = rec[i, 1]
+    vi0 = rec[i, 2]; vi1 = rec[i, 3]; vi2 = rec[i, 4]
+    c = 0
+    for q in range(k):
+        if f[q] < 0.0:
+            continue
+        j = index(row[q])
+        nbuf[0, c] = wnorm * f[q]
+        nbuf[1, c] = d[0, q]
+        nbuf[2, c] = d[1, q]
+        nbuf[4, c] = rec[j, 0] - ri
+        nbuf[5, c] = rec[j, 1] - pi
+        nbuf[6, c] = rec[j, 2] - vi0
+        nbuf[7, c] = rec[j, 3] - vi1
+        if not planar:
+            nbuf[3, c] = d[2, q]
+            nbuf[8, c] = rec[j, 4] - vi2
+        c += 1
     t00 = 0.0; t01 = 0.0; t02 = 0.0; t11 = 0.0; t12 = 0.0; t22 = 0.0
-    for q in range(offsets[i], offsets[i + 1]):
-        j = idx[q]
-        if j == i:
-            continue
-        d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
-        if r2 >= H2:
-            continue
-        w = wnorm * shape(math.sqrt(r2) * inv_h, table)
+    r0 = 0.0; r1 = 0.0; r2 = 0.0; p0 = 0.0; p1 = 0.0; p2 = 0.0
+    s00 = 0.0; s01 = 0.0; s02 = 0.0; s10 = 0.0; s11 = 0.0; s12 = 0.0
+    s20 = 0.0; s21 = 0.0; s22 = 0.0
+    for q in range(c):
+        w = nbuf[0, q]
+        d0 = min_image(nbuf[1, q], wrap0, True)
+        d1 = min_image(nbuf[2, q], wrap1, True)
+        d2 = 0.0 if planar else min_image(nbuf[3, q], wrap2, True)
         t00 += w * d0 * d0; t01 += w * d0 * d1; t02 += w * d0 * d2
         t11 += w * d1 * d1; t12 += w * d1 * d2; t22 += w * d2 * d2
         # x_ji = -d
         e0 = -w * d0; e1 = -w * d1; e2 = -w * d2
-        df = rho[j] - rho[i]
-        sr[0] += df * e0; sr[1] += df * e1; sr[2] += df * e2
-        lo[0] = min(lo[0], df); hi[0] = max(hi[0], df)
-        df = p[j] - p[i]
-        sp[0] += df * e0; sp[1] += df * e1; sp[2] += df * e2
-        lo[1] = min(lo[1], df); hi[1] = max(hi[1], df)
-        for a in range(dim):
-            df = v3[j, a] - v3[i, a]
-            sv[a, 0] += df * e0; sv[a, 1] += df * e1; sv[a, 2] += df * e2
-            lo[2 + a] = min(lo[2 + a], df); hi[2 + a] = max(hi[2 + a], df)
+        df = nbuf[4, q]
+        r0 += df * e0; r1 += df * e1; r2 += df * e2
+        df = nbuf[5, q]
+        p0 += df * e0; p1 += df * e1; p2 += df * e2
+        df = nbuf[6, q]
+        s00 += df * e0; s01 += df * e1; s02 += df * e2
+        df = nbuf[7, q]
+        s10 += df * e0; s11 += df * e1; s12 += df * e2
+        if not planar:
+            df = nbuf[8, q]
+            s20 += df * e0; s21 += df * e1; s22 += df * e2
+    sums[0] = t00; sums[1] = t01; sums[2] = t02; sums[3] = t11; sums[4] = t12; sums[5] = t22
+    sums[6] = r0; sums[7] = r1; sums[8] = r2; sums[9] = p0; sums[10] = p1; sums[11] = p2
+    sums[12] = s00; sums[13] = s01; sums[14] = s02; sums[15] = s10; sums[16] = s11
+    sums[17] = s12; sums[18] = s20; sums[19] = s21; sums[20] = s22
+    _gradient_extremes(c, nbuf, planar, sums)
+
+
+@nb.njit(cache=True, inline="always")
+def _gradient_extremes(c, nbuf, planar, sums):
+    """The extremes of f_j - f_i over the row's c neighbours (nbuf, from ``_gradient_sums``)
+    into ``SUMS``, in a loop of their own: LLVM vectorises a min or max only where it may
+    assume no NaN, which these passes must not (a NaN reaches the gradients and the blow-up
+    check), and in the loop of the sums they kept it scalar (4.2 against 3.0 ms for the pass
+    at TGV 100²)."""
+    lr = 0.0; lp = 0.0; l0 = 0.0; l1 = 0.0; l2 = 0.0
+    hr = 0.0; hp = 0.0; h0 = 0.0; h1 = 0.0; h2 = 0.0
+    for q in range(c):
+        lr = min(lr, nbuf[4, q]); hr = max(hr, nbuf[4, q])
+        lp = min(lp, nbuf[5, q]); hp = max(hp, nbuf[5, q])
+        l0 = min(l0, nbuf[6, q]); h0 = max(h0, nbuf[6, q])
+        l1 = min(l1, nbuf[7, q]); h1 = max(h1, nbuf[7, q])
+        if not planar:
+            l2 = min(l2, nbuf[8, q]); h2 = max(h2, nbuf[8, q])
+    sums[21] = lr; sums[22] = lp; sums[23] = l0; sums[24] = l1; sums[25] = l2
+    sums[26] = hr; sums[27] = hp; sums[28] = h0; sums[29] = h1; sums[30] = h2
+
+
+@nb.njit(cache=True, inline="always")
+def _gradient(i, sums, H, dim, limiter, eta, B, g_rho, g_p, g_v, Pi, cond):
+    """The gradients of particle i (see ``gradients``) from its sums (``_gradient_sums``)."""
+    Hi = H[i]
+    t00 = sums[0]; t01 = sums[1]; t02 = sums[2]; t11 = sums[3]; t12 = sums[4]; t22 = sums[5]
     for a in range(3):
         for b in range(3):
             B[i, a, b] = 0.0
@@ -141,25 +226,25 @@ def _gradient(i, x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigm
             g_v[i, a, b] = 0.0
     for a in range(dim):
         for b in range(dim):
-            g_rho[i, a] += B[i, a, b] * sr[b]
-            g_p[i, a] += B[i, a, b] * sp[b]
+            g_rho[i, a] += B[i, a, b] * sums[6 + b]
+            g_p[i, a] += B[i, a, b] * sums[9 + b]
             for e in range(dim):
-                g_v[i, e, a] += B[i, a, b] * sv[e, b]
+                g_v[i, e, a] += B[i, a, b] * sums[12 + 3 * e + b]
     alim = 0.25
     if c > 100.0:
         alim = min(0.5, 0.25 + 0.25 * (c - 100.0) / 100.0)
     alim *= limiter[0]
     s = cell_limiter(math.sqrt(g_rho[i, 0] ** 2 + g_rho[i, 1] ** 2 + g_rho[i, 2] ** 2),
-                     hi[0], lo[0], alim, Hi, 0.0)
+                     sums[26], sums[21], alim, Hi, 0.0)
     for a in range(3):
         g_rho[i, a] *= s
     s = cell_limiter(math.sqrt(g_p[i, 0] ** 2 + g_p[i, 1] ** 2 + g_p[i, 2] ** 2),
-                     hi[1], lo[1], alim, Hi, limiter[1])
+                     sums[27], sums[22], alim, Hi, limiter[1])
     for a in range(3):
         g_p[i, a] *= s
     for e in range(dim):
         s = cell_limiter(math.sqrt(g_v[i, e, 0] ** 2 + g_v[i, e, 1] ** 2 + g_v[i, e, 2] ** 2),
-                         hi[2 + e], lo[2 + e], alim, Hi, limiter[2])
+                         sums[28 + e], sums[23 + e], alim, Hi, limiter[2])
         for a in range(3):
             g_v[i, e, a] *= s
     div = 0.0

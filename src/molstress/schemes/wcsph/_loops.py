@@ -23,17 +23,10 @@ from ...neighbors._cells import CHUNK, index, min_image, separation
 from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
                                edac_pair, mcg_pair, morris_pair, pressure_pair,
                                tvf_pressure_pair)
-from .._support import row_buffers, row_kernels, row_kernels_setup, wraps
+from .._support import RATE_MATH, row_buffers, row_kernels, row_kernels_setup, wraps
 
 MORRIS = 0
 MCG = 1
-
-#: LLVM may reorder the force passes' sums (and contract a * b + c) so that it can vectorise
-#: them over a row's pairs: about a fifth off those passes. Each row is still summed
-#: by one thread in an order fixed by the compiled code, so results do not depend on the
-#: thread count and a restart continues bit for bit; NaN and inf keep their meaning (the
-#: blow-up checks need them).
-RATE_MATH = {"reassoc", "contract", "nsz", "arcp"}
 
 
 @nb.njit(cache=True, inline="always")
