@@ -15,8 +15,10 @@ from ..physics._terms import cole_pressure
 #: LLVM may reorder the rate passes' sums (and contract a * b + c) so that it can vectorise
 #: them over a row's pairs: about a fifth off those passes. Each row is still summed
 #: by one thread in an order fixed by the compiled code, so results do not depend on the
-#: thread count and a restart continues bit for bit; NaN and inf keep their meaning (the
-#: blow-up checks need them).
+#: thread count, and a restart continues bit for bit as long as what is summed is the row's
+#: pairs inside the support in row order (a reordered sum over the lists' candidates, or a
+#: kernel evaluated under these flags, depends on where a pair falls among them, so on how
+#: far the lists reach); NaN and inf keep their meaning (the blow-up checks need them).
 RATE_MATH = {"reassoc", "contract", "nsz", "arcp"}
 
 
