@@ -104,7 +104,7 @@ def kernel_fields(x, v, m, H, box: Box, kernel: str = "wendland_c4", points=None
     sigma, table = k.tables(dim)
     _fields.kernel_fields(pad3(pts), H, cells.x3, vs3, np.ascontiguousarray(m[order]), as3,
                           acc is not None, cells.start, cells.lengths3, cells.periodic3,
-                          cells.ncell3, cells.capacity, dim, sigma, table,
+                          cells.ncell3, cells.capacity(float(H.max())), dim, sigma, table,
                           rho, sumW, U, gradU, tau, div_tau, f_sph, a_avg)
     s, t = np.s_[:, :dim], np.s_[:, :dim, :dim]
     U = np.ascontiguousarray(U[s])

@@ -39,7 +39,7 @@ def adaptive_H(x, box: Box, n_ngb: float = 32.0, kernel: str = "wendland_c4", po
     H = np.empty(pts.shape[0])
     n_eff = np.empty(pts.shape[0])
     _smoothing.solve_H(pad3(pts), H_max, cells.x3, cells.start, cells.lengths3, cells.periodic3,
-                       cells.ncell3, cells.capacity, _kernels.NGB_FACTOR[dim] * sigma, table,
+                       cells.ncell3, cells.capacity(H_max), _kernels.NGB_FACTOR[dim] * sigma, table,
                        float(n_ngb), rtol, 100, H, n_eff)
     bad = ~(np.abs(n_eff - n_ngb) <= max(rtol, 1e-6) * n_ngb)
     if np.any(bad):

@@ -6,7 +6,6 @@ For each evaluation point p_i with support H_i, the neighbours are all particles
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -38,8 +37,8 @@ class CellList:
 
     ``order`` (N,) lists particle indices cell by cell; ``x3`` (N, 3) are the folded positions in
     that order; ``start`` (ncells + 1,) delimits the cells; ``lengths3``, ``periodic3``,
-    ``ncell3`` describe the grid padded to three axes; ``capacity`` bounds the candidates of one
-    point (3^dim times the fullest cell).
+    ``ncell3`` describe the grid padded to three axes; ``fullest`` is the most particles in one
+    cell.
     """
 
     order: np.ndarray
@@ -48,12 +47,20 @@ class CellList:
     lengths3: np.ndarray
     periodic3: np.ndarray
     ncell3: np.ndarray
-    capacity: int
+    fullest: int
+
+    def capacity(self, H: float) -> int:
+        """A bound on the candidates ``_cells.gather`` visits for one point of radius <= H
+        [m]: the cells within its reach on every axis times the fullest cell (3^dim of them
+        for cells of side >= H)."""
+        spans = [min(2 * _cells.reach(H, self.lengths3[a], self.ncell3[a]) + 1, self.ncell3[a])
+                 for a in range(3)]
+        return max(1, min(self.order.size, int(np.prod(spans)) * self.fullest))
 
     @classmethod
     def build(cls, x: np.ndarray, box: Box, cell_size: float) -> CellList:
         """Bin positions ``x`` (N, dim), already inside ``box``, into cells of side >= cell_size."""
-        dim, n = box.dim, x.shape[0]
+        n = x.shape[0]
         lengths3, periodic3 = padded_box(box)
         # a tiny H must not ask for more cells than there are particles to put in them
         ncell3 = grid_shape(box, cell_size, max(8, 2 * n))
@@ -61,9 +68,8 @@ class CellList:
         cell = _cells.cell_of(x3, lengths3, ncell3)
         order, start = _cells.bin_by_cell(cell, int(np.prod(ncell3)))
         fullest = int(np.max(np.diff(start), initial=0))
-        capacity = max(1, min(n, 3**dim * fullest))
         return cls(order, np.ascontiguousarray(x3[order]), start, lengths3, periodic3, ncell3,
-                   capacity)
+                   fullest)
 
 
 @dataclass(frozen=True)
@@ -133,32 +139,28 @@ def lists_within(p3: np.ndarray, x: np.ndarray, H: np.ndarray, box: Box, sort: b
     (nearly) sorted."""
     H_max = float(H.max())
     cells = CellList.build(x, box, H_max if cell_size is None else min(cell_size, H_max))
-    spans = [min(2 * _cells.reach(H_max, cells.lengths3[a], cells.ncell3[a]) + 1,
-                 cells.ncell3[a]) for a in range(3)]
-    fullest = int(np.max(np.diff(cells.start), initial=0))
-    capacity = max(1, min(x.shape[0], int(np.prod(spans)) * fullest))
-    cells = dataclasses.replace(cells, capacity=capacity)
+    capacity = cells.capacity(H_max)
     n = p3.shape[0]
     offsets = np.zeros(n + 1, dtype=np.int64)
     # one gather when the staging array is affordable: each chunk's rows go to a stretch of it
     # reserved for the worst case but touched only as far as the rows reach, and are copied in
     # place; with crowded cells count first, then gather again into the exact size
-    staged = n * cells.capacity <= STAGE_LIMIT
+    staged = n * capacity <= STAGE_LIMIT
     if staged:
-        stage = np.empty(n * cells.capacity + _cells.CHUNK * cells.capacity, dtype=np.int64)
+        stage = np.empty(n * capacity + _cells.CHUNK * capacity, dtype=np.int64)
         counts = np.empty(n, dtype=np.int64)
         _cells.gather_staged(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
-                             cells.ncell3, cells.capacity, cells.order, stage, counts)
+                             cells.ncell3, capacity, cells.order, stage, counts)
     else:
         counts = _cells.count_neighbors(p3, H, cells.x3, cells.start, cells.lengths3,
-                                        cells.periodic3, cells.ncell3, cells.capacity)
+                                        cells.periodic3, cells.ncell3, capacity)
     np.cumsum(counts, out=offsets[1:])
     indices = np.empty(int(offsets[-1]), dtype=np.int64)
     if staged:
-        _cells.copy_staged(stage, cells.capacity, offsets, indices)
+        _cells.copy_staged(stage, capacity, offsets, indices)
     else:
         _cells.fill_neighbors(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
-                              cells.ncell3, cells.capacity, offsets, cells.order, indices)
+                              cells.ncell3, capacity, offsets, cells.order, indices)
     if sort:
         _cells.sort_rows(offsets, indices)
     return NeighborLists(offsets, indices)
