@@ -178,14 +178,14 @@ def density_rate(x3, v3, m, rho, H, adaptive, offsets, count, pair_j, pair_dWr, 
 
 
 @nb.njit(cache=True, inline="always")
-def _records(x3, v3, m, rho, s, H, dv3, planar):
+def _records(x3, v3, m, rho, s, H, dv3, dim):
     """What a neighbour brings to a rate pass, one record per particle (a cache line for the
     force pass in the plane) instead of five to seven arrays, where the gathers of the pair
     loops went: x (D columns), v (D), m, ρ, s (the pass's per-particle pressure term), H, and
-    with dv3 (not None) ṽ - v (D); D = 2 with literal ``planar``, else 3. H None: its column
-    is not filled."""
+    with dv3 (not None) ṽ - v (D); D = 2 in the plane (dim 2), else 3. H None: its column is
+    not filled."""
     n = x3.shape[0]
-    D = 2 if planar else 3
+    D = 2 if dim == 2 else 3
     rec = np.empty((n, 2 * D + 4 + (0 if dv3 is None else D)))
     for i in nb.prange(n):
         for a in range(D):
@@ -254,8 +254,7 @@ def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_d
     n = x3.shape[0]
     wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     planar = dim == 2
-    rec = _records(x3, v3, m, rho, P, H, None, True) if planar else \
-        _records(x3, v3, m, rho, P, H, None, False)
+    rec = _records(x3, v3, m, rho, P, H, None, dim)
     for i in nb.prange(n):
         if viscosity == MORRIS and planar and not adaptive:
             _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
@@ -331,8 +330,7 @@ def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pai
     eta2 = 0.01 * H * H / 4.0
     wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     planar = dim == 2
-    rec = _records(x3, v3, m, rho, p, None, dv3, True) if planar else \
-        _records(x3, v3, m, rho, p, None, dv3, False)
+    rec = _records(x3, v3, m, rho, p, None, dv3, dim)
     for i in nb.prange(n):
         if planar:
             _row_acceleration_tvf(i, rec, p0, offsets, count, pair_j, pair_dWr, wrap0, wrap1,
@@ -377,8 +375,7 @@ def pressure_rate(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, length
     eps2 = 0.01 * H * H / 4.0
     wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     planar = dim == 2
-    rec = _records(x3, v3, m, rho, p, None, None, True) if planar else \
-        _records(x3, v3, m, rho, p, None, None, False)
+    rec = _records(x3, v3, m, rho, p, None, None, dim)
     for i in nb.prange(n):
         if planar:
             _row_pressure_rate(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
