@@ -46,10 +46,12 @@ def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim
     unnormalised shape, 0 for r >= H_i), f[mirror[q]] = f(r/H_j), and g = dWr of
     ∇_i W_ij = dWr x_ij [1/m^(dim+2)] in both, the common-H kernel's or with ``adaptive`` the
     symmetrised [∇W(r, H_i) + ∇W(r, H_j)]/2 (Hernquist & Katz 1989). Pairs beyond both supports
-    get f = -1 (W >= 0 everywhere else). Self slots are not written. Every slot has one writer
-    (row i writes its pairs with j > i), so the pass is race-free; the values equal what each
-    row would compute alone (the same separation up to sign, and a + b = b + a)."""
+    get f = -1 (W >= 0 everywhere else). A self slot gets f = f(0) (g is not written). Every
+    slot has one writer (row i writes its self slot and its pairs with j > i), so the pass is
+    race-free; the values equal what each row would compute alone (the same separation up to
+    sign, and a + b = b + a)."""
     n = x3.shape[0]
+    f0 = shape_and_slope(0.0, table)[0]
     for i in nb.prange(n):
         Hi = H[i]
         H2 = Hi * Hi
@@ -57,6 +59,8 @@ def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim
         gnorm_i = sigma / Hi ** (dim + 1)
         for q in range(offsets[i], offsets[i + 1]):
             j = idx[q]
+            if j == i:
+                f[q] = f0
             if j <= i:
                 continue
             d0, d1, d2, r2 = separation(x3, i, x3, j, lengths3, periodic3)
@@ -88,11 +92,14 @@ def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim
 
 
 @nb.njit(cache=True, inline="always")
-def _density_row(i, m, H, offsets, idx, f, g, base, f0, dim, sigma, rho_ref, p_ref, c_s, rho,
-                 p, count, pair_j, pair_dWr):
-    """Row i of ``pairs_density`` from kernels f, g of its slots q held at q - base (the self
-    slot's taken as f0). The row is read and written through slices and unsigned indices
-    (``_cells.index``)."""
+def _density_row(i, m, H, offsets, idx, f, g, base, dim, sigma, rho_ref, p_ref, c_s, rho, p,
+                 count, pair_j, pair_dWr):
+    """Row i of ``pairs_density`` from kernels f, g of its slots q held at q - base (f(0) in
+    the self slot). The row is read and written through slices and unsigned indices
+    (``_cells.index``); the pairs are kept without a branch (each slot is written and the
+    count advances only inside the support): whether a candidate lies inside is as good as
+    random once the flow has stirred the particles, and the mispredicted branch took a third
+    of the pass (TGV 100², 1000 steps in: 2.39 -> 1.67 ms, the same results)."""
     o = offsets[i]
     k = offsets[i + 1] - o
     row = idx[o:o + k]
@@ -104,15 +111,13 @@ def _density_row(i, m, H, offsets, idx, f, g, base, f0, dim, sigma, rho_ref, p_r
     c = index(0)
     for q in range(k):
         j = row[q]
-        if j == i:
-            acc += m[i] * f0
-            continue
-        if fr[q] < 0.0:
-            continue
-        acc += m[index(j)] * fr[q]
+        pair = j != i
+        fq = fr[q]
+        inside = fq >= 0.0
+        acc += m[index(j)] * max(fq, 0.0)
         out_j[c] = j
         out_g[c] = gr[q]
-        c += index(1)
+        c += index(1) if inside and pair else index(0)
     count[i] = c
     rho[i] = sigma / H[i] ** dim * acc
     p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)
@@ -125,10 +130,9 @@ def pairs_density(m, H, offsets, idx, f, g, dim, sigma, table, rho_ref, p_ref, c
     (Eq. 17) from the slots of ``pair_kernels``, and the pairs inside the support gathered for
     the rate passes: for row i, pair_j[offsets[i] + k] and pair_dWr[offsets[i] + k],
     k < count[i] (self excluded). H (N,) [m]; pair_j, pair_dWr as long as idx."""
-    f0 = shape_and_slope(0.0, table)[0]
     for i in nb.prange(m.shape[0]):
-        _density_row(i, m, H, offsets, idx, f, g, 0, f0, dim, sigma, rho_ref, p_ref, c_s, rho,
-                     p, count, pair_j, pair_dWr)
+        _density_row(i, m, H, offsets, idx, f, g, 0, dim, sigma, rho_ref, p_ref, c_s, rho, p,
+                     count, pair_j, pair_dWr)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -141,7 +145,6 @@ def density_pairs_one_piece(x3, m, H, offsets, idx, lengths3, periodic3, dim, si
     with the same results."""
     n = x3.shape[0]
     n_coef, lead, b, coefs, wrap0, wrap1, wrap2 = row_kernels_setup(table, lengths3, periodic3)
-    f0 = shape_and_slope(0.0, table)[0]
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo = ch * CHUNK
         hi = min(n, lo + CHUNK)
@@ -149,8 +152,8 @@ def density_pairs_one_piece(x3, m, H, offsets, idx, lengths3, periodic3, dim, si
         for i in range(lo, hi):
             row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
                         n_coef, lead, f, g, d)
-            _density_row(i, m, H, offsets, idx, f, g, offsets[i], f0, dim, sigma, rho_ref,
-                         p_ref, c_s, rho, p, count, pair_j, pair_dWr)
+            _density_row(i, m, H, offsets, idx, f, g, offsets[i], dim, sigma, rho_ref, p_ref,
+                         c_s, rho, p, count, pair_j, pair_dWr)
 
 
 @nb.njit(cache=True, parallel=True)
