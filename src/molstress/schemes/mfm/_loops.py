@@ -133,8 +133,8 @@ def _gradient_sums(i, rec, idx, offsets, f, d, wnorm, wrap0, wrap1, wrap2, plana
     vi0 = rec[i, 2]; vi1 = rec[i, 3]; vi2 = rec[i, 4]
     c = 0
     for q in range(k):
-        if f[q] < 0.0:
-            continue
+        # every candidate written, the count advanced inside the support: no branch to
+        # mispredict once the flow has stirred the particles
         j = index(row[q])
         nbuf[0, c] = wnorm * f[q]
         nbuf[1, c] = d[0, q]
@@ -146,7 +146,7 @@ def _gradient_sums(i, rec, idx, offsets, f, d, wnorm, wrap0, wrap1, wrap2, plana
         if not planar:
             nbuf[3, c] = d[2, q]
             nbuf[8, c] = rec[j, 4] - vi2
-        c += 1
+        c += 1 if f[q] >= 0.0 else 0
     t00 = 0.0; t01 = 0.0; t02 = 0.0; t11 = 0.0; t12 = 0.0; t22 = 0.0
     r0 = 0.0; r1 = 0.0; r2 = 0.0; p0 = 0.0; p1 = 0.0; p2 = 0.0
     s00 = 0.0; s01 = 0.0; s02 = 0.0; s10 = 0.0; s11 = 0.0; s12 = 0.0
