@@ -16,11 +16,13 @@ BREAK, LEAD, NCOEF, COEF0 = 0, 1, 2, 3
 
 @nb.njit(cache=True, inline="always")
 def _horner(t, table, k, n):
-    """(P(t), P'(t)) of row k's n coefficients by Horner's rule."""
-    acc = 0.0
+    """(P(t), P'(t)) of row k's n >= 1 coefficients by Horner's rule, from the leading one (a
+    chain started at 0 would spend a multiply and two adds on 0 · t, which LLVM may not drop
+    while t could be inf or NaN)."""
+    acc = table[k, COEF0 + n - 1]
     dacc = 0.0
-    for c in range(n):
-        dacc = dacc * t + acc
+    for c in range(1, n):
+        dacc = dacc * t + acc if c > 1 else acc
         acc = acc * t + table[k, COEF0 + n - 1 - c]
     return acc, dacc
 
@@ -89,10 +91,10 @@ def piece_and_slope(t, coefs, n, lead):
     evaluates a one-piece kernel beyond its support without a branch. Called with literal n
     and lead, the Horner chain and the power unroll and a loop over pairs vectorises; the same
     operations in the same order as ``shape_and_slope``."""
-    acc = 0.0
+    acc = coefs[n - 1]
     dacc = 0.0
-    for c in range(n):
-        dacc = dacc * t + acc
+    for c in range(1, n):
+        dacc = dacc * t + acc if c > 1 else acc
         acc = acc * t + coefs[n - 1 - c]
     u = _power(t, lead - 1)
     return u * t * acc, -u * (lead * acc + t * dacc)
