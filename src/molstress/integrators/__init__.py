@@ -19,6 +19,11 @@ def time_step(crossing: float, H: float, nu: float, cfl: float, cfl_visc: float,
     return dt
 
 
+def max_speed(v3: np.ndarray) -> float:
+    """max_i |v_i| [m/s] of padded (N, 3) velocities."""
+    return float(_kdk.max_speed(v3))
+
+
 def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates, rho, p):
     """One second-order KDK step in place: v += a dt/2; x += ṽ dt; a = rates(...); v += a dt/2.
 
@@ -30,17 +35,16 @@ def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates, rho, p):
     staggered leapfrog of the acoustic system: v and ρ a half step apart). Returns those
     rates.
     """
-    _kdk.add_scaled(v3, a3, 0.5 * dt)
     if ab3 is None:
         dv3 = np.zeros((1, 3))      # ṽ - v: none (read by no loop)
-        _kdk.add_scaled(x3, v3, dt)
+        _kdk.kick_drift(x3, v3, a3, 0.5 * dt, dt)
     else:
+        _kdk.add_scaled(v3, a3, 0.5 * dt)
         dv3 = 0.5 * dt * ab3
         _kdk.drift_transport(x3, v3, dv3, dt)
     wrap(x3)
     r = rates(x3, v3, dv3, rho, p, dt)
-    _kdk.add_scaled(v3, r.a3, 0.5 * dt)
-    a3[...] = r.a3
+    _kdk.kick_keep(v3, a3, r.a3, 0.5 * dt)
     if ab3 is not None:
         ab3[...] = r.ab3
     return r

@@ -265,12 +265,12 @@ def renumber_rows(offsets, idx, order, inv, new_offsets, new_idx):
     sort_rows(new_offsets, new_idx)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def fold(x3, lengths3, periodic3):
     """Fold padded positions (N, 3) back into [0, L) in place on periodic axes, for particles
     that left the box by less than one length in a step: one add or subtract, no mod or round
     (x - L is exact for L <= x < 2L, so this equals the mod)."""
-    for i in range(x3.shape[0]):
+    for i in nb.prange(x3.shape[0]):
         for a in range(3):
             if periodic3[a]:
                 L = lengths3[a]
@@ -282,11 +282,11 @@ def fold(x3, lengths3, periodic3):
                         x3[i, a] = 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def max_separation2(x3, y3, lengths3, periodic3):
     """max_i |x_i - y_i|² under the minimum image, for padded (N, 3) positions [m²]."""
     out = 0.0
-    for i in range(x3.shape[0]):
+    for i in nb.prange(x3.shape[0]):
         d0, d1, d2, r2 = separation(x3, i, y3, i, lengths3, periodic3)
         out = max(out, r2)
     return out

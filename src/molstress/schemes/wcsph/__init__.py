@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from ... import kernels
-from ...integrators import time_step
+from ...integrators import max_speed, time_step
 from .. import _support
 from ..smoothing import Support
 from . import _loops
@@ -60,9 +60,9 @@ class WCSPH:
 
     def time_step(self, state, t) -> float:
         """Δt = C min H / (c_s + max|v|), Δt <= C_ν (min H)² / ν   [s]."""
-        vmax = float(np.sqrt(np.max(np.einsum("ij,ij->i", state.v3, state.v3))))
         H = float(state.H.min())
-        return time_step(H / (self.c_s + vmax), H, self.nu, t.cfl, t.cfl_visc, t.dt)
+        return time_step(H / (self.c_s + max_speed(state.v3)), H, self.nu, t.cfl, t.cfl_visc,
+                         t.dt)
 
     def rates(self, x3, v3, dv3, m, H, lists, rho_old=None, p_old=None, dt=0.0):
         """(rho (N,), p (N,), a3 (N, 3), ab3 (N, 3) or None, None): density, pressure,
