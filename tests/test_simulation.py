@@ -242,6 +242,21 @@ def test_edac_blow_up_reads_the_pressure_not_the_volumes(tmp_path):
         sim._check(sim.dt0)
 
 
+def test_wcsph_time_step_takes_the_fastest_particle_and_the_viscous_limit(tmp_path):
+    """Δt = C H / (c_s + max|v|), capped by C_ν H² / ν: the fastest particle found wherever it
+    sits (first, middle or last chunk of the threads' reduction), its speed the norm over
+    all axes."""
+    for nu, where in [(0.01, 0), (0.01, 200), (10.0, 399)]:
+        cfg = small_tgv(tmp_path, f"fluid.nu={nu}")
+        sim = Simulation(cfg, cfg.output.dir)
+        s, t, f = sim.state, cfg.time, cfg.fluid
+        s.v3[:] = 0.1
+        s.v3[where] = [3.0, -4.0, 0.0]                   # |v| = 5 from two components
+        H = float(s.H.min())
+        want = min(t.cfl * H / (f.c_s + 5.0), t.cfl_visc * H * H / nu)
+        assert sim.scheme.time_step(s, t) == pytest.approx(want, rel=1e-14)
+
+
 def test_a_short_last_step_is_not_a_blow_up(tmp_path):
     """The last step is shortened to land on t_end; that must not read as a collapsed Δt."""
     cfg = small_tgv(tmp_path, "time.dt=0.001", "time.t_end=0.005000000001")
