@@ -325,6 +325,36 @@ def test_edac_taylor_green_decays_at_the_viscous_rate(tmp_path):
     assert np.sqrt(np.max(np.sum(s.v3**2, axis=1))) == pytest.approx(decay, rel=0.03)
 
 
+_FRESH_RUN = """
+import sys
+import numpy as np
+from molstress import config
+from molstress.simulation import Simulation
+cfg = config.load("taylor-green", sys.argv[2:])
+res = Simulation(cfg, cfg.output.dir).run(max_steps=20, progress=False)
+np.save(sys.argv[1], np.concatenate([res.state.x3, res.state.v3, res.state.a3]))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("variant", ["plain", "wcsph-edac", "mfm"])
+def test_a_run_on_cached_code_repeats_a_freshly_compiled_one(tmp_path, variant):
+    """Two processes on one empty numba cache, the first compiling everything, the second
+    loading it: the same run gives the same bits (a run resumed from the cache continues one
+    compiled in its process). Under reordered floating point (RATE_MATH) numba's cached
+    code of a parallel pass differed at round-off from the code compiled in the process."""
+    sets = ["lattice.spacing=0.05", "lattice.jitter=0.2", "output.progress=false",
+            "output.snapshot_interval=0", *VARIANTS.get(variant, [])]
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    states = []
+    for k in range(2):
+        out = tmp_path / f"state{k}.npy"
+        subprocess.run([sys.executable, "-c", _FRESH_RUN, str(out), *sets,
+                        f'output.dir="{tmp_path / f"run{k}"}"'], env=env, check=True)
+        states.append(np.load(out))
+    np.testing.assert_array_equal(states[0], states[1])
+
+
 @pytest.mark.slow
 def test_laminar_kolmogorov_at_the_paper_resolution(tmp_path):
     """The same check at Δl = 125 µm (48 x 48, the kolmogorov-laminar lattice): make validate.

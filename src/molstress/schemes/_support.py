@@ -13,12 +13,20 @@ from ..physics._terms import cole_pressure
 
 
 #: LLVM may reorder the rate passes' sums (and contract a * b + c) so that it can vectorise
-#: them over a row's pairs: about a fifth off those passes. Each row is still summed
-#: by one thread in an order fixed by the compiled code, so results do not depend on the
-#: thread count, and a restart continues bit for bit as long as what is summed is the row's
-#: pairs inside the support in row order (a reordered sum over the lists' candidates, or a
-#: kernel evaluated under these flags, depends on where a pair falls among them, so on how
-#: far the lists reach); NaN and inf keep their meaning (the blow-up checks need them).
+#: them over a row's pairs (the WCSPH force pass: 0.94 against 1.47 ms at TGV 100²). Each
+#: row is still summed by one thread in an order fixed by the compiled code, so results do
+#: not depend on the thread count, and a restart continues bit for bit as long as what is
+#: summed is the row's pairs inside the support in row order (a reordered sum over the
+#: lists' candidates, or a kernel evaluated under these flags, depends on where a pair falls
+#: among them, so on how far the lists reach); NaN and inf keep their meaning (the blow-up
+#: checks need them).
+#: A parallel pass under these flags is compiled in every process (``cache=False``): numba's
+#: cached code of such a pass is optimised otherwise than the code it compiles in the process
+#: (the TVF and EDAC passes gave different round-off loaded from the cache than freshly
+#: compiled), so a run resumed from the cache would not continue a freshly compiled one bit
+#: for bit. A serial function under these flags, called from a parallel pass (the MFM
+#: gradient sums), agrees either way; the rate passes' pair loops, moved into one, lost their
+#: vectorised gathers (1.3-1.9 times slower), so they stay in the parallel pass, uncached.
 RATE_MATH = {"reassoc", "contract", "nsz", "arcp"}
 
 

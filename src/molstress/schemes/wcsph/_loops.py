@@ -249,7 +249,7 @@ def _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wr
     a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
 
 
-@nb.njit(cache=True, parallel=True, fastmath=RATE_MATH)
+@nb.njit(cache=False, parallel=True, fastmath=RATE_MATH)      # not cached: see RATE_MATH
 def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_dWr, lengths3,
                   periodic3, dim, nu, viscosity, a3):
     """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms)
@@ -321,7 +321,7 @@ def _row_acceleration_tvf(i, rec, p0, offsets, count, pair_j, pair_dWr, wrap0, w
     ab3[i, 0] = b0; ab3[i, 1] = b1; ab3[i, 2] = b2
 
 
-@nb.njit(cache=True, parallel=True, fastmath=RATE_MATH)
+@nb.njit(cache=False, parallel=True, fastmath=RATE_MATH)      # not cached: see RATE_MATH
 def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pair_dWr,
                       lengths3, periodic3, dim, nu, p_b, a3, ab3):
     """Transport-velocity formulation (Adami, Hu & Adams 2013): momentum a3 with the pair
@@ -368,7 +368,7 @@ def _row_pressure_rate(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, w
     dp[i] = acc
 
 
-@nb.njit(cache=True, parallel=True, fastmath=RATE_MATH)
+@nb.njit(cache=False, parallel=True, fastmath=RATE_MATH)      # not cached: see RATE_MATH
 def pressure_rate(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3,
                   dim, c_s, nu_e, dp):
     """dp_i/dt [Pa/s] of EDAC (physics._terms.edac_pair) over the pairs of ``pairs_density``,
