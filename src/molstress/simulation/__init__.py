@@ -144,6 +144,10 @@ class _Lists:
         return self._mirror
 
 
+#: steps a run takes before it times itself for the estimate of its wall time
+WARM_STEPS = 5
+
+
 class Simulation:
     """A configured run writing into ``out``. ``Simulation.resume(out)`` continues one."""
 
@@ -363,8 +367,12 @@ class Simulation:
                 self._check(dt_limit)                # a short last step is not a collapse
                 self._outputs(dt, series)
                 prog.update(s.t, s.step, dt)
-                if steps == estimate_after:
-                    rate = steps / (time.perf_counter() - start)
+                # timed from the fifth step on: the first steps compile what the set-up did
+                # not reach (the demo's estimate read 30 min to 1.6 h for a 35 s run)
+                if steps == WARM_STEPS:
+                    warm = time.perf_counter()
+                if steps == estimate_after + WARM_STEPS:
+                    rate = estimate_after / (time.perf_counter() - warm)
                     left = (t_end - s.t) / dt
                     prog.message(f"estimate: about {left:.3g} more steps "
                                  f"({left * len(s.m):.2g} particle-updates) at {rate:.3g} steps/s"
