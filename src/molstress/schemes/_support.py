@@ -20,7 +20,8 @@ from ..physics._terms import cole_pressure
 #: lists' candidates, or a kernel evaluated under these flags, depends on where a pair falls
 #: among them, so on how far the lists reach); NaN and inf keep their meaning (the blow-up
 #: checks need them).
-#: A parallel pass under these flags is compiled in every process (``cache=False``): numba's
+#: A parallel pass under these flags is compiled in every process (``cache=False``; each
+#: process compiles only the copy for its flags, ~2 s before a run, where all took ~7 s): numba's
 #: cached code of such a pass is optimised otherwise than the code it compiles in the process
 #: (the TVF and EDAC passes gave different round-off loaded from the cache than freshly
 #: compiled), so a run resumed from the cache would not continue a freshly compiled one bit

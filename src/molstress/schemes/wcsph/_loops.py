@@ -13,6 +13,7 @@ one record per particle (``_records``), so that a pair costs one or two cache li
 per array.
 """
 
+import functools
 import math
 
 import numba as nb
@@ -249,31 +250,31 @@ def _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wr
     a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
 
 
-@nb.njit(cache=False, parallel=True, fastmath=RATE_MATH)      # not cached: see RATE_MATH
 def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_dWr, lengths3,
                   periodic3, dim, nu, viscosity, a3):
     """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms)
-    over the pairs of ``pairs_density``; P = p/ρ² per particle; H (N,) [m]."""
-    n = x3.shape[0]
-    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
-    planar = dim == 2
-    rec = _records(x3, v3, m, rho, P, H, None, dim)
-    for i in nb.prange(n):
-        if viscosity == MORRIS and planar and not adaptive:
+    over the pairs of ``pairs_density``; P = p/ρ² per particle; H (N,) [m]. Runs the pass
+    compiled for the flags (``_accelerations_pass``)."""
+    _accelerations_pass(dim == 2, bool(adaptive), int(viscosity))(
+        x3, v3, m, rho, P, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3, dim, nu,
+        a3)
+
+
+@functools.cache
+def _accelerations_pass(planar, adaptive, viscosity):
+    """``accelerations`` compiled for one set of flags, held as constants, so that its pair
+    loop is one branch-free copy of ``_row_acceleration`` and a process compiles only the copy
+    it runs (the pass is compiled in every process: see RATE_MATH)."""
+    @nb.njit(cache=False, parallel=True, fastmath=RATE_MATH)
+    def run(x3, v3, m, rho, P, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3, dim,
+            nu, a3):
+        n = x3.shape[0]
+        wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
+        rec = _records(x3, v3, m, rho, P, H, None, dim)
+        for i in nb.prange(n):
             _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
-                              True, False, 2, nu, MORRIS, a3)
-        elif viscosity == MORRIS and planar:
-            _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
-                              True, True, 2, nu, MORRIS, a3)
-        elif viscosity == MORRIS:
-            _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
-                              False, adaptive, dim, nu, MORRIS, a3)
-        elif planar:
-            _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
-                              True, adaptive, 2, nu, MCG, a3)
-        else:
-            _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
-                              False, adaptive, dim, nu, MCG, a3)
+                              planar, adaptive, 2 if planar else dim, nu, viscosity, a3)
+    return run
 
 
 @nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
@@ -321,26 +322,32 @@ def _row_acceleration_tvf(i, rec, p0, offsets, count, pair_j, pair_dWr, wrap0, w
     ab3[i, 0] = b0; ab3[i, 1] = b1; ab3[i, 2] = b2
 
 
-@nb.njit(cache=False, parallel=True, fastmath=RATE_MATH)      # not cached: see RATE_MATH
 def accelerations_tvf(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pair_dWr,
                       lengths3, periodic3, dim, nu, p_b, a3, ab3):
     """Transport-velocity formulation (Adami, Hu & Adams 2013): momentum a3 with the pair
     pressure, the extra stress A = ρ v (ṽ - v)^T (dv3 = ṽ - v) and Morris viscosity; ab3 is
     the background-pressure acceleration of the transport velocity ṽ; over the pairs of
     ``pairs_density``. Row i takes the pressures p (N,) [Pa] from p0[i] (p_b, or with EDAC
-    the mean of its neighbourhood); H is the common support radius [m]."""
-    n = x3.shape[0]
-    eta2 = 0.01 * H * H / 4.0
-    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
-    planar = dim == 2
-    rec = _records(x3, v3, m, rho, p, None, dv3, dim)
-    for i in nb.prange(n):
-        if planar:
+    the mean of its neighbourhood); H is the common support radius [m]. Runs the pass
+    compiled for the plane or for space (``_tvf_pass``)."""
+    _tvf_pass(dim == 2)(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pair_dWr,
+                        lengths3, periodic3, dim, nu, p_b, a3, ab3)
+
+
+@functools.cache
+def _tvf_pass(planar):
+    """``accelerations_tvf`` compiled for ``planar`` (see ``_accelerations_pass``)."""
+    @nb.njit(cache=False, parallel=True, fastmath=RATE_MATH)
+    def run(x3, v3, dv3, m, rho, p, p0, H, offsets, count, pair_j, pair_dWr, lengths3,
+            periodic3, dim, nu, p_b, a3, ab3):
+        n = x3.shape[0]
+        eta2 = 0.01 * H * H / 4.0
+        wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
+        rec = _records(x3, v3, m, rho, p, None, dv3, dim)
+        for i in nb.prange(n):
             _row_acceleration_tvf(i, rec, p0, offsets, count, pair_j, pair_dWr, wrap0, wrap1,
-                                  wrap2, True, nu, p_b, eta2, a3, ab3)
-        else:
-            _row_acceleration_tvf(i, rec, p0, offsets, count, pair_j, pair_dWr, wrap0, wrap1,
-                                  wrap2, False, nu, p_b, eta2, a3, ab3)
+                                  wrap2, planar, nu, p_b, eta2, a3, ab3)
+    return run
 
 
 @nb.njit(cache=True, inline="always", fastmath=RATE_MATH)
@@ -368,24 +375,30 @@ def _row_pressure_rate(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, w
     dp[i] = acc
 
 
-@nb.njit(cache=False, parallel=True, fastmath=RATE_MATH)      # not cached: see RATE_MATH
 def pressure_rate(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3,
                   dim, c_s, nu_e, dp):
     """dp_i/dt [Pa/s] of EDAC (physics._terms.edac_pair) over the pairs of ``pairs_density``,
     with ε² = 0.01 h², h = H/2 as in the Morris viscosity; H is the common support radius
-    [m], nu_e the pressure diffusivity [m²/s]."""
-    n = x3.shape[0]
-    eps2 = 0.01 * H * H / 4.0
-    wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
-    planar = dim == 2
-    rec = _records(x3, v3, m, rho, p, None, None, dim)
-    for i in nb.prange(n):
-        if planar:
+    [m], nu_e the pressure diffusivity [m²/s]. Runs the pass compiled for the plane or for
+    space (``_pressure_rate_pass``)."""
+    _pressure_rate_pass(dim == 2)(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr,
+                                  lengths3, periodic3, dim, c_s, nu_e, dp)
+
+
+@functools.cache
+def _pressure_rate_pass(planar):
+    """``pressure_rate`` compiled for ``planar`` (see ``_accelerations_pass``)."""
+    @nb.njit(cache=False, parallel=True, fastmath=RATE_MATH)
+    def run(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3, dim,
+            c_s, nu_e, dp):
+        n = x3.shape[0]
+        eps2 = 0.01 * H * H / 4.0
+        wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
+        rec = _records(x3, v3, m, rho, p, None, None, dim)
+        for i in nb.prange(n):
             _row_pressure_rate(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
-                               True, c_s, nu_e, eps2, dp)
-        else:
-            _row_pressure_rate(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
-                               False, c_s, nu_e, eps2, dp)
+                               planar, c_s, nu_e, eps2, dp)
+    return run
 
 
 @nb.njit(cache=True, parallel=True)
