@@ -85,21 +85,9 @@ def longest_row(offsets, count, lo, hi):
 
 
 @nb.njit(cache=True, inline="always")
-def row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
-                          n_coef, lead, planar, f, g, d):
-    """Kernels of row i's candidates at common H for a one-piece table (break b, ``coefs``;
-    literal n_coef and lead; literal ``planar``: the third axis is empty, as in 2D), k = q -
-    offsets[i]: f[k] = f(r/H) (the unnormalised shape; -1 beyond the support; f(0) in the
-    self slot, the same bits as ``shape_and_slope``'s) and g[k] = dWr of ∇_i W_ij = dWr x_ij
-    [1/m^(dim+2)] (undefined in the self slot). The neighbours'
-    separations are first copied into the buffer d (3, longest), so that the kernels are a
-    loop over contiguous memory with no branch, which LLVM vectorises (a loop that gathers
-    from x3 itself is vectorised or not at the whim of its cost model). The axes wrap at
-    wrap0..2 [m] (inf where not periodic)."""
-    Hi = H[i]
-    H2 = Hi * Hi
-    inv_h = 1.0 / Hi
-    gnorm_i = sigma / Hi ** (dim + 1)
+def row_separations(i, x3, offsets, idx, planar, d):
+    """x_i - x_j of row i's candidates into d[:, q] (3, longest), before the minimum image
+    (the third axis left out with literal ``planar``); returns the row's length."""
     o = offsets[i]
     k = offsets[i + 1] - o
     row = idx[o:o + k]
@@ -109,6 +97,26 @@ def row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigm
         d[1, q] = x3[i, 1] - x3[j, 1]
         if not planar:
             d[2, q] = x3[i, 2] - x3[j, 2]
+    return k
+
+
+@nb.njit(cache=True, inline="always")
+def row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
+                          n_coef, lead, planar, f, g, d):
+    """Kernels of row i's candidates at common H for a one-piece table (break b, ``coefs``;
+    literal n_coef and lead; literal ``planar``: the third axis is empty, as in 2D), k = q -
+    offsets[i]: f[k] = f(r/H) (the unnormalised shape; -1 beyond the support; f(0) in the
+    self slot, the same bits as ``shape_and_slope``'s) and g[k] = dWr of ∇_i W_ij = dWr x_ij
+    [1/m^(dim+2)] (undefined in the self slot). The neighbours' separations are first
+    copied into the buffer d (3, longest, ``row_separations``), so that the kernels are a
+    loop over contiguous memory with no branch, which LLVM vectorises (a loop that gathers
+    from x3 itself is vectorised or not at the whim of its cost model). The axes wrap at
+    wrap0..2 [m] (inf where not periodic)."""
+    Hi = H[i]
+    H2 = Hi * Hi
+    inv_h = 1.0 / Hi
+    gnorm_i = sigma / Hi ** (dim + 1)
+    k = row_separations(i, x3, offsets, idx, planar, d)
     for q in range(k):
         d0 = min_image(d[0, q], wrap0, True)
         d1 = min_image(d[1, q], wrap1, True)
@@ -150,19 +158,13 @@ def row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coef
 
 @nb.njit(cache=True, inline="always")
 def row_shapes(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, table, f, d):
-    """``row_kernels``' f and d for any table (a scalar loop: the pieces' branches keep it
+    """``row_kernels``' f and d for any table (the pieces' branches keep its kernel loop
     from vectorising), without g."""
     Hi = H[i]
     H2 = Hi * Hi
     inv_h = 1.0 / Hi
-    o = offsets[i]
-    k = offsets[i + 1] - o
-    row = idx[o:o + k]
+    k = row_separations(i, x3, offsets, idx, False, d)
     for q in range(k):
-        j = index(row[q])
-        d[0, q] = x3[i, 0] - x3[j, 0]
-        d[1, q] = x3[i, 1] - x3[j, 1]
-        d[2, q] = x3[i, 2] - x3[j, 2]
         d0 = min_image(d[0, q], wrap0, True)
         d1 = min_image(d[1, q], wrap1, True)
         d2 = min_image(d[2, q], wrap2, True)
