@@ -96,6 +96,43 @@ def test_wendland_c4_matches_the_closed_form():
         np.testing.assert_allclose(k.dwdr(q * H, H, dim), dW, rtol=1e-11, atol=1e-13)
 
 
+@pytest.mark.nojit
+@pytest.mark.parametrize("name,dim", [(n, d) for n in ("wendland_c2", "wendland_c4",
+                                                       "wendland_c6") for d in (1, 2, 3)])
+def test_slope_over_q_needs_no_division(name, dim):
+    """The pair loops' dWr = σ/H^(d+2) (df/dq)/q from R(t) (``slope_over_q_coefs``): f as
+    ``shape_and_slope`` gives it, bit for bit, and (df/dq)/q as dW/dr / r, with its finite
+    limit at q = 0 (C4: -(56/3) (1 - q)^5 (1 + 5q), the closed form above)."""
+    from molstress.kernels import _eval
+    k = kernels.get(name)
+    sigma, table = k.tables(dim)
+    n, lead, b = int(table[0, _eval.NCOEF]), int(table[0, _eval.LEAD]), table[0, _eval.BREAK]
+    coefs = _eval.piece_coefs(table, 0)
+    rcoefs = _eval.slope_over_q_coefs(table, 0)
+    H = 0.7
+    for q in np.linspace(0.0, 1.0, 201):
+        f, s = _eval.piece_and_gradient(max(b - q, 0.0), coefs, rcoefs, n, lead)
+        assert f == _eval.shape_and_slope(q, table)[0]
+        if q > 0:
+            dwdr_over_r = k.dwdr(q * H, H, dim) / (q * H)
+            assert math.isclose(sigma / H ** (dim + 2) * s, dwdr_over_r, rel_tol=1e-11,
+                                abs_tol=1e-12 * abs(sigma / H ** (dim + 2)))
+        if name == "wendland_c4" and dim > 1:
+            assert math.isclose(s, -(56 / 3) * (1 - q) ** 5 * (1 + 5 * q), rel_tol=1e-12,
+                                abs_tol=1e-13)
+
+
+@pytest.mark.nojit
+def test_slope_over_q_refuses_a_slope_that_does_not_vanish_at_0():
+    """The cubic spline's outer piece, 2 (1 - q)^3, extended to q = 0 has slope -6 there: R
+    does not exist and is refused, not made up."""
+    from molstress.kernels import _eval
+    _, table = kernels.get("cubic_spline").tables(2)
+    _eval.slope_over_q_coefs(table, 0)                   # the inner piece's slope vanishes
+    with pytest.raises(ValueError, match="does not vanish"):
+        _eval.slope_over_q_coefs(table, 1)
+
+
 def test_second_moment_c4_2d():
     """methods.md: ∫ s s^T W ds = σ² I with σ² = 7/132 H² (Wendland C4, 2D)."""
     k = kernels.get("wendland_c4")

@@ -10,6 +10,7 @@ Horner chain, which is most of the cost of a pair.
 """
 
 import numba as nb
+import numpy as np
 
 BREAK, LEAD, NCOEF, COEF0 = 0, 1, 2, 3
 
@@ -85,19 +86,44 @@ def piece_coefs(table, k):
 
 
 @nb.njit(cache=True, inline="always")
-def piece_and_slope(t, coefs, n, lead):
-    """(f, df/dq) at t = b_k - q >= 0 of a piece with n <= 4 coefficients ``coefs``
-    (``piece_coefs``) and leading power ``lead`` >= 2; both 0 at t = 0, so t = max(b_k - q, 0)
+def slope_over_q_coefs(table, k):
+    """Piece k's (df/dq)/q = -t^(L-1) R(t) as R's first three coefficients (0 past its
+    n - 1), for a piece on [0, b) whose slope vanishes at q = 0 (the Wendland functions):
+    df/dq = -t^(L-1) Q(t) with Q = Σ_n (L + n) c_n t^n, and Q(b) = 0 makes Q = (b - t) R =
+    q R, R by synthetic division. Refused (ValueError) where Q(b) is not 0, that is where
+    the slope at q = 0 is not."""
+    b = table[k, BREAK]
+    lead = int(table[k, LEAD])
+    n = int(table[k, NCOEF])
+    if n < 2:       # Q = L c_0 is a constant, 0 nowhere (or everywhere, f = 0)
+        raise ValueError("slope_over_q_coefs: the piece's slope does not vanish at q = 0")
+    r = np.zeros(4)
+    r[n - 2] = -(lead + n - 1) * table[k, COEF0 + n - 1]
+    for c in range(n - 2, 0, -1):
+        r[c - 1] = b * r[c] - (lead + c) * table[k, COEF0 + c]
+    q0 = lead * table[k, COEF0]                    # Q(0) = b R(0) when Q(b) = 0
+    if abs(q0 - b * r[0]) > 1e-12 * abs(q0):
+        raise ValueError("slope_over_q_coefs: the piece's slope does not vanish at q = 0")
+    return r[0], r[1], r[2]
+
+
+@nb.njit(cache=True, inline="always")
+def piece_and_gradient(t, coefs, rcoefs, n, lead):
+    """(f, (df/dq)/q) at t = b_k - q >= 0 of a piece with n <= 4 coefficients ``coefs``
+    (``piece_coefs``), n - 1 coefficients of R ``rcoefs`` (``slope_over_q_coefs``) and
+    leading power ``lead`` >= 2: the kernel-gradient factor without a division by r (the
+    pair loops' dWr = σ/H^(d+2) (df/dq)/q). Both are 0 at t = 0, so t = max(b_k - q, 0)
     evaluates a one-piece kernel beyond its support without a branch. Called with literal n
-    and lead, the Horner chain and the power unroll and a loop over pairs vectorises; the same
-    operations in the same order as ``shape_and_slope``."""
+    and lead, the Horner chains and the power unroll and a loop over pairs vectorises; f is
+    computed with the operations, in the order, of ``shape_and_slope``."""
     acc = coefs[n - 1]
-    dacc = 0.0
     for c in range(1, n):
-        dacc = dacc * t + acc if c > 1 else acc
         acc = acc * t + coefs[n - 1 - c]
+    racc = rcoefs[n - 2]
+    for c in range(1, n - 1):
+        racc = racc * t + rcoefs[n - 2 - c]
     u = _power(t, lead - 1)
-    return u * t * acc, -u * (lead * acc + t * dacc)
+    return u * t * acc, -u * racc
 
 
 @nb.njit(cache=True, inline="always")

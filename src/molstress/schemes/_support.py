@@ -6,8 +6,8 @@ import math
 import numba as nb
 import numpy as np
 
-from ..kernels._eval import (BREAK, LEAD, NCOEF, piece_and_slope, piece_coefs, shape,
-                             solve_support)
+from ..kernels._eval import (BREAK, LEAD, NCOEF, piece_and_gradient, piece_coefs, shape,
+                             slope_over_q_coefs, solve_support)
 from ..neighbors._cells import CHUNK, index, min_image, separation
 from ..physics._terms import cole_pressure
 
@@ -102,9 +102,10 @@ def row_separations(i, x3, offsets, idx, planar, d):
 
 @nb.njit(cache=True, inline="always")
 def row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
-                          n_coef, lead, planar, f, g, d):
-    """Kernels of row i's candidates at common H for a one-piece table (break b, ``coefs``;
-    literal n_coef and lead; literal ``planar``: the third axis is empty, as in 2D), k = q -
+                          rcoefs, n_coef, lead, planar, f, g, d):
+    """Kernels of row i's candidates at common H for a one-piece table (break b, ``coefs``,
+    ``rcoefs`` of its slope over q; literal n_coef and lead; literal ``planar``: the third
+    axis is empty, as in 2D), k = q -
     offsets[i]: f[k] = f(r/H) (the unnormalised shape; -1 beyond the support; f(0) in the
     self slot, the same bits as ``shape_and_slope``'s) and g[k] = dWr of ∇_i W_ij = dWr x_ij
     [1/m^(dim+2)] (undefined in the self slot). The neighbours' separations are first
@@ -115,7 +116,7 @@ def row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigm
     Hi = H[i]
     H2 = Hi * Hi
     inv_h = 1.0 / Hi
-    gnorm_i = sigma / Hi ** (dim + 1)
+    gq_i = sigma / Hi ** (dim + 1) * inv_h
     k = row_separations(i, x3, offsets, idx, planar, d)
     for q in range(k):
         d0 = min_image(d[0, q], wrap0, True)
@@ -125,35 +126,35 @@ def row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigm
             d2 = min_image(d[2, q], wrap2, True)
             r2 += d2 * d2
         r = math.sqrt(r2)
-        fi, dfi = piece_and_slope(max(b - r * inv_h, 0.0), coefs, n_coef, lead)
+        fi, si = piece_and_gradient(max(b - r * inv_h, 0.0), coefs, rcoefs, n_coef, lead)
         f[q] = fi if r2 < H2 else -1.0
-        g[q] = gnorm_i * dfi / r
+        g[q] = gq_i * si
 
 
 @nb.njit(cache=True, inline="always")
-def row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs, n_coef,
-                lead, f, g, d):
+def row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs, rcoefs,
+                n_coef, lead, f, g, d):
     """``row_kernels_one_piece`` with literal arguments for the one-piece tables of
     ``ONE_PIECE`` (the Wendland kernels), in the plane and in space."""
     planar = dim == 2
     if n_coef == 3 and lead == 6 and planar:                # Wendland C4 (the default)
         row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
-                              coefs, 3, 6, True, f, g, d)
+                              coefs, rcoefs, 3, 6, True, f, g, d)
     elif n_coef == 3 and lead == 6:
         row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
-                              coefs, 3, 6, False, f, g, d)
+                              coefs, rcoefs, 3, 6, False, f, g, d)
     elif n_coef == 2 and lead == 4 and planar:              # Wendland C2
         row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
-                              coefs, 2, 4, True, f, g, d)
+                              coefs, rcoefs, 2, 4, True, f, g, d)
     elif n_coef == 2 and lead == 4:
         row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
-                              coefs, 2, 4, False, f, g, d)
+                              coefs, rcoefs, 2, 4, False, f, g, d)
     elif n_coef == 4 and lead == 8 and planar:              # Wendland C6
         row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
-                              coefs, 4, 8, True, f, g, d)
+                              coefs, rcoefs, 4, 8, True, f, g, d)
     else:
         row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
-                              coefs, 4, 8, False, f, g, d)
+                              coefs, rcoefs, 4, 8, False, f, g, d)
 
 
 @nb.njit(cache=True, inline="always")
@@ -192,13 +193,13 @@ def is_one_piece(table):
 
 @nb.njit(cache=True)
 def row_kernels_setup(table, lengths3, periodic3):
-    """(n_coef, lead, b, coefs, wrap0, wrap1, wrap2): the arguments of ``row_kernels`` that
-    hold for every row; a table it has no copy for is refused."""
+    """(n_coef, lead, b, coefs, rcoefs, wrap0, wrap1, wrap2): the arguments of
+    ``row_kernels`` that hold for every row; a table it has no copy for is refused."""
     if not is_one_piece(table):
         raise ValueError("the vectorised kernel rows need a one-piece table of ONE_PIECE")
     wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
     return (int(table[0, NCOEF]), int(table[0, LEAD]), table[0, BREAK], piece_coefs(table, 0),
-            wrap0, wrap1, wrap2)
+            slope_over_q_coefs(table, 0), wrap0, wrap1, wrap2)
 
 
 @nb.njit(cache=True, inline="always")
@@ -214,14 +215,15 @@ def number_density_one_piece(x3, H, offsets, idx, lengths3, periodic3, dim, sigm
     """``number_density`` at common H for a table of ONE_PIECE, vectorised (``row_kernels``),
     with the same results: nd_i = Σ_j W(r_ij, H_i) (self included) and n_eff."""
     n = x3.shape[0]
-    n_coef, lead, b, coefs, wrap0, wrap1, wrap2 = row_kernels_setup(table, lengths3, periodic3)
+    n_coef, lead, b, coefs, rcoefs, wrap0, wrap1, wrap2 = row_kernels_setup(table, lengths3,
+                                                                            periodic3)
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo = ch * CHUNK
         hi = min(n, lo + CHUNK)
         f, g, d = row_buffers(offsets, lo, hi)
         for i in range(lo, hi):
             row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
-                        n_coef, lead, f, g, d)
+                        rcoefs, n_coef, lead, f, g, d)
             acc = 0.0
             for k in range(offsets[i + 1] - offsets[i]):
                 if f[k] >= 0.0:

@@ -12,7 +12,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ...kernels._eval import BREAK, LEAD, NCOEF, piece_coefs, shape
+from ...kernels._eval import BREAK, LEAD, NCOEF, piece_coefs, shape, slope_over_q_coefs
 from ...neighbors._cells import CHUNK, index, min_image, separation
 from ...physics._riemann import cell_limiter, hllc_pressure, pair_limiter
 from .._support import (RATE_MATH, is_one_piece, row_buffers, row_kernels, row_shapes,
@@ -85,6 +85,7 @@ def gradients(x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, 
     one_piece = is_one_piece(table)
     n_coef = int(table[0, NCOEF]); lead = int(table[0, LEAD])     # read when one_piece
     b = table[0, BREAK]; coefs = piece_coefs(table, 0)
+    rcoefs = slope_over_q_coefs(table, 0) if one_piece else (0.0, 0.0, 0.0)
     rec = np.empty((n, 5))              # what a neighbour brings: ρ, p, v0, v1, v2
     for i in nb.prange(n):
         rec[i, 0] = rho[i]; rec[i, 1] = p[i]
@@ -98,7 +99,7 @@ def gradients(x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, 
         for i in range(lo, hi):
             if one_piece:
                 row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
-                            n_coef, lead, f, g, d)
+                            rcoefs, n_coef, lead, f, g, d)
             else:
                 row_shapes(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, table, f, d)
             wnorm = sigma / H[i] ** dim

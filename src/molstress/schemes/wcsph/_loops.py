@@ -19,12 +19,14 @@ import math
 import numba as nb
 import numpy as np
 
-from ...kernels._eval import shape_and_slope
+from ...kernels._eval import (BREAK, LEAD, NCOEF, piece_and_gradient, piece_coefs,
+                              shape_and_slope, slope_over_q_coefs)
 from ...neighbors._cells import CHUNK, index, min_image, separation
 from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
                                edac_pair, mcg_pair, morris_pair, pressure_pair,
                                tvf_pressure_pair)
-from .._support import RATE_MATH, row_buffers, row_kernels, row_kernels_setup, wraps
+from .._support import (RATE_MATH, is_one_piece, row_buffers, row_kernels, row_kernels_setup,
+                        wraps)
 
 MORRIS = 0
 MCG = 1
@@ -37,6 +39,17 @@ def _pair_H2(Hi, Hj, adaptive):
         return Hi * Hi
     Hm = 0.5 * (Hi + Hj)
     return Hm * Hm
+
+
+@nb.njit(cache=True, inline="always")
+def _pair_kernel(r, inv_h, gnorm, one_piece, b, coefs, rcoefs, n_coef, lead, table):
+    """(f(r/H), dWr) of a pair inside the support (inv_h = 1/H, gnorm = σ/H^(d+1)): for a
+    one-piece table without a division by r (``piece_and_gradient``), else from the slope."""
+    if one_piece:
+        f, s = piece_and_gradient(b - r * inv_h, coefs, rcoefs, n_coef, lead)
+        return f, gnorm * inv_h * s
+    f, df = shape_and_slope(r * inv_h, table)
+    return f, gnorm * df / r
 
 
 @nb.njit(cache=True, parallel=True)
@@ -53,6 +66,11 @@ def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim
     sign, and a + b = b + a)."""
     n = x3.shape[0]
     f0 = shape_and_slope(0.0, table)[0]
+    # the Wendland tables as in the one-pass rows (``_support.row_kernels``), bit for bit
+    one_piece = is_one_piece(table)
+    n_coef, lead, b = int(table[0, NCOEF]), int(table[0, LEAD]), table[0, BREAK]
+    coefs = piece_coefs(table, 0)
+    rcoefs = slope_over_q_coefs(table, 0) if one_piece else (0.0, 0.0, 0.0)
     for i in nb.prange(n):
         Hi = H[i]
         H2 = Hi * Hi
@@ -74,14 +92,14 @@ def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim
             fi = 0.0
             gi = 0.0
             if r2 < H2:
-                fi, dfi = shape_and_slope(r * inv_h, table)
-                gi = gnorm_i * dfi / r
+                fi, gi = _pair_kernel(r, inv_h, gnorm_i, one_piece, b, coefs, rcoefs, n_coef,
+                                      lead, table)
             if adaptive:
                 fj = 0.0
                 gj = 0.0
-                if r2 < Hj * Hj:
-                    fj, dfj = shape_and_slope(r * (1.0 / Hj), table)   # as row j would
-                    gj = sigma / Hj ** (dim + 1) * dfj / r
+                if r2 < Hj * Hj:                                   # as row j would
+                    fj, gj = _pair_kernel(r, 1.0 / Hj, sigma / Hj ** (dim + 1), one_piece, b,
+                                          coefs, rcoefs, n_coef, lead, table)
                 gij = 0.5 * (gi + gj)
             else:
                 fj = fi
@@ -145,14 +163,15 @@ def density_pairs_one_piece(x3, m, H, offsets, idx, lengths3, periodic3, dim, si
     then sums the density and gathers the pairs inside the support as ``pairs_density`` does,
     with the same results."""
     n = x3.shape[0]
-    n_coef, lead, b, coefs, wrap0, wrap1, wrap2 = row_kernels_setup(table, lengths3, periodic3)
+    n_coef, lead, b, coefs, rcoefs, wrap0, wrap1, wrap2 = row_kernels_setup(table, lengths3,
+                                                                            periodic3)
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo = ch * CHUNK
         hi = min(n, lo + CHUNK)
         f, g, d = row_buffers(offsets, lo, hi)
         for i in range(lo, hi):
             row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
-                        n_coef, lead, f, g, d)
+                        rcoefs, n_coef, lead, f, g, d)
             _density_row(i, m, H, offsets, idx, f, g, offsets[i], dim, sigma, rho_ref, p_ref,
                          c_s, rho, p, count, pair_j, pair_dWr)
 
