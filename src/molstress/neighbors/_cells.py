@@ -82,7 +82,10 @@ def index(j):
     negative signed index with a test and select at every access, which LLVM cannot drop for
     a value loaded from memory and which keeps a pair loop from vectorising (the density
     pass ran 30 % faster without it). Loop counters need no cast: LLVM knows their range, so
-    a row is best read through a slice, ``row = idx[o:o + k]``, indexed by the counter."""
+    a row is read through a slice, ``row = idx[o:o + k]``, indexed by the counter, or, where
+    a row is short and read often, at ``idx[o + q]`` with o = index(offsets[i]), which spares
+    the slice's reference count (two atomic operations per slice and row: the WCSPH density
+    pass's five slices cost 3 % of it)."""
     return nb.uint64(j)
 
 

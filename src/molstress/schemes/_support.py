@@ -88,15 +88,16 @@ def longest_row(offsets, count, lo, hi):
 def row_separations(i, x3, offsets, idx, planar, d):
     """x_i - x_j of row i's candidates into d[:, q] (3, longest), before the minimum image
     (the third axis left out with literal ``planar``); returns the row's length."""
-    o = offsets[i]
-    k = offsets[i + 1] - o
-    row = idx[o:o + k]
+    o = index(offsets[i])
+    k = index(offsets[i + 1]) - o
+    # x_i read once: the stores into d might alias x3 for all LLVM knows
+    xi0 = x3[i, 0]; xi1 = x3[i, 1]; xi2 = x3[i, 2]
     for q in range(k):
-        j = index(row[q])
-        d[0, q] = x3[i, 0] - x3[j, 0]
-        d[1, q] = x3[i, 1] - x3[j, 1]
+        j = index(idx[o + q])
+        d[0, q] = xi0 - x3[j, 0]
+        d[1, q] = xi1 - x3[j, 1]
         if not planar:
-            d[2, q] = x3[i, 2] - x3[j, 2]
+            d[2, q] = xi2 - x3[j, 2]
     return k
 
 

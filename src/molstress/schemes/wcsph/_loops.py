@@ -114,28 +114,24 @@ def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim
 def _density_row(i, m, H, offsets, idx, f, g, base, dim, sigma, rho_ref, p_ref, c_s, rho, p,
                  count, pair_j, pair_dWr):
     """Row i of ``pairs_density`` from kernels f, g of its slots q held at q - base (f(0) in
-    the self slot). The row is read and written through slices and unsigned indices
+    the self slot). The row is read and written at unsigned offsets, without slices
     (``_cells.index``); the pairs are kept without a branch (each slot is written and the
     count advances only inside the support): whether a candidate lies inside is as good as
     random once the flow has stirred the particles, and the mispredicted branch took a third
     of the pass (TGV 100², 1000 steps in: 2.39 -> 1.67 ms, the same results)."""
-    o = offsets[i]
-    k = offsets[i + 1] - o
-    row = idx[o:o + k]
-    fr = f[o - base:o - base + k]
-    gr = g[o - base:o - base + k]
-    out_j = pair_j[o:o + k]
-    out_g = pair_dWr[o:o + k]
+    o = index(offsets[i])
+    k = index(offsets[i + 1]) - o
+    fb = o - index(base)
     acc = 0.0
     c = index(0)
     for q in range(k):
-        j = row[q]
+        j = idx[o + q]
         pair = j != i
-        fq = fr[q]
+        fq = f[fb + q]
         inside = fq >= 0.0
         acc += m[index(j)] * max(fq, 0.0)
-        out_j[c] = j
-        out_g[c] = gr[q]
+        pair_j[o + c] = j
+        pair_dWr[o + c] = g[fb + q]
         c += index(1) if inside and pair else index(0)
     count[i] = c
     rho[i] = sigma / H[i] ** dim * acc
