@@ -235,7 +235,9 @@ def _separation(rec, i, j, wrap0, wrap1, wrap2, planar):
 def _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2, planar,
                       adaptive, dim, nu, viscosity, a3):
     """Row i of ``accelerations`` from the records (``_records``), called with literal
-    ``planar``, ``adaptive`` and ``viscosity`` so that each copy is one branch-free loop."""
+    ``planar``, ``adaptive`` and ``viscosity`` so that each copy is one branch-free loop. In
+    the plane the third component is not summed at all: its terms s · 0 are not 0 to LLVM
+    (s may be inf or NaN), and summing them cost 4 % of the pass; a3[:, 2] is then 0."""
     D = 2 if planar else 3
     o = offsets[i]
     k = count[i]
@@ -254,14 +256,20 @@ def _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wr
         Hj = rec[j, 2 * D + 3] if adaptive else Hi
         eta2 = 0.01 * _pair_H2(Hi, Hj, adaptive) / 4.0      # 0.01 h², h = H/2 (Morris 1997)
         s = pressure_pair(Pi, rec[j, 2 * D + 2], mj, dWr)
-        a0 += s * d0; a1 += s * d1; a2 += s * d2
+        a0 += s * d0; a1 += s * d1
+        if not planar:
+            a2 += s * d2
         if viscosity == MORRIS:
             c = morris_pair(ri, rec[j, 2 * D + 1], mj, nu, dWr, r2, eta2)
-            a0 += c * w0; a1 += c * w1; a2 += c * w2
+            a0 += c * w0; a1 += c * w1
+            if not planar:
+                a2 += c * w2
         else:
             c = mcg_pair(ri, rec[j, 2 * D + 1], mj, nu, dWr, w0 * d0 + w1 * d1 + w2 * d2, r2,
                          eta2, dim)
-            a0 += c * d0; a1 += c * d1; a2 += c * d2
+            a0 += c * d0; a1 += c * d1
+            if not planar:
+                a2 += c * d2
     a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
 
 
@@ -319,20 +327,23 @@ def _row_acceleration_tvf(i, rec, p0, offsets, count, pair_j, pair_dWr, wrap0, w
         uj0 = rec[j, U]; uj1 = rec[j, U + 1]; uj2 = 0.0 if planar else rec[j, U + 2]
         mj = rec[j, 2 * D]; rj = rec[j, 2 * D + 1]; Vj = mj / rj
         s = tvf_pressure_pair(pi, ri, Vi, rec[j, 2 * D + 2] - p0i, rj, Vj, mi, dWr)
-        a0 += s * d0; a1 += s * d1; a2 += s * d2
         # ½ (A_i + A_j) · ∇W with A_ab = ρ v_a (ṽ - v)_b
         g = 0.5 * (Vi * Vi + Vj * Vj) / mi * dWr
         ei = ri * (ui0 * d0 + ui1 * d1 + ui2 * d2)
         ej = rj * (uj0 * d0 + uj1 * d1 + uj2 * d2)
+        cv = morris_pair(ri, rj, mj, nu, dWr, r2, eta2)
+        sb = background_pair(p_b, Vi, Vj, mi, dWr)
+        a0 += s * d0; a1 += s * d1
         a0 += g * (ei * vi0 + ej * vj0)
         a1 += g * (ei * vi1 + ej * vj1)
-        a2 += g * (ei * vi2 + ej * vj2)
-        cv = morris_pair(ri, rj, mj, nu, dWr, r2, eta2)
         a0 += cv * (vi0 - vj0)
         a1 += cv * (vi1 - vj1)
-        a2 += cv * (vi2 - vj2)
-        sb = background_pair(p_b, Vi, Vj, mi, dWr)
-        b0 += sb * d0; b1 += sb * d1; b2 += sb * d2
+        b0 += sb * d0; b1 += sb * d1
+        if not planar:
+            a2 += s * d2
+            a2 += g * (ei * vi2 + ej * vj2)
+            a2 += cv * (vi2 - vj2)
+            b2 += sb * d2
     a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
     ab3[i, 0] = b0; ab3[i, 1] = b1; ab3[i, 2] = b2
 
