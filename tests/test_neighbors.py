@@ -149,6 +149,31 @@ def test_sorted_rows(rng):
 
 
 @pytest.mark.nojit
+def test_sort_rows_sorts_rows_of_every_shape(rng):
+    """``sort_rows`` against np.sort row by row, over more rows than a chunk: empty and
+    one-entry rows, sorted, reversed, a large first entry (every other one a stray), nearly
+    sorted (adjacent swaps) and shuffled rows of lengths up to 300."""
+    rows = [np.array([], dtype=np.int64), np.array([7]), np.array([3, 9]), np.array([9, 3]),
+            np.arange(40), np.arange(40)[::-1], np.r_[1000, np.arange(50)]]
+    while len(rows) < 3 * _cells.CHUNK:
+        k = int(rng.integers(0, 300 if len(rows) % 50 == 0 else 60))
+        row = np.sort(rng.choice(10 * k + 10, size=k, replace=False))
+        kind = len(rows) % 3
+        if kind == 1:                                        # nearly sorted
+            for a in rng.integers(0, max(k - 1, 1), size=k // 5):
+                if a + 1 < k:
+                    row[a], row[a + 1] = row[a + 1], row[a]
+        elif kind == 2:
+            rng.shuffle(row)
+        rows.append(row.astype(np.int64))
+    offsets = np.r_[0, np.cumsum([len(r) for r in rows])].astype(np.int64)
+    idx = np.concatenate(rows).astype(np.int64)
+    _cells.sort_rows(offsets, idx)
+    for i, row in enumerate(rows):
+        np.testing.assert_array_equal(idx[offsets[i]:offsets[i + 1]], np.sort(row))
+
+
+@pytest.mark.nojit
 @pytest.mark.parametrize("periodic", [True, False])
 def test_mirror_slots_pair_each_slot_with_its_partner(rng, periodic):
     """For symmetric lists (one H over the particles themselves) slot q of (i, j) is paired

@@ -235,18 +235,59 @@ def copy_staged(stage, capacity, offsets, out):
 @nb.njit(cache=True, parallel=True)
 def sort_rows(offsets, idx):
     """Sort each CSR row ascending, so the summation order of a particle's neighbours does not
-    depend on when (or from which cell layout) the list was built. Insertion sort: a row is a
-    few dozen entries in a handful of ascending runs (one per cell visited), where it beats a
-    general sort."""
-    for i in nb.prange(offsets.shape[0] - 1):
-        lo = offsets[i]
-        for a in range(lo + 1, offsets[i + 1]):
-            v = idx[a]
-            b = a - 1
-            while b >= lo and idx[b] > v:
-                idx[b + 1] = idx[b]
-                b -= 1
-            idx[b + 1] = v
+    depend on when (or from which cell layout) the list was built. A row comes out of the
+    gather nearly sorted (a fifth of its entries out of place, by a few places, in a TGV run),
+    where an insertion sort loses most of its time to the mispredicted ends of its moves
+    (3.2 ms a build at TGV 100², 0.6 on sorted rows). So each row is split, without a
+    branch, into the entries that keep up with the running maximum (ascending) and the
+    strays; the strays, few, are sorted by insertion and merged back without a branch
+    (1.9 ms). Indices are distinct, so the result is the sorted row whatever the split."""
+    n = offsets.shape[0] - 1
+    top_value = np.iinfo(idx.dtype).max           # a sentinel past every index
+    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
+        lo_i = ch * CHUNK
+        hi_i = min(n, lo_i + CHUNK)
+        longest = 0
+        for i in range(lo_i, hi_i):
+            longest = max(longest, offsets[i + 1] - offsets[i])
+        keep = np.empty(longest + 1, dtype=idx.dtype)
+        stray = np.empty(longest + 1, dtype=idx.dtype)
+        for i in range(lo_i, hi_i):
+            o = index(offsets[i])
+            k = index(offsets[i + 1]) - o
+            if k < 2:
+                continue
+            nk = index(0)
+            ns = index(0)
+            top = idx[o]
+            for q in range(k):
+                v = idx[o + q]
+                up = v >= top
+                keep[nk] = v
+                stray[ns] = v
+                nk += index(1) if up else index(0)
+                ns += index(0) if up else index(1)
+                top = max(top, v)
+            if ns == 0:
+                continue                                       # already sorted
+            for a in range(1, int(ns)):
+                v = stray[a]
+                b = a
+                while b > 0 and stray[b - 1] > v:
+                    stray[b] = stray[b - 1]
+                    b -= 1
+                stray[b] = v
+            keep[nk] = top_value
+            stray[ns] = top_value
+            a = index(0)
+            b = index(0)
+            for q in range(k):
+                u = keep[a]
+                w = stray[b]
+                first = u < w
+                idx[o + q] = u if first else w
+                a += index(1) if first else index(0)
+                b += index(0) if first else index(1)
 
 
 @nb.njit(cache=True, parallel=True)
