@@ -106,10 +106,10 @@ def row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigm
                           rcoefs, n_coef, lead, planar, f, g, d):
     """Kernels of row i's candidates at common H for a one-piece table (break b, ``coefs``,
     ``rcoefs`` of its slope over q; literal n_coef and lead; literal ``planar``: the third
-    axis is empty, as in 2D), k = q -
-    offsets[i]: f[k] = f(r/H) (the unnormalised shape; -1 beyond the support; f(0) in the
-    self slot, the same bits as ``shape_and_slope``'s) and g[k] = dWr of ∇_i W_ij = dWr x_ij
-    [1/m^(dim+2)] (undefined in the self slot). The neighbours' separations are first
+    axis is empty, as in 2D), k = q - offsets[i]: f[k] = f(r/H) (the unnormalised shape; -1
+    beyond the support; f(0) in the self slot, the same bits as ``shape_and_slope``'s) and
+    g[k] = dWr of ∇_i W_ij = dWr x_ij [1/m^(dim+2)], σ/H^(d+2) (df/dq)/q without a division
+    (``piece_and_gradient``; undefined in the self slot). The neighbours' separations are first
     copied into the buffer d (3, longest, ``row_separations``), so that the kernels are a
     loop over contiguous memory with no branch, which LLVM vectorises (a loop that gathers
     from x3 itself is vectorised or not at the whim of its cost model). The axes wrap at
