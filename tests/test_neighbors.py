@@ -148,6 +148,21 @@ def test_sorted_rows(rng):
         np.testing.assert_array_equal(row, np.sort(plain.of(i)))
 
 
+def test_a_kept_staging_array_gives_the_lists_of_a_fresh_one(rng):
+    """Lists built one after another through one ``Staging`` (larger sets, then a smaller one
+    on the grown array full of the last build's entries) equal lists built afresh."""
+    box = Box([1.0, 1.0])
+    staging = neighbors.Staging()
+    for n, H in ((300, 0.1), (900, 0.08), (200, 0.15), (900, 0.08)):
+        x = rng.uniform(0, 1, (n, 2))
+        H = np.full(n, H)
+        kept = neighbors.lists_within(pad3(x), x, H, box, sort=True, cell_size=0.03,
+                                      staging=staging)
+        fresh = neighbors.lists_within(pad3(x), x, H, box, sort=True, cell_size=0.03)
+        np.testing.assert_array_equal(kept.offsets, fresh.offsets)
+        np.testing.assert_array_equal(kept.indices, fresh.indices)
+
+
 @pytest.mark.nojit
 def test_sort_rows_sorts_rows_of_every_shape(rng):
     """``sort_rows`` against np.sort row by row, over more rows than a chunk: empty and

@@ -129,14 +129,31 @@ def neighbor_lists(points, x, H, box: Box, sort: bool = False) -> NeighborLists:
     return lists_within(pad3(points), x, H, box, sort)
 
 
+class Staging:
+    """The staging array of ``lists_within``, kept by a caller that builds lists again and
+    again (the run loop) and grown as needed: a fresh one each build paid the page faults of
+    the stretch the gather touches, in the run a third of the gather at TGV 100² (1 thread)
+    and half of it at 2 threads, where the faults do not run in parallel."""
+
+    def __init__(self):
+        self._array = np.empty(0, dtype=np.int64)
+
+    def get(self, size: int) -> np.ndarray:
+        """An int64 array of ``size`` entries (contents undefined)."""
+        if self._array.size < size:
+            self._array = np.empty(size, dtype=np.int64)
+        return self._array[:size]
+
+
 def lists_within(p3: np.ndarray, x: np.ndarray, H: np.ndarray, box: Box, sort: bool = False,
-                 cell_size: float | None = None) -> NeighborLists:
+                 cell_size: float | None = None,
+                 staging: Staging | None = None) -> NeighborLists:
     """``neighbor_lists`` without its checks, for callers that hold them true (the run loop,
     whose particles are folded into the box every step): points p3 (n, 3) padded, x (N, dim)
     inside the box, H (n,) positive and within half the box [m]. The particles are binned in
     cells of ``cell_size`` [m] (default max H): a finer grid visits fewer candidates, and
     with cells of the spacing that the particles are kept in order by, the rows come out
-    (nearly) sorted."""
+    (nearly) sorted. ``staging`` keeps the staging array between calls (default: a new one)."""
     H_max = float(H.max())
     cells = CellList.build(x, box, H_max if cell_size is None else min(cell_size, H_max))
     capacity = cells.capacity(H_max)
@@ -147,7 +164,7 @@ def lists_within(p3: np.ndarray, x: np.ndarray, H: np.ndarray, box: Box, sort: b
     # place; with crowded cells count first, then gather again into the exact size
     staged = n * capacity <= STAGE_LIMIT
     if staged:
-        stage = np.empty(n * capacity + _cells.CHUNK * capacity, dtype=np.int64)
+        stage = (staging or Staging()).get(n * capacity + _cells.CHUNK * capacity)
         counts = np.empty(n, dtype=np.int64)
         _cells.gather_staged(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
                              cells.ncell3, capacity, cells.order, stage, counts)
@@ -244,5 +261,5 @@ class MotionBound:
         return min(cover, max(self.radius, gap) - spread)
 
 
-__all__ = ["CellList", "MotionBound", "NeighborLists", "grid_shape", "lists_within",
+__all__ = ["CellList", "MotionBound", "NeighborLists", "Staging", "grid_shape", "lists_within",
            "neighbor_lists", "pad3"]

@@ -23,7 +23,7 @@ from ..io.atomic import atomic_path
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
 from ..io.gizmo import Snapshot, write_snapshot
 from ..io.timeseries import TimeSeriesWriter
-from ..neighbors import CellList, MotionBound, _cells, lists_within
+from ..neighbors import CellList, MotionBound, Staging, _cells, lists_within
 from ..physics.forcing import add_body_acceleration, forcing
 from . import _checks
 from .progress import Progress, _hms
@@ -108,6 +108,7 @@ class _Lists:
         self.motion = None
         self.radius = 0.0
         self.builds = 0
+        self.staging = Staging()       # the builds' staging array, kept between them
 
     def get(self, x3: np.ndarray, need: float):
         """(lists, cover): CSR lists complete to the radius ``cover`` >= need [m]."""
@@ -121,7 +122,8 @@ class _Lists:
         if not all(self.box.periodic):
             validate.contained("x", x, self.box)
         validate.support_fits(H, self.box)
-        self.nl = lists_within(x3, x, H, self.box, sort=True, cell_size=self.cell_size)
+        self.nl = lists_within(x3, x, H, self.box, sort=True, cell_size=self.cell_size,
+                               staging=self.staging)
         self._mirror = None
         self.motion = MotionBound(x3.copy(), self.box, self.radius)
         self.builds += 1
