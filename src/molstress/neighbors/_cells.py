@@ -232,6 +232,16 @@ def copy_staged(stage, capacity, offsets, out):
         out[lo: lo + size] = stage[src: src + size]
 
 
+@nb.njit(cache=True, inline="always")
+def longest_row(offsets, count, lo, hi):
+    """The longest row among lo <= i < hi: count[i], or offsets[i + 1] - offsets[i] when count
+    is None."""
+    longest = 0
+    for i in range(lo, hi):
+        longest = max(longest, offsets[i + 1] - offsets[i] if count is None else count[i])
+    return longest
+
+
 @nb.njit(cache=True, parallel=True)
 def sort_rows(offsets, idx):
     """Sort each CSR row ascending, so the summation order of a particle's neighbours does not
@@ -247,9 +257,7 @@ def sort_rows(offsets, idx):
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo_i = ch * CHUNK
         hi_i = min(n, lo_i + CHUNK)
-        longest = 0
-        for i in range(lo_i, hi_i):
-            longest = max(longest, offsets[i + 1] - offsets[i])
+        longest = longest_row(offsets, None, lo_i, hi_i)
         keep = np.empty(longest + 1, dtype=idx.dtype)
         stray = np.empty(longest + 1, dtype=idx.dtype)
         for i in range(lo_i, hi_i):

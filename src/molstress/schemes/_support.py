@@ -8,7 +8,7 @@ import numpy as np
 
 from ..kernels._eval import (BREAK, LEAD, NCOEF, piece_and_gradient, piece_coefs, shape,
                              slope_over_q_coefs, solve_support)
-from ..neighbors._cells import CHUNK, index, min_image, separation
+from ..neighbors._cells import CHUNK, index, longest_row, min_image, separation
 from ..physics._terms import cole_pressure
 
 
@@ -72,16 +72,6 @@ def wraps(lengths3, periodic3):
     keeps it from vectorising)."""
     return (lengths3[0] if periodic3[0] else math.inf, lengths3[1] if periodic3[1] else math.inf,
             lengths3[2] if periodic3[2] else math.inf)
-
-
-@nb.njit(cache=True, inline="always")
-def longest_row(offsets, count, lo, hi):
-    """The longest row among lo <= i < hi: count[i], or offsets[i + 1] - offsets[i] when count
-    is None."""
-    longest = 0
-    for i in range(lo, hi):
-        longest = max(longest, offsets[i + 1] - offsets[i] if count is None else count[i])
-    return longest
 
 
 @nb.njit(cache=True, inline="always")
@@ -192,15 +182,26 @@ def is_one_piece(table):
     return False
 
 
+@nb.njit(cache=True, inline="always")
+def piece_args(table):
+    """(one_piece, n_coef, lead, b, coefs, rcoefs): whether ``row_kernels`` has a copy for
+    ``table`` (``is_one_piece``), and its first piece as ``piece_and_gradient`` takes it
+    (rcoefs zeros where it has no copy: a slope over q exists only for those tables)."""
+    one_piece = is_one_piece(table)
+    rcoefs = slope_over_q_coefs(table, 0) if one_piece else (0.0, 0.0, 0.0)
+    return (one_piece, int(table[0, NCOEF]), int(table[0, LEAD]), table[0, BREAK],
+            piece_coefs(table, 0), rcoefs)
+
+
 @nb.njit(cache=True)
 def row_kernels_setup(table, lengths3, periodic3):
     """(n_coef, lead, b, coefs, rcoefs, wrap0, wrap1, wrap2): the arguments of
     ``row_kernels`` that hold for every row; a table it has no copy for is refused."""
-    if not is_one_piece(table):
+    one_piece, n_coef, lead, b, coefs, rcoefs = piece_args(table)
+    if not one_piece:
         raise ValueError("the vectorised kernel rows need a one-piece table of ONE_PIECE")
     wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
-    return (int(table[0, NCOEF]), int(table[0, LEAD]), table[0, BREAK], piece_coefs(table, 0),
-            slope_over_q_coefs(table, 0), wrap0, wrap1, wrap2)
+    return n_coef, lead, b, coefs, rcoefs, wrap0, wrap1, wrap2
 
 
 @nb.njit(cache=True, inline="always")

@@ -12,10 +12,10 @@ import math
 import numba as nb
 import numpy as np
 
-from ...kernels._eval import BREAK, LEAD, NCOEF, piece_coefs, shape, slope_over_q_coefs
+from ...kernels._eval import shape
 from ...neighbors._cells import CHUNK, index, min_image, separation
 from ...physics._riemann import cell_limiter, hllc_pressure, pair_limiter
-from .._support import (RATE_MATH, is_one_piece, row_buffers, row_kernels, row_shapes,
+from .._support import (RATE_MATH, piece_args, row_buffers, row_kernels, row_shapes,
                        wraps)
 
 #: T is regularised (T + λ I, λ = tr T / (100 d)) when cond(T) = |T|_F |T⁻¹|_F / d exceeds this.
@@ -82,10 +82,7 @@ def gradients(x3, v3, rho, p, H, offsets, idx, lengths3, periodic3, dim, sigma, 
     n = x3.shape[0]
     planar = dim == 2
     wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
-    one_piece = is_one_piece(table)
-    n_coef = int(table[0, NCOEF]); lead = int(table[0, LEAD])     # read when one_piece
-    b = table[0, BREAK]; coefs = piece_coefs(table, 0)
-    rcoefs = slope_over_q_coefs(table, 0) if one_piece else (0.0, 0.0, 0.0)
+    one_piece, n_coef, lead, b, coefs, rcoefs = piece_args(table)     # used when one_piece
     rec = np.empty((n, 5))              # what a neighbour brings: ρ, p, v0, v1, v2
     for i in nb.prange(n):
         rec[i, 0] = rho[i]; rec[i, 1] = p[i]

@@ -19,13 +19,12 @@ import math
 import numba as nb
 import numpy as np
 
-from ...kernels._eval import (BREAK, LEAD, NCOEF, piece_and_gradient, piece_coefs,
-                              shape_and_slope, slope_over_q_coefs)
+from ...kernels._eval import piece_and_gradient, shape_and_slope
 from ...neighbors._cells import CHUNK, index, min_image, separation
 from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
                                edac_pair, mcg_pair, morris_pair, pressure_pair,
                                tvf_pressure_pair)
-from .._support import (RATE_MATH, is_one_piece, row_buffers, row_kernels, row_kernels_setup,
+from .._support import (RATE_MATH, piece_args, row_buffers, row_kernels, row_kernels_setup,
                         wraps)
 
 MORRIS = 0
@@ -67,10 +66,7 @@ def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim
     n = x3.shape[0]
     f0 = shape_and_slope(0.0, table)[0]
     # the Wendland tables as in the one-pass rows (``_support.row_kernels``), bit for bit
-    one_piece = is_one_piece(table)
-    n_coef, lead, b = int(table[0, NCOEF]), int(table[0, LEAD]), table[0, BREAK]
-    coefs = piece_coefs(table, 0)
-    rcoefs = slope_over_q_coefs(table, 0) if one_piece else (0.0, 0.0, 0.0)
+    one_piece, n_coef, lead, b, coefs, rcoefs = piece_args(table)
     for i in nb.prange(n):
         Hi = H[i]
         H2 = Hi * Hi
