@@ -72,9 +72,11 @@ def test_compiled_fold_and_displacement_match_the_box(rng):
     assert np.array_equal(x3[:, :2], box.wrap(x))
     assert np.all((x3[:, :2] >= 0) & (x3[:, :2] < box.lengths))
     y3 = pad3(box.wrap(x + rng.normal(0.0, 0.2, x.shape)))
-    d = box.minimum_image(x3[:, :2] - y3[:, :2])
-    assert _cells.max_separation2(x3, y3, lengths3, periodic3) == pytest.approx(
-        np.max(np.sum(d * d, axis=1)), rel=1e-14)
+    z3 = pad3(box.wrap(x + rng.normal(0.0, 0.05, x.shape)))
+    dy = box.minimum_image(x3[:, :2] - y3[:, :2])
+    dz = box.minimum_image(x3[:, :2] - z3[:, :2])
+    assert _cells.max_separations2(x3, y3, z3, lengths3, periodic3) == pytest.approx(
+        (np.max(np.sum(dy * dy, axis=1)), np.max(np.sum(dz * dz, axis=1))), rel=1e-14)
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3])

@@ -120,7 +120,7 @@ def test_accelerations_are_the_pressure_and_viscous_sums(viscosity, smoothing, d
     nu = 0.3
     a3 = np.empty((n, 3))
     lengths3, periodic3 = padded_box(box)
-    _loops.accelerations(pad3(x), pad3(v), m, rho, P, H, smoothing == "adaptive", nl.offsets,
+    _loops.accelerations(pad3(x), pad3(v), m, rho, p, H, smoothing == "adaptive", nl.offsets,
                          count, pair_j, pair_dWr, lengths3, periodic3, dim, nu, viscosity, a3)
     kern = kernels.get(kernel)
     xij = box.minimum_image(x[:, None, :] - x[None, :, :])

@@ -1,5 +1,7 @@
 """The kick and drift updates of kick–drift–kick on padded (N, 3) arrays (compiled; arrays and
-scalars only): one pass each, no temporaries."""
+scalars only): one pass each, no temporaries. The arrays are C-contiguous (the state's), so
+each update is one loop over their 3N entries, which LLVM vectorises (a loop over rows with
+three components was not: 18-21 against 10-12 µs at TGV 100², 1 thread)."""
 
 import math
 
@@ -9,35 +11,43 @@ import numba as nb
 @nb.njit(cache=True, parallel=True)
 def add_scaled(y3, z3, h):
     """y3 += h z3 in place: a kick (v += (dt/2) a) or a drift (x += dt v)."""
-    for i in nb.prange(y3.shape[0]):
-        for a in range(3):
-            y3[i, a] += h * z3[i, a]
+    y = y3.reshape(-1)
+    z = z3.reshape(-1)
+    for q in nb.prange(y.shape[0]):
+        y[q] += h * z[q]
 
 
 @nb.njit(cache=True, parallel=True)
 def kick_drift(x3, v3, a3, h, dt):
     """v3 += h a3, then x3 += dt v3: the first kick and the drift in one pass."""
-    for i in nb.prange(x3.shape[0]):
-        for a in range(3):
-            v3[i, a] += h * a3[i, a]
-            x3[i, a] += dt * v3[i, a]
+    x = x3.reshape(-1)
+    v = v3.reshape(-1)
+    a = a3.reshape(-1)
+    for q in nb.prange(x.shape[0]):
+        vq = v[q] + h * a[q]
+        v[q] = vq
+        x[q] += dt * vq
 
 
 @nb.njit(cache=True, parallel=True)
 def kick_keep(v3, a3, a_new3, h):
     """v3 += h a_new3 and a3 = a_new3: the last kick, keeping the new accelerations."""
-    for i in nb.prange(v3.shape[0]):
-        for a in range(3):
-            v3[i, a] += h * a_new3[i, a]
-            a3[i, a] = a_new3[i, a]
+    v = v3.reshape(-1)
+    a = a3.reshape(-1)
+    a_new = a_new3.reshape(-1)
+    for q in nb.prange(v.shape[0]):
+        v[q] += h * a_new[q]
+        a[q] = a_new[q]
 
 
 @nb.njit(cache=True, parallel=True)
 def drift_transport(x3, v3, dv3, dt):
     """x3 += dt (v3 + dv3): the drift with the transport velocity ṽ = v + dv [m]."""
-    for i in nb.prange(x3.shape[0]):
-        for a in range(3):
-            x3[i, a] += dt * (v3[i, a] + dv3[i, a])
+    x = x3.reshape(-1)
+    v = v3.reshape(-1)
+    dv = dv3.reshape(-1)
+    for q in nb.prange(x.shape[0]):
+        x[q] += dt * (v[q] + dv[q])
 
 
 @nb.njit(cache=True, parallel=True)

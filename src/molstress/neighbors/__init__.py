@@ -225,20 +225,21 @@ class MotionBound:
         does, from the cells' bound C last taken at x_C (a pair closer than that now was
         closer than C there: one pass); else the larger of R - 2 max|u| and the cells' bound
         taken now."""
-        worst = self.radius - 2.0 * self._moved(x3, self.x_ref3)
+        # both displacements in one sweep once there is a cells' bound (then the first test
+        # mostly fails); before, x_C is x_ref
+        x_c3 = self.x_ref3 if self._cells is None else self._x_cells3
+        moved2, since2 = _cells.max_separations2(x3, self.x_ref3, x_c3, self.lengths3,
+                                                 self.periodic3)
+        worst = self.radius - 2.0 * math.sqrt(moved2)
         if worst >= need:
             return worst
         if self._cells is not None:
-            since = self._cells - 2.0 * self._moved(x3, self._x_cells3)
+            since = self._cells - 2.0 * math.sqrt(since2)
             if since >= need:
                 return since
         self._cells = max(worst, self._cells_cover(x3))
         self._x_cells3[...] = x3
         return self._cells
-
-    def _moved(self, x3: np.ndarray, y3: np.ndarray) -> float:
-        """max_i |x_i - y_i| under the minimum image [m]."""
-        return math.sqrt(_cells.max_separation2(x3, y3, self.lengths3, self.periodic3))
 
     def _cells_cover(self, x3: np.ndarray) -> float:
         """The bound from the cells' displacement boxes (class docstring) [m]."""

@@ -317,31 +317,43 @@ def renumber_rows(offsets, idx, order, inv, new_offsets, new_idx):
     sort_rows(new_offsets, new_idx)
 
 
+@nb.njit(cache=True, inline="always")
+def _fold(x, L, periodic):
+    """x folded into [0, L) on a periodic axis (one add or subtract; a tiny negative x + L
+    rounds to L, which is 0)."""
+    if not periodic:
+        return x
+    y = x - L if x >= L else (x + L if x < 0.0 else x)
+    return 0.0 if y >= L else y
+
+
 @nb.njit(cache=True, parallel=True)
 def fold(x3, lengths3, periodic3):
     """Fold padded positions (N, 3) back into [0, L) in place on periodic axes, for particles
     that left the box by less than one length in a step: one add or subtract, no mod or round
-    (x - L is exact for L <= x < 2L, so this equals the mod)."""
+    (x - L is exact for L <= x < 2L, so this equals the mod). The axes' lengths and flags are
+    read once, ahead of the loop (18 -> 14 µs at TGV 100²)."""
+    L0 = lengths3[0]; L1 = lengths3[1]; L2 = lengths3[2]
+    p0 = periodic3[0]; p1 = periodic3[1]; p2 = periodic3[2]
     for i in nb.prange(x3.shape[0]):
-        for a in range(3):
-            if periodic3[a]:
-                L = lengths3[a]
-                if x3[i, a] >= L:
-                    x3[i, a] -= L
-                elif x3[i, a] < 0.0:
-                    x3[i, a] += L
-                    if x3[i, a] >= L:       # a tiny negative x rounds to L
-                        x3[i, a] = 0.0
+        x3[i, 0] = _fold(x3[i, 0], L0, p0)
+        x3[i, 1] = _fold(x3[i, 1], L1, p1)
+        x3[i, 2] = _fold(x3[i, 2], L2, p2)
 
 
 @nb.njit(cache=True, parallel=True)
-def max_separation2(x3, y3, lengths3, periodic3):
-    """max_i |x_i - y_i|² under the minimum image, for padded (N, 3) positions [m²]."""
-    out = 0.0
+def max_separations2(x3, y3, z3, lengths3, periodic3):
+    """(max_i |x_i - y_i|², max_i |x_i - z_i|²) under the minimum image, for padded (N, 3)
+    positions [m²]: both in one sweep of x3 (the run's lists test their reuse against two
+    earlier positions every step)."""
+    out_y = 0.0
+    out_z = 0.0
     for i in nb.prange(x3.shape[0]):
-        d0, d1, d2, r2 = separation(x3, i, y3, i, lengths3, periodic3)
-        out = max(out, r2)
-    return out
+        r2y = separation(x3, i, y3, i, lengths3, periodic3)[3]
+        r2z = separation(x3, i, z3, i, lengths3, periodic3)[3]
+        out_y = max(out_y, r2y)
+        out_z = max(out_z, r2z)
+    return out_y, out_z
 
 
 @nb.njit(cache=True)

@@ -8,7 +8,8 @@ ab3 | None, vsig | None)`` with H (N,) the support radii (updated in place by ad
 schemes), ``lists.get(x3, radius)`` returning (neighbour lists, the radius they are complete
 to), and rho_old, p_old, dt the density, pressure and step that a density or pressure
 integrated in time advances from (None at the start);
-``time_step(state, time_cfg) -> dt``.
+``time_step(state, time_cfg, max_v=None) -> dt``, max_v the state's largest speed [m/s] where the
+caller has it (the run's blow-up check takes it every step), else the scheme finds it.
 """
 
 from __future__ import annotations

@@ -190,6 +190,7 @@ class Simulation:
         self.H_now = state.H      # adaptive schemes update it in place
         self.state = state
         self._series_step = None
+        self._max_v = (-1, None)            # (step, max|v|) of the last blow-up check
         self.dt0 = self._dt()
 
     # -- physics -------------------------------------------------------------------------------
@@ -223,7 +224,10 @@ class Simulation:
         _cells.fold(x3, self.lists.lengths3, self.lists.periodic3)
 
     def _dt(self) -> float:
-        return self.scheme.time_step(self.state, self.cfg.time)
+        # the largest speed as the blow-up check of this step's state found it, if it ran
+        step, max_v = self._max_v
+        return self.scheme.time_step(self.state, self.cfg.time,
+                                     max_v if step == self.state.step else None)
 
     # -- outputs -------------------------------------------------------------------------------
     def diagnostics(self, dt: float) -> dict:
@@ -296,6 +300,7 @@ class Simulation:
         cause = None
         fl = self.cfg.fluid
         finite, rho_ok, max_v, max_drho = _checks.extremes(s.x3, s.v3, s.rho, fl.rho_ref)
+        self._max_v = (s.step, max_v if finite else None)
         if self.cfg.scheme.pressure == "edac":
             max_drho = float(np.max(np.abs(s.p - fl.p_ref))) / (fl.rho_ref * fl.c_s**2)
         if not finite:

@@ -50,10 +50,11 @@ class MFM:
         self._work = None
         self._faces = None
 
-    def time_step(self, state, t) -> float:
+    def time_step(self, state, t, max_v: float | None = None) -> float:
         """Δt = C min_i H_i / (v_sig,i / 2) with GIZMO's pair signal speed v_sig (2 c_s at rest,
         so C means what it means for WCSPH's C H / c_s; GIZMO's CourantFac, on Δx = V^(1/d),
-        is C H/Δx = 0.32 for C = 0.1, N_NGB = 32) and Δt <= C_ν H² / ν   [s]."""
+        is C H/Δx = 0.32 for C = 0.1, N_NGB = 32) and Δt <= C_ν H² / ν   [s]; max_v is not
+        needed (v_sig holds the speeds)."""
         return time_step(float(np.min(2.0 * state.H / state.vsig)), float(state.H.min()),
                          self.nu, t.cfl, t.cfl_visc, t.dt)
 

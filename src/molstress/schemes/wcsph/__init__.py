@@ -58,11 +58,13 @@ class WCSPH:
         self.nu_e = cfg.scheme.edac_alpha * cfg.fluid.c_s * self.H / 2 / 8     # h = H/2
         self._pairs = None
 
-    def time_step(self, state, t) -> float:
-        """Δt = C min H / (c_s + max|v|), Δt <= C_ν (min H)² / ν   [s]."""
+    def time_step(self, state, t, max_v: float | None = None) -> float:
+        """Δt = C min H / (c_s + max|v|), Δt <= C_ν (min H)² / ν   [s]; max_v = max|v| [m/s]
+        when the caller has it."""
         H = float(state.H.min())
-        return time_step(H / (self.c_s + max_speed(state.v3)), H, self.nu, t.cfl, t.cfl_visc,
-                         t.dt)
+        if max_v is None:
+            max_v = max_speed(state.v3)
+        return time_step(H / (self.c_s + max_v), H, self.nu, t.cfl, t.cfl_visc, t.dt)
 
     def rates(self, x3, v3, dv3, m, H, lists, rho_old=None, p_old=None, dt=0.0):
         """(rho (N,), p (N,), a3 (N, 3), ab3 (N, 3) or None, None): density, pressure,
@@ -104,7 +106,7 @@ class WCSPH:
             _support.pressure(rho, self.rho_ref, self.p_ref, self.c_s, p)
         a3 = np.empty((n, 3))
         if not self.transport_velocity:
-            _loops.accelerations(x3, v3, m, rho, p / (rho * rho), H, adaptive, *pairs, self.dim,
+            _loops.accelerations(x3, v3, m, rho, p, H, adaptive, *pairs, self.dim,
                                  self.nu, self.viscosity, a3)
             return rho, p, a3, None, None
         ab3 = np.empty((n, 3))

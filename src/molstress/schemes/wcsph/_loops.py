@@ -193,10 +193,11 @@ def density_rate(x3, v3, m, rho, H, adaptive, offsets, count, pair_j, pair_dWr, 
 
 
 @nb.njit(cache=True, inline="always")
-def _records(x3, v3, m, rho, s, H, dv3, dim):
+def _records(x3, v3, m, rho, s, H, dv3, dim, over_rho2=False):
     """What a neighbour brings to a rate pass, one record per particle (a cache line for the
     force pass in the plane) instead of five to seven arrays, where the gathers of the pair
-    loops went: x (D columns), v (D), m, ρ, s (the pass's per-particle pressure term), H, and
+    loops went: x (D columns), v (D), m, ρ, s (the pass's per-particle pressure term; with
+    literal ``over_rho2`` s/ρ², taken here rather than in an array of its own), H, and
     with dv3 (not None) ṽ - v (D); D = 2 in the plane (dim 2), else 3. H None: its column is
     not filled."""
     n = x3.shape[0]
@@ -208,7 +209,7 @@ def _records(x3, v3, m, rho, s, H, dv3, dim):
             rec[i, D + a] = v3[i, a]
         rec[i, 2 * D] = m[i]
         rec[i, 2 * D + 1] = rho[i]
-        rec[i, 2 * D + 2] = s[i]
+        rec[i, 2 * D + 2] = s[i] / (rho[i] * rho[i]) if over_rho2 else s[i]
         if H is not None:
             rec[i, 2 * D + 3] = H[i]
         if dv3 is not None:
@@ -269,13 +270,14 @@ def _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wr
     a3[i, 0] = a0; a3[i, 1] = a1; a3[i, 2] = a2
 
 
-def accelerations(x3, v3, m, rho, P, H, adaptive, offsets, count, pair_j, pair_dWr, lengths3,
+def accelerations(x3, v3, m, rho, p, H, adaptive, offsets, count, pair_j, pair_dWr, lengths3,
                   periodic3, dim, nu, viscosity, a3):
     """Pressure and viscous accelerations a3 (N, 3) [m/s²] (pair terms in physics._terms)
-    over the pairs of ``pairs_density``; P = p/ρ² per particle; H (N,) [m]. Runs the pass
-    compiled for the flags (``_accelerations_pass``)."""
+    over the pairs of ``pairs_density``; p (N,) [Pa] (the pair terms take P = p/ρ², formed
+    once per particle); H (N,) [m]. Runs the pass compiled for the flags
+    (``_accelerations_pass``)."""
     _accelerations_pass(dim == 2, bool(adaptive), int(viscosity))(
-        x3, v3, m, rho, P, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3, dim, nu,
+        x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3, dim, nu,
         a3)
 
 
@@ -285,11 +287,11 @@ def _accelerations_pass(planar, adaptive, viscosity):
     loop is one branch-free copy of ``_row_acceleration`` and a process compiles only the copy
     it runs (the pass is compiled in every process: see RATE_MATH)."""
     @nb.njit(cache=False, parallel=True, fastmath=RATE_MATH)
-    def run(x3, v3, m, rho, P, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3, dim,
+    def run(x3, v3, m, rho, p, H, offsets, count, pair_j, pair_dWr, lengths3, periodic3, dim,
             nu, a3):
         n = x3.shape[0]
         wrap0, wrap1, wrap2 = wraps(lengths3, periodic3)
-        rec = _records(x3, v3, m, rho, P, H, None, dim)
+        rec = _records(x3, v3, m, rho, p, H, None, dim, True)
         for i in nb.prange(n):
             _row_acceleration(i, rec, offsets, count, pair_j, pair_dWr, wrap0, wrap1, wrap2,
                               planar, adaptive, 2 if planar else dim, nu, viscosity, a3)
