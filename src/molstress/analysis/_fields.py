@@ -45,7 +45,7 @@ def kernel_fields(points3, H, xs3, vs3, ms, as3, has_a, start, lengths3, periodi
         for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
             p0, p1, p2 = points3[i, 0], points3[i, 1], points3[i, 2]
             h = H[i]
-            k = gather(p0, p1, p2, h, xs3, start, lengths3, periodic3, ncell3, buf)
+            k = gather(p0, p1, p2, h, xs3, start, lengths3, periodic3, ncell3, buf, dim == 2)
             wnorm = sigma / h**dim
             gnorm = sigma / h ** (dim + 1)
             inv_h = 1.0 / h

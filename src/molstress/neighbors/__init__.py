@@ -163,21 +163,22 @@ def lists_within(p3: np.ndarray, x: np.ndarray, H: np.ndarray, box: Box, sort: b
     # reserved for the worst case but touched only as far as the rows reach, and are copied in
     # place; with crowded cells count first, then gather again into the exact size
     staged = n * capacity <= STAGE_LIMIT
+    planar = box.dim == 2                 # padded: every third coordinate is 0
     if staged:
         stage = (staging or Staging()).get(n * capacity + _cells.CHUNK * capacity)
         counts = np.empty(n, dtype=np.int64)
         _cells.gather_staged(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
-                             cells.ncell3, capacity, cells.order, stage, counts)
+                             cells.ncell3, capacity, planar, cells.order, stage, counts)
     else:
         counts = _cells.count_neighbors(p3, H, cells.x3, cells.start, cells.lengths3,
-                                        cells.periodic3, cells.ncell3, capacity)
+                                        cells.periodic3, cells.ncell3, capacity, planar)
     np.cumsum(counts, out=offsets[1:])
     indices = np.empty(int(offsets[-1]), dtype=np.int64)
     if staged:
         _cells.copy_staged(stage, capacity, offsets, indices)
     else:
         _cells.fill_neighbors(p3, H, cells.x3, cells.start, cells.lengths3, cells.periodic3,
-                              cells.ncell3, capacity, offsets, cells.order, indices)
+                              cells.ncell3, capacity, planar, offsets, cells.order, indices)
     if sort:
         _cells.sort_rows(offsets, indices)
     return NeighborLists(offsets, indices)

@@ -110,25 +110,31 @@ def separation(x3, i, y3, j, lengths3, periodic3):
 
 
 @nb.njit(cache=True, inline="always")
-def _gather_run(p0, p1, p2, H2, xs3, a, b, wrap0, wrap1, wrap2, buf, n):
-    """``gather`` over the binned particles a <= j < b (a run of cells); returns the count."""
+def _gather_run(p0, p1, p2, H2, xs3, a, b, wrap0, wrap1, wrap2, buf, n, planar):
+    """``gather`` over the binned particles a <= j < b (a run of cells); returns the count.
+    With literal ``planar`` the third axis is left out."""
     for j in range(a, b):
         d0 = min_image(p0 - xs3[index(j), 0], wrap0, True)
         d1 = min_image(p1 - xs3[index(j), 1], wrap1, True)
-        d2 = min_image(p2 - xs3[index(j), 2], wrap2, True)
+        r2 = d0 * d0 + d1 * d1
+        if not planar:
+            d2 = min_image(p2 - xs3[index(j), 2], wrap2, True)
+            r2 += d2 * d2
         # written always, kept when inside: no branch to mispredict on about half the
         # candidates (buf holds every candidate, so it cannot overflow)
         buf[index(n)] = j
-        n += d0 * d0 + d1 * d1 + d2 * d2 < H2
+        n += r2 < H2
     return n
 
 
 @nb.njit(cache=True, inline="always")
-def gather(p0, p1, p2, H, xs3, start, lengths3, periodic3, ncell3, buf):
+def gather(p0, p1, p2, H, xs3, start, lengths3, periodic3, ncell3, buf, planar=False):
     """Fill buf with the binned indices j of the particles with |p - x_j| < H, in ascending
     order; return their count. The cells within reach of p are visited in ascending order,
     those along the last axis of more than one cell (where the flat index runs on) as one
-    stretch of binned particles per run of cells, so that a fine grid costs few loops."""
+    stretch of binned particles per run of cells, so that a fine grid costs few loops.
+    ``planar``: the third coordinates are all 0 (2D, padded), so the third axis is left out
+    (the same neighbours: its terms are 0; a 2D list build 3.6 -> 2.8 ms at TGV 100²)."""
     n0 = ncell3[0]; n1 = ncell3[1]; n2 = ncell3[2]
     r0 = _runs(_home(p0, lengths3[0], n0), reach(H, lengths3[0], n0), n0, periodic3[0])
     r1 = _runs(_home(p1, lengths3[1], n1), reach(H, lengths3[1], n1), n1, periodic3[1])
@@ -143,7 +149,7 @@ def gather(p0, p1, p2, H, xs3, start, lengths3, periodic3, ncell3, buf):
             lo = r0[2 * s]; hi = r0[2 * s + 1]
             if lo <= hi:
                 n = _gather_run(p0, p1, p2, H2, xs3, start[lo], start[hi + 1], wrap0, wrap1,
-                                wrap2, buf, n)
+                                wrap2, buf, n, False)
         return n
     for s0 in range(2):
         for k0 in range(r0[2 * s0], r0[2 * s0 + 1] + 1):
@@ -151,8 +157,14 @@ def gather(p0, p1, p2, H, xs3, start, lengths3, periodic3, ncell3, buf):
                 for s in range(2):
                     lo = r1[2 * s]; hi = r1[2 * s + 1]
                     if lo <= hi:
-                        n = _gather_run(p0, p1, p2, H2, xs3, start[k0 * n1 + lo],
-                                        start[k0 * n1 + hi + 1], wrap0, wrap1, wrap2, buf, n)
+                        a = start[k0 * n1 + lo]
+                        b = start[k0 * n1 + hi + 1]
+                        if planar:
+                            n = _gather_run(p0, p1, p2, H2, xs3, a, b, wrap0, wrap1, wrap2,
+                                            buf, n, True)
+                        else:
+                            n = _gather_run(p0, p1, p2, H2, xs3, a, b, wrap0, wrap1, wrap2,
+                                            buf, n, False)
                 continue
             for s1 in range(2):                 # along axis 2
                 for k1 in range(r1[2 * s1], r1[2 * s1 + 1] + 1):
@@ -162,7 +174,7 @@ def gather(p0, p1, p2, H, xs3, start, lengths3, periodic3, ncell3, buf):
                         if lo <= hi:
                             n = _gather_run(p0, p1, p2, H2, xs3, start[base + lo],
                                             start[base + hi + 1], wrap0, wrap1, wrap2, buf,
-                                            n)
+                                            n, False)
     return n
 
 
@@ -170,8 +182,8 @@ CHUNK = 256  # points per parallel task; each task owns one scratch buffer
 
 
 @nb.njit(cache=True, parallel=True)
-def count_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity):
-    """Number of particles within H[i] of each point (n,)."""
+def count_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity, planar):
+    """Number of particles within H[i] of each point (n,) (``planar``: as ``gather``'s)."""
     n = points3.shape[0]
     counts = np.empty(n, dtype=np.int64)
     nchunks = (n + CHUNK - 1) // CHUNK
@@ -179,13 +191,13 @@ def count_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacit
         buf = np.empty(capacity, dtype=np.int64)
         for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
             counts[i] = gather(points3[i, 0], points3[i, 1], points3[i, 2], H[i], xs3, start,
-                               lengths3, periodic3, ncell3, buf)
+                               lengths3, periodic3, ncell3, buf, planar)
     return counts
 
 
 @nb.njit(cache=True, parallel=True)
-def fill_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity, offsets, order,
-                   out):
+def fill_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity, planar, offsets,
+                   order, out):
     """CSR column indices (original particle numbering) into out, rows given by offsets."""
     n = points3.shape[0]
     nchunks = (n + CHUNK - 1) // CHUNK
@@ -193,15 +205,15 @@ def fill_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity
         buf = np.empty(capacity, dtype=np.int64)
         for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
             k = gather(points3[i, 0], points3[i, 1], points3[i, 2], H[i], xs3, start,
-                       lengths3, periodic3, ncell3, buf)
+                       lengths3, periodic3, ncell3, buf, planar)
             base = offsets[i]
             for q in range(k):
                 out[base + q] = order[buf[q]]
 
 
 @nb.njit(cache=True, parallel=True)
-def gather_staged(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity, order, stage,
-                  counts):
+def gather_staged(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity, planar, order,
+                  stage, counts):
     """One gather per point: counts (n,) and the neighbours (original numbering) of chunk c's
     points, one after another in point order, from stage[c * CHUNK * capacity] on (a stretch
     no chunk can overflow); ``copy_staged`` then moves each chunk's run into the CSR array."""
@@ -212,7 +224,7 @@ def gather_staged(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity,
         w = ch * CHUNK * capacity
         for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
             k = gather(points3[i, 0], points3[i, 1], points3[i, 2], H[i], xs3, start,
-                       lengths3, periodic3, ncell3, buf)
+                       lengths3, periodic3, ncell3, buf, planar)
             counts[i] = k
             run = stage[w:w + k]
             for q in range(k):
