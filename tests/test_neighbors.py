@@ -168,13 +168,18 @@ def test_a_kept_staging_array_gives_the_lists_of_a_fresh_one(rng):
 @pytest.mark.nojit
 def test_sort_rows_sorts_rows_of_every_shape(rng):
     """``sort_rows`` against np.sort row by row, over more rows than a chunk: empty and
-    one-entry rows, sorted, reversed, a large first entry (every other one a stray), nearly
-    sorted (adjacent swaps) and shuffled rows of lengths up to 300."""
+    one-entry rows, sorted, reversed, a large first entry (every other one a stray), entries
+    on both sides of the bitmap's word boundaries, nearly sorted (adjacent swaps) and
+    shuffled rows of lengths up to 300, their entries spread over 10 times their length
+    (sorted through a bitmap) or, every fourth row, over 10^6 (split and merged)."""
     rows = [np.array([], dtype=np.int64), np.array([7]), np.array([3, 9]), np.array([9, 3]),
-            np.arange(40), np.arange(40)[::-1], np.r_[1000, np.arange(50)]]
+            np.arange(40), np.arange(40)[::-1], np.r_[1000, np.arange(50)],
+            np.array([128, 63, 0, 64, 127, 191, 192, 65]), np.r_[10**6, np.arange(9)],
+            np.arange(0, 10**6, 10**5)[::-1]]
     while len(rows) < 3 * _cells.CHUNK:
         k = int(rng.integers(0, 300 if len(rows) % 50 == 0 else 60))
-        row = np.sort(rng.choice(10 * k + 10, size=k, replace=False))
+        spread = 10**6 if len(rows) % 4 == 0 else 10 * k + 10
+        row = np.sort(rng.choice(spread, size=k, replace=False))
         kind = len(rows) % 3
         if kind == 1:                                        # nearly sorted
             for a in rng.integers(0, max(k - 1, 1), size=k // 5):

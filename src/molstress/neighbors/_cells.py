@@ -11,6 +11,8 @@ import math
 
 import numba as nb
 import numpy as np
+from numba.cpython.unsafe.numbers import trailing_zeros
+from numba.extending import overload
 
 
 @nb.njit(cache=True)
@@ -254,16 +256,86 @@ def longest_row(offsets, count, lo, hi):
     return longest
 
 
+def _trailing_zeros(b):
+    """The number of trailing zero bits of b > 0 (uint64); pure Python where numba is off,
+    one instruction in compiled code (the overload below)."""
+    b = int(b)
+    return (b & -b).bit_length() - 1
+
+
+@overload(_trailing_zeros)
+def _trailing_zeros_compiled(b):
+    return lambda b: trailing_zeros(b)
+
+
+@nb.njit(cache=True, inline="always")
+def _sort_row_bits(idx, o, k, lo, nw, bits):
+    """Row idx[o:o + k] sorted through a bitmap: entry v sets bit v - lo of bits[:nw] (all 0
+    on entry, and again on return), read back in order, word by word (distinct entries)."""
+    for q in range(k):
+        v = nb.uint64(idx[o + q] - lo)
+        bits[v >> nb.uint64(6)] |= nb.uint64(1) << (v & nb.uint64(63))
+    w = index(0)
+    for word in range(nw):
+        b = bits[word]
+        bits[word] = 0
+        while b:
+            idx[o + w] = lo + 64 * word + _trailing_zeros(b)
+            w += index(1)
+            b &= b - nb.uint64(1)
+
+
+@nb.njit(cache=True, inline="always")
+def _sort_row_merge(idx, o, k, keep, stray, top_value):
+    """Row idx[o:o + k] split, without a branch, into the entries that keep up with the
+    running maximum (ascending) and the strays; the strays, sorted by insertion, are merged
+    back without a branch (keep, stray: buffers of k + 1 entries; top_value a sentinel past
+    every index). Indices are distinct, so the result is the sorted row whatever the split."""
+    nk = index(0)
+    ns = index(0)
+    top = idx[o]
+    for q in range(k):
+        v = idx[o + q]
+        up = v >= top
+        keep[nk] = v
+        stray[ns] = v
+        nk += index(1) if up else index(0)
+        ns += index(0) if up else index(1)
+        top = max(top, v)
+    if ns == 0:
+        return                                                  # already sorted
+    for a in range(1, int(ns)):
+        v = stray[a]
+        b = a
+        while b > 0 and stray[b - 1] > v:
+            stray[b] = stray[b - 1]
+            b -= 1
+        stray[b] = v
+    keep[nk] = top_value
+    stray[ns] = top_value
+    a = index(0)
+    b = index(0)
+    for q in range(k):
+        u = keep[a]
+        w = stray[b]
+        first = u < w
+        idx[o + q] = u if first else w
+        a += index(1) if first else index(0)
+        b += index(0) if first else index(1)
+
+
 @nb.njit(cache=True, parallel=True)
 def sort_rows(offsets, idx):
-    """Sort each CSR row ascending, so the summation order of a particle's neighbours does not
-    depend on when (or from which cell layout) the list was built. A row comes out of the
-    gather nearly sorted (a fifth of its entries out of place, by a few places, in a TGV run),
-    where an insertion sort loses most of its time to the mispredicted ends of its moves
-    (3.2 ms a build at TGV 100², 0.6 on sorted rows). So each row is split, without a
-    branch, into the entries that keep up with the running maximum (ascending) and the
-    strays; the strays, few, are sorted by insertion and merged back without a branch
-    (1.9 ms). Indices are distinct, so the result is the sorted row whatever the split."""
+    """Sort each CSR row ascending (distinct entries), so the summation order of a
+    particle's neighbours does not depend on when (or from which cell layout) the list was
+    built. A row whose entries span at most 128 times its length (in the plane, every row
+    but those across the periodic seam of the numbering's first axis) is sorted through a
+    bitmap of that span (``_sort_row_bits``): no comparisons, and no moves, which in a row
+    out of order by a few places cost an insertion sort its mispredicted ends. The others
+    are split and merged (``_sort_row_merge``). A TGV 100² build 50 or 200 steps after the
+    particles were last put in cell order (47 or 74 inversions a row of 42; rows come out of
+    the gather sorted only right after): 1.8 or 2.2 -> 1.4 ms (sorted rows 0.35 -> 1.15 ms:
+    a test for order cost more than it saved)."""
     n = offsets.shape[0] - 1
     top_value = np.iinfo(idx.dtype).max           # a sentinel past every index
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
@@ -272,42 +344,22 @@ def sort_rows(offsets, idx):
         longest = longest_row(offsets, None, lo_i, hi_i)
         keep = np.empty(longest + 1, dtype=idx.dtype)
         stray = np.empty(longest + 1, dtype=idx.dtype)
+        bits = np.zeros(2 * longest + 1, dtype=np.uint64)
         for i in range(lo_i, hi_i):
             o = index(offsets[i])
             k = index(offsets[i + 1]) - o
             if k < 2:
                 continue
-            nk = index(0)
-            ns = index(0)
-            top = idx[o]
+            lo = idx[o]
+            hi = idx[o]
             for q in range(k):
-                v = idx[o + q]
-                up = v >= top
-                keep[nk] = v
-                stray[ns] = v
-                nk += index(1) if up else index(0)
-                ns += index(0) if up else index(1)
-                top = max(top, v)
-            if ns == 0:
-                continue                                       # already sorted
-            for a in range(1, int(ns)):
-                v = stray[a]
-                b = a
-                while b > 0 and stray[b - 1] > v:
-                    stray[b] = stray[b - 1]
-                    b -= 1
-                stray[b] = v
-            keep[nk] = top_value
-            stray[ns] = top_value
-            a = index(0)
-            b = index(0)
-            for q in range(k):
-                u = keep[a]
-                w = stray[b]
-                first = u < w
-                idx[o + q] = u if first else w
-                a += index(1) if first else index(0)
-                b += index(0) if first else index(1)
+                lo = min(lo, idx[o + q])
+                hi = max(hi, idx[o + q])
+            nw = index((hi - lo) >> 6) + index(1)
+            if nw <= index(2) * k:
+                _sort_row_bits(idx, o, k, lo, nw, bits)
+            else:
+                _sort_row_merge(idx, o, k, keep, stray, top_value)
 
 
 @nb.njit(cache=True, parallel=True)
