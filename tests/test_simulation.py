@@ -257,6 +257,25 @@ def test_wcsph_time_step_takes_the_fastest_particle_and_the_viscous_limit(tmp_pa
         assert sim.scheme.time_step(s, t) == pytest.approx(want, rel=1e-14)
 
 
+def test_the_time_step_takes_the_largest_speed_from_the_blow_up_check(tmp_path):
+    """The run's blow-up check hands the largest speed |v| of the state it checked to the next
+    time step, which then equals the scheme's own (same bits); once the state has moved on
+    (another step), the stale speed is not used."""
+    cfg = small_tgv(tmp_path)
+    sim = Simulation(cfg, cfg.output.dir)
+    sim.run(max_steps=3, progress=False)
+    s = sim.state
+    s.v3[7] = [3.0, -4.0, 0.0]                       # |v| = 5, the largest, in two components
+    sim._check(sim.dt0)
+    assert sim._max_v == (s.step, 5.0)
+    assert sim._dt() == sim.scheme.time_step(s, cfg.time)
+    assert sim._dt() != sim.scheme.time_step(s, cfg.time, 0.0)
+    s.step += 1                                       # a state the check has not seen
+    s.v3[7] = [30.0, -40.0, 0.0]
+    assert sim._dt() == sim.scheme.time_step(s, cfg.time) < sim.scheme.time_step(s, cfg.time,
+                                                                                  5.0)
+
+
 def test_a_short_last_step_is_not_a_blow_up(tmp_path):
     """The last step is shortened to land on t_end; that must not read as a collapsed Δt."""
     cfg = small_tgv(tmp_path, "time.dt=0.001", "time.t_end=0.005000000001")
