@@ -50,11 +50,19 @@ def drift_transport(x3, v3, dv3, dt):
         x[q] += dt * (v[q] + dv[q])
 
 
+@nb.njit(cache=True, inline="always")
+def speed2(v3, i):
+    """|v_i|² [m²/s²] of padded velocities, summed in one fixed order: the run's blow-up check
+    takes the largest speed with it too, and hands it to the time step in place of
+    ``max_speed``, which must then be the same bits."""
+    return v3[i, 0] * v3[i, 0] + v3[i, 1] * v3[i, 1] + v3[i, 2] * v3[i, 2]
+
+
 @nb.njit(cache=True, parallel=True)
 def max_speed(v3):
     """max_i |v_i| [m/s] of padded (N, 3) velocities (a reduction over the threads: max does
     not depend on the order)."""
     out = 0.0
     for i in nb.prange(v3.shape[0]):
-        out = max(out, v3[i, 0] * v3[i, 0] + v3[i, 1] * v3[i, 1] + v3[i, 2] * v3[i, 2])
+        out = max(out, speed2(v3, i))
     return math.sqrt(out)
