@@ -1,12 +1,13 @@
 """Kernel number densities shared by the schemes, against brute force."""
 
+import numba as nb
 import numpy as np
 import pytest
 
 from molstress import kernels
 from molstress.cases.synthetic import lattice
 from molstress.core.box import Box, pad3
-from molstress.schemes import _support
+from molstress.schemes import _lanes, _support
 from molstress.simulation import _Lists
 
 
@@ -39,3 +40,97 @@ def test_one_piece_number_density_is_the_sum_over_the_support(kernel, dim):
                             lists.periodic3, dim, sigma, Cd_sigma, table, 32.0, 1e-9, max_row,
                             nd2, n_eff2)
     assert np.array_equal(nd, nd2) and np.array_equal(n_eff, n_eff2)
+
+
+@nb.njit
+def _keep_inside(r2, H2, idx, i, out_j, out_r2):
+    """Compact the entries of a row with r2 < H2 and idx != i, four lanes at a time and the
+    rest one by one, as ``_support.row_pairs_one_piece`` does; returns their count."""
+    k = idx.shape[0]
+    c = nb.uint64(0)                # unsigned, as the passes' counts (``_cells.index``)
+    whole = k - k % _lanes.LANES
+    for q0 in range(0, whole, _lanes.LANES):
+        bits = _lanes.inside_bits(r2, q0, H2, idx, q0, i)
+        _lanes.compress(idx, q0, bits, out_j, c)
+        _lanes.compress(r2, q0, bits, out_r2, c)
+        c += _lanes.popcount(bits)
+    for q in range(whole, k):
+        out_j[c] = idx[q]
+        out_r2[c] = r2[q]
+        c += nb.uint64(1) if r2[q] < H2 and idx[q] != i else nb.uint64(0)
+    return c
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("k", [0, 3, 4, 9, 42, 64])
+def test_lanes_keep_the_pairs_inside_the_support_in_order(rng, k):
+    """The four-lane masks and compression keep exactly the entries with r² < H² (not at
+    H², not NaN) and j != i, in row order, against numpy's boolean mask: every block's bits,
+    lane order and count matter."""
+    H2 = 1.0
+    r2 = rng.uniform(0.0, 2.0, k)
+    r2[rng.random(k) < 0.15] = H2                           # on the support's edge: outside
+    r2[rng.random(k) < 0.05] = np.nan
+    idx = rng.permutation(200)[:k].astype(np.int64)
+    i = int(idx[k // 2]) if k else 0
+    keep = (r2 < H2) & (idx != i)
+    out_j = np.full(k + _lanes.LANES, -1, np.int64)
+    out_r2 = np.full(k + _lanes.LANES, -1.0)
+    c = _keep_inside(r2, H2, idx, i, out_j, out_r2)
+    assert c == keep.sum()
+    np.testing.assert_array_equal(out_j[:c], idx[keep])
+    np.testing.assert_array_equal(out_r2[:c], r2[keep])
+    assert _lanes.popcount(0b1011) == 3
+
+
+@nb.njit
+def _both_rows(x3, H, offsets, idx, lengths3, periodic3, dim, sigma, table, f, g, count,
+               pair_j, pair_dWr, kept_f):
+    """Every row through ``row_kernels`` (f, g of all candidates) and ``row_pairs`` (the
+    pairs inside, into pair_j, pair_dWr and kept_f at the row's offset)."""
+    n_coef, lead, b, coefs, rcoefs, wrap0, wrap1, wrap2 = _support.row_kernels_setup(
+        table, lengths3, periodic3)
+    fb, gb, d = _support.row_buffers(offsets, 0, x3.shape[0])
+    for i in range(x3.shape[0]):
+        o = offsets[i]
+        _support.row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                             coefs, rcoefs, n_coef, lead, fb, gb, d)
+        for q in range(offsets[i + 1] - o):
+            f[o + q] = fb[q]
+            g[o + q] = gb[q]
+        c = _support.row_pairs(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                               coefs, rcoefs, n_coef, lead, pair_j, pair_dWr, gb, fb, d)
+        count[i] = c
+        for q in range(c):
+            kept_f[o + q] = fb[q]
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("kernel, dim", [("wendland_c4", 2), ("wendland_c4", 3),
+                                         ("wendland_c2", 2), ("wendland_c6", 3)])
+def test_row_pairs_are_the_candidates_inside_with_their_kernels_bit_for_bit(kernel, dim):
+    """``row_pairs`` picks, in row order, exactly the candidates that ``row_kernels`` finds
+    inside the support (f >= 0) but the row's own particle, with the same f and dWr to the
+    bit, out of lists with a skin across a periodic and a closed axis."""
+    box = Box([1.0, 0.9, 0.8][:dim], periodic=[True, True, False][:dim])
+    x = lattice([7, 6, 6][:dim] if dim == 3 else [12, 11], box, jitter=0.3, seed=9)
+    n = len(x)
+    H = np.full(n, kernels.support_radius(32, 0.14 if dim == 3 else 0.085, dim))
+    sigma, table = kernels.get(kernel).tables(dim)
+    lists = _Lists(0.3, box)
+    x3 = pad3(x)
+    nl, _ = lists.get(x3, float(H[0]))
+    size = nl.indices.size
+    f, g, pair_dWr, kept_f = (np.full(size, np.nan) for _ in range(4))
+    count, pair_j = np.empty(n, np.int64), np.full(size, -1, np.int64)
+    _both_rows(x3, H, nl.offsets, nl.indices, lists.lengths3, lists.periodic3, dim, sigma,
+               table, f, g, count, pair_j, pair_dWr, kept_f)
+    assert count.sum() > 20 * n                              # the rows do hold pairs
+    for i in range(n):
+        o, e = nl.offsets[i], nl.offsets[i + 1]
+        inside = (f[o:e] >= 0.0) & (nl.indices[o:e] != i)
+        c = count[i]
+        assert c == inside.sum() < e - o                    # and candidates beyond H
+        np.testing.assert_array_equal(pair_j[o:o + c], nl.indices[o:e][inside])
+        np.testing.assert_array_equal(kept_f[o:o + c], f[o:e][inside])
+        np.testing.assert_array_equal(pair_dWr[o:o + c], g[o:e][inside])

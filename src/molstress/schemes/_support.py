@@ -10,6 +10,7 @@ from ..kernels._eval import (BREAK, LEAD, NCOEF, piece_and_gradient, piece_coefs
                              slope_over_q_coefs, solve_support)
 from ..neighbors._cells import CHUNK, index, longest_row, min_image, separation
 from ..physics._terms import cole_pressure
+from ._lanes import LANES, compress, inside_bits, popcount
 
 
 #: LLVM may reorder the rate passes' sums (and contract a * b + c) so that it can vectorise
@@ -146,6 +147,76 @@ def row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coef
     else:
         row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
                               coefs, rcoefs, 4, 8, False, f, g, d)
+
+
+@nb.njit(cache=True, inline="always")
+def row_pairs_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
+                        rcoefs, n_coef, lead, planar, pair_j, pair_dWr, r2, f, d):
+    """Row i's pairs inside the support at common H for a one-piece table (the arguments of
+    ``row_kernels_one_piece``): their count c, with pair_j[o:o + c] = j in row order (o =
+    offsets[i], self left out), pair_dWr[o:o + c] = dWr of ∇_i W_ij = dWr x_ij [1/m^(dim+2)]
+    and f[:c] = f(r/H) (the unnormalised shape). The pairs are picked first, four candidates
+    at a time (``_lanes``), so that the kernels are evaluated inside the support only (a
+    quarter of the candidates lie in the skin) and are written where they are read, with the
+    same bits as ``row_kernels``'. Buffers of the longest row: r2 [m²] and d (3, longest),
+    the separations; pair_j and pair_dWr as long as idx."""
+    o = index(offsets[i])
+    Hi = H[i]
+    H2 = Hi * Hi
+    inv_h = 1.0 / Hi
+    gq_i = sigma / Hi ** (dim + 1) * inv_h
+    k = row_separations(i, x3, offsets, idx, planar, d)
+    for q in range(k):
+        d0 = min_image(d[0, q], wrap0, True)
+        d1 = min_image(d[1, q], wrap1, True)
+        r2[q] = d0 * d0 + d1 * d1
+        if not planar:
+            d2 = min_image(d[2, q], wrap2, True)
+            r2[q] += d2 * d2
+    c = index(0)
+    whole = k - k % index(LANES)
+    # c <= q0: a block's whole store stays inside the row, below what is still to be read
+    for q0 in range(0, whole, LANES):
+        bits = inside_bits(r2, q0, H2, idx, o + q0, i)
+        compress(idx, o + q0, bits, pair_j, o + c)
+        compress(r2, q0, bits, r2, c)
+        c += popcount(bits)
+    for q in range(whole, k):
+        j = idx[o + q]
+        pair_j[o + c] = j
+        r2[c] = r2[q]
+        c += index(1) if r2[q] < H2 and j != i else index(0)
+    for q in range(c):
+        fi, si = piece_and_gradient(max(b - math.sqrt(r2[q]) * inv_h, 0.0), coefs, rcoefs,
+                                    n_coef, lead)
+        f[q] = fi
+        pair_dWr[o + q] = gq_i * si
+    return c
+
+
+@nb.njit(cache=True, inline="always")
+def row_pairs(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs, rcoefs,
+              n_coef, lead, pair_j, pair_dWr, r2, f, d):
+    """``row_pairs_one_piece`` with literal arguments for the tables of ``ONE_PIECE``, in
+    the plane and in space (as ``row_kernels``)."""
+    planar = dim == 2
+    if n_coef == 3 and lead == 6 and planar:                # Wendland C4 (the default)
+        return row_pairs_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
+                                   coefs, rcoefs, 3, 6, True, pair_j, pair_dWr, r2, f, d)
+    elif n_coef == 3 and lead == 6:
+        return row_pairs_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                                   coefs, rcoefs, 3, 6, False, pair_j, pair_dWr, r2, f, d)
+    elif n_coef == 2 and lead == 4 and planar:              # Wendland C2
+        return row_pairs_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
+                                   coefs, rcoefs, 2, 4, True, pair_j, pair_dWr, r2, f, d)
+    elif n_coef == 2 and lead == 4:
+        return row_pairs_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                                   coefs, rcoefs, 2, 4, False, pair_j, pair_dWr, r2, f, d)
+    elif n_coef == 4 and lead == 8 and planar:              # Wendland C6
+        return row_pairs_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, 2, sigma, b,
+                                   coefs, rcoefs, 4, 8, True, pair_j, pair_dWr, r2, f, d)
+    return row_pairs_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
+                               coefs, rcoefs, 4, 8, False, pair_j, pair_dWr, r2, f, d)
 
 
 @nb.njit(cache=True, inline="always")

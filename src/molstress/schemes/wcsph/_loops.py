@@ -20,11 +20,11 @@ import numba as nb
 import numpy as np
 
 from ...kernels._eval import piece_and_gradient, shape_and_slope
-from ...neighbors._cells import CHUNK, index, min_image, separation
+from ...neighbors._cells import CHUNK, index, longest_row, min_image, separation
 from ...physics._terms import (background_pair, cole_pressure, continuity_pair, delta_pair,
                                edac_pair, mcg_pair, morris_pair, pressure_pair,
                                tvf_pressure_pair)
-from .._support import (RATE_MATH, piece_args, row_buffers, row_kernels, row_kernels_setup,
+from .._support import (RATE_MATH, piece_args, row_buffers, row_kernels_setup, row_pairs,
                         wraps)
 
 MORRIS = 0
@@ -65,7 +65,7 @@ def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim
     sign, and a + b = b + a)."""
     n = x3.shape[0]
     f0 = shape_and_slope(0.0, table)[0]
-    # the Wendland tables as in the one-pass rows (``_support.row_kernels``), bit for bit
+    # the Wendland tables as in the one-pass rows (``_support.row_pairs``), bit for bit
     one_piece, n_coef, lead, b, coefs, rcoefs = piece_args(table)
     for i in nb.prange(n):
         Hi = H[i]
@@ -107,30 +107,22 @@ def pair_kernels(x3, H, adaptive, offsets, idx, mirror, lengths3, periodic3, dim
 
 
 @nb.njit(cache=True, inline="always")
-def _density_row(i, m, H, offsets, idx, f, g, base, dim, sigma, rho_ref, p_ref, c_s, rho, p,
-                 count, pair_j, pair_dWr):
-    """Row i of ``pairs_density`` from kernels f, g of its slots q held at q - base (f(0) in
-    the self slot). The row is read and written at unsigned offsets, without slices
-    (``_cells.index``); the pairs are kept without a branch (each slot is written and the
-    count advances only inside the support): whether a candidate lies inside is as good as
-    random once the flow has stirred the particles, and the mispredicted branch took a third
-    of the pass (TGV 100², 1000 steps in: 2.39 -> 1.67 ms, the same results)."""
-    o = index(offsets[i])
-    k = index(offsets[i + 1]) - o
-    fb = o - index(base)
-    acc = 0.0
-    c = index(0)
-    for q in range(k):
-        j = idx[o + q]
-        pair = j != i
-        fq = f[fb + q]
-        inside = fq >= 0.0
-        acc += m[index(j)] * max(fq, 0.0)
-        pair_j[o + c] = j
-        pair_dWr[o + c] = g[fb + q]
-        c += index(1) if inside and pair else index(0)
-    count[i] = c
-    rho[i] = sigma / H[i] ** dim * acc
+def _density_sum(i, m, H, o, c, pair_j, f, f0, dim, sigma, rho_ref, p_ref, c_s, rho, p):
+    """ρ_i = σ/H_i^dim (m_i f(0) + Σ_k m_j f_k) and its Cole p from row i's c pairs inside the
+    support (j = pair_j[o + k], shapes f[k]; f0 = f(0), the self term), summed in four lanes
+    k mod 4 and added up in a fixed order: a chain of one sum per row held the pass to the
+    adds' latency. The pairs are the same, in the same order (the rows are sorted),
+    whenever the lists were built and however far they reach, and so is ρ to the bit."""
+    a0 = 0.0; a1 = 0.0; a2 = 0.0; a3 = 0.0
+    whole = c - c % index(4)
+    for k in range(0, whole, 4):
+        a0 += m[index(pair_j[o + k])] * f[k]
+        a1 += m[index(pair_j[o + k + 1])] * f[k + 1]
+        a2 += m[index(pair_j[o + k + 2])] * f[k + 2]
+        a3 += m[index(pair_j[o + k + 3])] * f[k + 3]
+    for k in range(whole, c):
+        a0 += m[index(pair_j[o + k])] * f[k]
+    rho[i] = sigma / H[i] ** dim * (m[i] * f0 + ((a0 + a1) + (a2 + a3)))
     p[i] = cole_pressure(rho[i], rho_ref, p_ref, c_s)
 
 
@@ -141,31 +133,52 @@ def pairs_density(m, H, offsets, idx, f, g, dim, sigma, table, rho_ref, p_ref, c
     (Eq. 17) from the slots of ``pair_kernels``, and the pairs inside the support gathered for
     the rate passes: for row i, pair_j[offsets[i] + k] and pair_dWr[offsets[i] + k],
     k < count[i] (self excluded). H (N,) [m]; pair_j, pair_dWr as long as idx."""
-    for i in nb.prange(m.shape[0]):
-        _density_row(i, m, H, offsets, idx, f, g, 0, dim, sigma, rho_ref, p_ref, c_s, rho, p,
-                     count, pair_j, pair_dWr)
+    n = m.shape[0]
+    f0 = shape_and_slope(0.0, table)[0]
+    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
+        lo = ch * CHUNK
+        hi = min(n, lo + CHUNK)
+        kept = np.empty(longest_row(offsets, None, lo, hi))
+        for i in range(lo, hi):
+            o = index(offsets[i])
+            k = index(offsets[i + 1]) - o
+            c = index(0)
+            # each slot written, the count advanced inside the support: whether a candidate
+            # lies inside is as good as random once the flow has stirred the particles, and
+            # a branch on it took a third of the pass
+            for q in range(k):
+                j = idx[o + q]
+                fq = f[o + q]
+                pair_j[o + c] = j
+                pair_dWr[o + c] = g[o + q]
+                kept[c] = fq
+                c += index(1) if fq >= 0.0 and j != i else index(0)
+            count[i] = c
+            _density_sum(i, m, H, o, c, pair_j, kept, f0, dim, sigma, rho_ref, p_ref, c_s, rho,
+                         p)
 
 
 @nb.njit(cache=True, parallel=True)
 def density_pairs_one_piece(x3, m, H, offsets, idx, lengths3, periodic3, dim, sigma, table,
                             rho_ref, p_ref, c_s, rho, p, count, pair_j, pair_dWr):
     """``pair_kernels`` and ``pairs_density`` in one pass for a one-piece table of
-    ``ONE_PIECE`` at common H: each row evaluates its own candidates (twice the kernels of
-    the pairs i < j, but vectorised, ``_support.row_kernels``) into buffers of its chunk,
-    then sums the density and gathers the pairs inside the support as ``pairs_density`` does,
-    with the same results."""
+    ``ONE_PIECE`` at common H, with the same results: each row picks its pairs inside the
+    support and evaluates their kernels (``_support.row_pairs``: twice the kernels of the
+    pairs i < j, but vectorised), then sums its density."""
     n = x3.shape[0]
     n_coef, lead, b, coefs, rcoefs, wrap0, wrap1, wrap2 = row_kernels_setup(table, lengths3,
                                                                             periodic3)
+    f0 = piece_and_gradient(b, coefs, rcoefs, n_coef, lead)[0]      # f(0), as the rows have it
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo = ch * CHUNK
         hi = min(n, lo + CHUNK)
-        f, g, d = row_buffers(offsets, lo, hi)
+        f, r2, d = row_buffers(offsets, lo, hi)
         for i in range(lo, hi):
-            row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
-                        rcoefs, n_coef, lead, f, g, d)
-            _density_row(i, m, H, offsets, idx, f, g, offsets[i], dim, sigma, rho_ref, p_ref,
-                         c_s, rho, p, count, pair_j, pair_dWr)
+            c = row_pairs(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
+                          rcoefs, n_coef, lead, pair_j, pair_dWr, r2, f, d)
+            count[i] = c
+            _density_sum(i, m, H, index(offsets[i]), c, pair_j, f, f0, dim, sigma, rho_ref,
+                         p_ref, c_s, rho, p)
 
 
 @nb.njit(cache=True, parallel=True)
