@@ -60,8 +60,9 @@ class WCSPH:
 
     def time_step(self, state, t, max_v: float | None = None) -> float:
         """Δt = C min H / (c_s + max|v|), Δt <= C_ν (min H)² / ν   [s]; max_v = max|v| [m/s]
-        when the caller has it."""
-        H = float(state.H.min())
+        when the caller has it. H is the common one unless adaptive (a pass over H for its
+        minimum took ~20 µs of a 3 ms TGV 100² step)."""
+        H = float(state.H.min()) if self.support.adaptive else self.H
         if max_v is None:
             max_v = max_speed(state.v3)
         return time_step(H / (self.c_s + max_v), H, self.nu, t.cfl, t.cfl_visc, t.dt)
