@@ -310,3 +310,22 @@ def test_motion_bound_carries_its_cells_bound_forward(rng):
     fresh = MotionBound(pad3(X), box, R).cover(pad3(x3), np.inf)
     assert bound.cover(pad3(x3), need) == fresh
     assert _pairs_within(x3, max(fresh, 0.0), box) <= listed
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("axis", [0, 1, 2])
+@pytest.mark.parametrize("count, spacing", [(2, 1), (2, 2), (4, 1), (2, 4)])
+def test_merge_along_is_the_min_and_max_over_the_shifted_cells(rng, axis, count, spacing):
+    """MotionBound's block boxes: each cell's lo (hi) is the min (max) over it and the cells
+    spacing, 2 spacing, ... after it along the axis, wrapping round, on a grid of unequal
+    sides (against numpy's roll)."""
+    ncell3 = np.array([5, 7, 6])
+    ncells = int(np.prod(ncell3))
+    lo, hi = rng.normal(size=(ncells, 3)), rng.normal(size=(ncells, 3))
+    lo_out, hi_out = np.empty_like(lo), np.empty_like(hi)
+    _cells.merge_along(lo, hi, ncell3, axis, count, spacing, lo_out, hi_out)
+    grid_lo, grid_hi = lo.reshape(*ncell3, 3), hi.reshape(*ncell3, 3)
+    want_lo = np.min([np.roll(grid_lo, -m * spacing, axis) for m in range(count)], axis=0)
+    want_hi = np.max([np.roll(grid_hi, -m * spacing, axis) for m in range(count)], axis=0)
+    np.testing.assert_array_equal(lo_out, want_lo.reshape(ncells, 3))
+    np.testing.assert_array_equal(hi_out, want_hi.reshape(ncells, 3))

@@ -474,21 +474,25 @@ def displacement_boxes(x3, x_ref3, cell, lengths3, periodic3, lo, hi):
 def merge_along(lo, hi, ncell3, axis, count, spacing, lo_out, hi_out):
     """lo_out, hi_out: the componentwise min of lo and max of hi over each cell and the cells
     spacing, 2 spacing, ..., (count - 1) spacing after it along ``axis`` (wrapping round;
-    (count - 1) spacing < 2 ncell3[axis])."""
+    (count - 1) spacing < 2 ncell3[axis]). One task per line of cells along the axis, so that
+    a cell's place on it needs no division (two integer divisions per cell took most of the
+    pass)."""
     n1, n2 = ncell3[1], ncell3[2]
     n_ax = ncell3[axis]
     step = n1 * n2 if axis == 0 else (n2 if axis == 1 else 1)
-    for c in nb.prange(ncell3[0] * n1 * n2):
-        k = (c // step) % n_ax
-        l0 = lo[c, 0]; l1 = lo[c, 1]; l2 = lo[c, 2]
-        h0 = hi[c, 0]; h1 = hi[c, 1]; h2 = hi[c, 2]
-        for m in range(1, count):
-            o = m * spacing
-            b = c + o * step if k + o < n_ax else c + (o - n_ax) * step
-            l0 = min(l0, lo[b, 0]); l1 = min(l1, lo[b, 1]); l2 = min(l2, lo[b, 2])
-            h0 = max(h0, hi[b, 0]); h1 = max(h1, hi[b, 1]); h2 = max(h2, hi[b, 2])
-        lo_out[c, 0] = l0; lo_out[c, 1] = l1; lo_out[c, 2] = l2
-        hi_out[c, 0] = h0; hi_out[c, 1] = h1; hi_out[c, 2] = h2
+    for line in nb.prange(ncell3[0] * n1 * n2 // n_ax):
+        first = line // step * (n_ax * step) + line % step      # the line's cell at k = 0
+        for k in range(n_ax):
+            c = first + k * step
+            l0 = lo[c, 0]; l1 = lo[c, 1]; l2 = lo[c, 2]
+            h0 = hi[c, 0]; h1 = hi[c, 1]; h2 = hi[c, 2]
+            for m in range(1, count):
+                kb = k + m * spacing
+                b = first + (kb if kb < n_ax else kb - n_ax) * step
+                l0 = min(l0, lo[b, 0]); l1 = min(l1, lo[b, 1]); l2 = min(l2, lo[b, 2])
+                h0 = max(h0, hi[b, 0]); h1 = max(h1, hi[b, 1]); h2 = max(h2, hi[b, 2])
+            lo_out[c, 0] = l0; lo_out[c, 1] = l1; lo_out[c, 2] = l2
+            hi_out[c, 0] = h0; hi_out[c, 1] = h1; hi_out[c, 2] = h2
 
 
 @nb.njit(cache=True)
