@@ -76,8 +76,9 @@ def _compress(typingctx, src, s, bits, dst, d):
         ptr = builder.gep(data, [d_v])
         suffix = f"v{LANES}{'f64' if signature.args[0].dtype == types.float64 else 'i64'}"
         fnty = ir.FunctionType(v.type, [v.type, mask.type, v.type])
-        # the register form (LLVM 19 on), then a whole store: on Intel the store form of
-        # vcompress is several times slower
+        # the register form (LLVM 19 on), then a whole store: as fast here as the store form
+        # (llvm.masked.compressstore, vcompresspd to memory), which keeps only the kept
+        # entries but is microcoded on some AMD machines (not measured here)
         fn = cgutils.get_or_insert_function(builder.module, fnty,
                                             f"llvm.experimental.vector.compress.{suffix}")
         kept = builder.call(fn, [v, mask, ir.Constant(v.type, ir.Undefined)])
