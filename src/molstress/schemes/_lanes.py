@@ -21,12 +21,16 @@ LANES = 4
 _I64 = ir.IntType(64)
 
 
+def _address(context, builder, arytype, ary, offset):
+    """The address of entry ``offset`` of a 1-D array."""
+    return builder.gep(context.make_array(arytype)(context, builder, ary).data, [offset])
+
+
 def _vector_at(context, builder, arytype, ary, offset):
-    """The LANES entries of a 1-D array from ``offset`` as an LLVM vector, and their address."""
-    data = context.make_array(arytype)(context, builder, ary).data
-    ptr = builder.gep(data, [offset])
+    """The LANES entries of a 1-D array from ``offset`` as an LLVM vector."""
     vty = ir.VectorType(context.get_data_type(arytype.dtype), LANES)
-    return builder.load(builder.bitcast(ptr, vty.as_pointer()), align=8), ptr
+    ptr = _address(context, builder, arytype, ary, offset)
+    return builder.load(builder.bitcast(ptr, vty.as_pointer()), align=8)
 
 
 def _splat(builder, value, lane_type):
@@ -48,8 +52,8 @@ def _inside_bits(typingctx, r2, q, H2, idx, iq, i):
 
     def codegen(context, builder, signature, args):
         r2_v, q_v, H2_v, idx_v, iq_v, i_v = args
-        d, _ = _vector_at(context, builder, signature.args[0], r2_v, q_v)
-        j, _ = _vector_at(context, builder, signature.args[3], idx_v, iq_v)
+        d = _vector_at(context, builder, signature.args[0], r2_v, q_v)
+        j = _vector_at(context, builder, signature.args[3], idx_v, iq_v)
         H2_d = context.cast(builder, H2_v, signature.args[2], types.float64)
         i_d = context.cast(builder, i_v, signature.args[5], types.int64)
         inside = builder.fcmp_ordered("<", d, _splat(builder, H2_d, ir.DoubleType()))
@@ -69,11 +73,10 @@ def _compress(typingctx, src, s, bits, dst, d):
 
     def codegen(context, builder, signature, args):
         src_v, s_v, bits_v, dst_v, d_v = args
-        v, _ = _vector_at(context, builder, signature.args[0], src_v, s_v)
+        v = _vector_at(context, builder, signature.args[0], src_v, s_v)
         mask = builder.bitcast(builder.trunc(bits_v, ir.IntType(LANES)),
                                ir.VectorType(ir.IntType(1), LANES))
-        data = context.make_array(signature.args[3])(context, builder, dst_v).data
-        ptr = builder.gep(data, [d_v])
+        ptr = _address(context, builder, signature.args[3], dst_v, d_v)
         suffix = f"v{LANES}{'f64' if signature.args[0].dtype == types.float64 else 'i64'}"
         fnty = ir.FunctionType(v.type, [v.type, mask.type, v.type])
         # the register form (LLVM 19 on), then a whole store: as fast here as the store form

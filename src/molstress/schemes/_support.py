@@ -93,6 +93,16 @@ def row_separations(i, x3, offsets, idx, planar, d):
 
 
 @nb.njit(cache=True, inline="always")
+def _row_scales(H, i, dim, sigma):
+    """(H², 1/H, σ/H^(d+2)) of row i at its H [m]: the support test, q = r/H and the factor
+    of dWr = σ/H^(d+2) (df/dq)/q, one expression for ``row_kernels`` and ``row_pairs``, whose
+    kernels must be the same bits."""
+    Hi = H[i]
+    inv_h = 1.0 / Hi
+    return Hi * Hi, inv_h, sigma / Hi ** (dim + 1) * inv_h
+
+
+@nb.njit(cache=True, inline="always")
 def row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b, coefs,
                           rcoefs, n_coef, lead, planar, f, g, d):
     """Kernels of row i's candidates at common H for a one-piece table (break b, ``coefs``,
@@ -105,10 +115,7 @@ def row_kernels_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigm
     loop over contiguous memory with no branch, which LLVM vectorises (a loop that gathers
     from x3 itself is vectorised or not at the whim of its cost model). The axes wrap at
     wrap0..2 [m] (inf where not periodic)."""
-    Hi = H[i]
-    H2 = Hi * Hi
-    inv_h = 1.0 / Hi
-    gq_i = sigma / Hi ** (dim + 1) * inv_h
+    H2, inv_h, gq_i = _row_scales(H, i, dim, sigma)
     k = row_separations(i, x3, offsets, idx, planar, d)
     for q in range(k):
         d0 = min_image(d[0, q], wrap0, True)
@@ -161,10 +168,7 @@ def row_pairs_one_piece(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma,
     same bits as ``row_kernels``'. Buffers of the longest row: r2 [m²] and d (3, longest),
     the separations; pair_j and pair_dWr as long as idx."""
     o = index(offsets[i])
-    Hi = H[i]
-    H2 = Hi * Hi
-    inv_h = 1.0 / Hi
-    gq_i = sigma / Hi ** (dim + 1) * inv_h
+    H2, inv_h, gq_i = _row_scales(H, i, dim, sigma)
     k = row_separations(i, x3, offsets, idx, planar, d)
     for q in range(k):
         d0 = min_image(d[0, q], wrap0, True)
