@@ -104,6 +104,40 @@ def test_particles_on_and_across_faces(dim):
     check(x, x, 0.1, Box([L] * dim, periodic=False))
 
 
+@pytest.mark.parametrize("periodic", [True, False, [True, False], [False, True]])
+def test_points_in_cell_order_four_at_a_time(rng, periodic):
+    """Points in cell order on a jittered lattice, as the run keeps them, are gathered four at
+    a time over their common window (``_cells.gather4``): the lists equal brute force, and,
+    unsorted, the lists of the one-point gather entry for entry (the count-then-fill path),
+    for groups of four inside the box, across its periodic seams and at its closed faces,
+    with H varying from point to point and groups too far apart for one window (shuffled
+    stretches)."""
+    box = Box([0.5, 0.37], periodic=periodic)
+    dx = 0.01
+    ax0, ax1 = np.arange(0, 0.5, dx), np.arange(0, 0.37, dx)
+    x = np.stack(np.meshgrid(ax0, ax1, indexing="ij"), -1).reshape(-1, 2)
+    x = box.wrap(x + rng.uniform(-0.3, 0.3, x.shape) * dx)
+    x = np.minimum(np.maximum(x, 0.0), np.nextafter(box.lengths, 0.0))
+    order = np.argsort((x[:, 0] // dx) * 1000 + x[:, 1] // dx, kind="stable")
+    x = x[order]
+    x[400:440] = x[400:440][rng.permutation(40)]
+    H = rng.uniform(3.0, 4.0, len(x)) * dx
+    ref = brute_force(x, x, H, box)
+    p3 = pad3(x)
+    limit = neighbors.STAGE_LIMIT
+    for cell_size in (dx * (1 - 1e-9), 2 * dx):
+        four = neighbors.lists_within(p3, x, H, box, cell_size=cell_size)
+        neighbors.STAGE_LIMIT = 0
+        try:
+            one = neighbors.lists_within(p3, x, H, box, cell_size=cell_size)
+        finally:
+            neighbors.STAGE_LIMIT = limit
+        np.testing.assert_array_equal(four.offsets, one.offsets)
+        np.testing.assert_array_equal(four.indices, one.indices)
+        for i, r in enumerate(ref):
+            assert set(four.of(i).tolist()) == r
+
+
 def test_mixed_periodicity_and_few_cells(rng):
     """Periodic axes with one or two cells (H close to L/2) must not double-count."""
     for lengths, H in (([1.0, 1.0], 0.5), ([1.0, 3.0], 0.45), ([1.0, 1.0, 1.0], 0.34)):
@@ -167,7 +201,8 @@ def test_a_kept_staging_array_gives_the_lists_of_a_fresh_one(rng):
 
 @pytest.mark.nojit
 def test_sort_rows_sorts_rows_of_every_shape(rng):
-    """``sort_rows`` against np.sort row by row, over more rows than a chunk: empty and
+    """``sort_rows`` (in place) and ``sort_staged`` (from the gather's staging array) against
+    np.sort row by row, over more rows than a chunk: empty and
     one-entry rows, sorted, reversed, a large first entry (every other one a stray), entries
     on both sides of the bitmap's word boundaries, nearly sorted (adjacent swaps) and
     shuffled rows of lengths up to 300, their entries spread over 10 times their length
@@ -190,9 +225,19 @@ def test_sort_rows_sorts_rows_of_every_shape(rng):
         rows.append(row.astype(np.int64))
     offsets = np.r_[0, np.cumsum([len(r) for r in rows])].astype(np.int64)
     idx = np.concatenate(rows).astype(np.int64)
+    # the same rows as gather_staged leaves them, each chunk's from its own stretch on, with
+    # stale entries after them, sorted straight into the CSR array
+    capacity = 300
+    stage = rng.integers(0, 10**6, len(rows) * capacity + _cells.CHUNK * capacity)
+    for ch in range(0, len(rows), _cells.CHUNK):
+        run = idx[offsets[ch]:offsets[min(len(rows), ch + _cells.CHUNK)]]
+        stage[ch * capacity: ch * capacity + len(run)] = run
+    out = np.full_like(idx, -1)
+    _cells.sort_staged(stage, capacity, offsets, out)
     _cells.sort_rows(offsets, idx)
     for i, row in enumerate(rows):
         np.testing.assert_array_equal(idx[offsets[i]:offsets[i + 1]], np.sort(row))
+    np.testing.assert_array_equal(out, idx)
 
 
 @pytest.mark.nojit

@@ -7,7 +7,9 @@ import pytest
 from molstress import kernels
 from molstress.cases.synthetic import lattice
 from molstress.core.box import Box, pad3
-from molstress.schemes import _lanes, _support
+from molstress import _lanes
+from molstress.neighbors import _cells
+from molstress.schemes import _support
 from molstress.simulation import _Lists
 
 
@@ -81,6 +83,41 @@ def test_lanes_keep_the_pairs_inside_the_support_in_order(rng, k):
     np.testing.assert_array_equal(out_j[:c], idx[keep])
     np.testing.assert_array_equal(out_r2[:c], r2[keep])
     assert _lanes.popcount(0b1011) == 3
+
+
+@nb.njit
+def _near_bits_all(p0, p1, xs, wrap0, wrap1, H2, out):
+    for q in range(xs.shape[0]):
+        out[q] = _lanes.near_bits(p0, p1, xs[q, 0], xs[q, 1], wrap0, wrap1, H2)
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("wrap1", [0.8, np.inf])
+def test_lanes_test_four_points_against_a_candidate(rng, wrap1):
+    """``near_bits`` sets lane l exactly where the minimum-image r² of point l and the
+    candidate is below H2[l] (not at it, not NaN), as ``_cells.separation`` takes it, on a
+    periodic axis and one that is periodic or closed (wrap inf): separations of exactly half
+    a box and beyond it, a candidate at about the edge of lane 0's support (0.3 away)."""
+    L = np.array([1.0, 0.8 if np.isfinite(wrap1) else 1.0, 1.0])
+    periodic = np.array([True, bool(np.isfinite(wrap1)), False])
+    xs = rng.uniform(0, 1, (400, 2)) * L[:2]
+    p0, p1 = rng.uniform(0, 1, 4) * L[0], rng.uniform(0, 1, 4) * L[1]
+    xs[:4, 0], xs[:4, 1] = (p0 + 0.5) % 1.0, p1                 # half a box along axis 0
+    xs[4:8] = np.c_[p0, p1] + [0.3, 0.0]
+    xs[4:8, 0] %= 1.0
+    xs[8, 0] = np.nan
+    H2 = np.array([0.09, 0.01, 0.25, 0.04])
+    out = np.empty(len(xs), dtype=np.uint64)
+    _near_bits_all(p0, p1, xs, 1.0, wrap1, H2, out)
+    x3, p3 = pad3(xs), pad3(np.c_[p0, p1])
+    for q in range(len(xs)):
+        want = 0
+        for lane in range(4):
+            r2 = _cells.separation(p3, lane, x3, q, L, periodic)[3]
+            if r2 < H2[lane]:
+                want |= 1 << lane
+        assert int(out[q]) == want, q
+    assert out[:8].any() and not out[8]
 
 
 @nb.njit

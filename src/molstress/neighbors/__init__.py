@@ -130,19 +130,29 @@ def neighbor_lists(points, x, H, box: Box, sort: bool = False) -> NeighborLists:
 
 
 class Staging:
-    """The staging array of ``lists_within``, kept by a caller that builds lists again and
-    again (the run loop) and grown as needed: a fresh one each build paid the page faults of
-    the stretch the gather touches, in the run a third of the gather at TGV 100² (1 thread)
-    and half of it at 2 threads, where the faults do not run in parallel."""
+    """The staging array of ``lists_within`` and the lists' own indices, kept by a caller
+    that builds lists again and again (the run loop) and grown as needed: a fresh one each
+    build paid the page faults of the stretch the gather touches, in the run a third of the
+    gather at TGV 100² (1 thread) and half of it at 2 threads, where the faults do not run in
+    parallel. The lists of a build through it hold its indices array until the next build,
+    which overwrites them."""
 
     def __init__(self):
         self._array = np.empty(0, dtype=np.int64)
+        self._indices = np.empty(0, dtype=np.int64)
 
     def get(self, size: int) -> np.ndarray:
-        """An int64 array of ``size`` entries (contents undefined)."""
+        """The staging array: int64, ``size`` entries (contents undefined)."""
         if self._array.size < size:
             self._array = np.empty(size, dtype=np.int64)
         return self._array[:size]
+
+    def indices(self, size: int) -> np.ndarray:
+        """The lists' indices: int64, ``size`` entries (contents undefined; the last lists'
+        entries)."""
+        if self._indices.size < size:
+            self._indices = np.empty(size, dtype=np.int64)
+        return self._indices[:size]
 
 
 def lists_within(p3: np.ndarray, x: np.ndarray, H: np.ndarray, box: Box, sort: bool = False,
@@ -153,7 +163,8 @@ def lists_within(p3: np.ndarray, x: np.ndarray, H: np.ndarray, box: Box, sort: b
     inside the box, H (n,) positive and within half the box [m]. The particles are binned in
     cells of ``cell_size`` [m] (default max H): a finer grid visits fewer candidates, and
     with cells of the spacing that the particles are kept in order by, the rows come out
-    (nearly) sorted. ``staging`` keeps the staging array between calls (default: a new one)."""
+    (nearly) sorted. ``staging`` keeps the staging array and the lists' indices between calls
+    (default: new ones), so that the lists of its last call are overwritten."""
     H_max = float(H.max())
     cells = CellList.build(x, box, H_max if cell_size is None else min(cell_size, H_max))
     capacity = cells.capacity(H_max)
@@ -173,7 +184,11 @@ def lists_within(p3: np.ndarray, x: np.ndarray, H: np.ndarray, box: Box, sort: b
         counts = _cells.count_neighbors(p3, H, cells.x3, cells.start, cells.lengths3,
                                         cells.periodic3, cells.ncell3, capacity, planar)
     np.cumsum(counts, out=offsets[1:])
-    indices = np.empty(int(offsets[-1]), dtype=np.int64)
+    size = int(offsets[-1])
+    indices = np.empty(size, dtype=np.int64) if staging is None else staging.indices(size)
+    if staged and sort:
+        _cells.sort_staged(stage, capacity, offsets, indices)
+        return NeighborLists(offsets, indices)
     if staged:
         _cells.copy_staged(stage, capacity, offsets, indices)
     else:

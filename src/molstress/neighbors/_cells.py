@@ -14,6 +14,8 @@ import numpy as np
 from numba.cpython.unsafe.numbers import trailing_zeros
 from numba.extending import overload
 
+from .._lanes import near_bits
+
 
 @nb.njit(cache=True)
 def cell_of(x3, lengths3, ncell3):
@@ -53,14 +55,15 @@ def _home(x, L, n):
 
 
 @nb.njit(cache=True, inline="always")
-def _runs(c, w, n, periodic):
-    """The cells within w of cell c along an axis of n cells, each once, as up to two
-    ascending runs of cell indices (lo1, hi1, lo2, hi2); the second is empty (lo2 > hi2)
-    unless the window wraps round a periodic axis."""
-    if periodic and 2 * w + 1 >= n:
+def _runs(c, w, n, periodic, c_hi=-1):
+    """The cells within w of cell c (of the cells c..c_hi, when given) along an axis of n
+    cells, each once, as up to two ascending runs of cell indices (lo1, hi1, lo2, hi2); the
+    second is empty (lo2 > hi2) unless the window wraps round a periodic axis."""
+    c_hi = c if c_hi < 0 else c_hi
+    if periodic and c_hi - c + 2 * w + 1 >= n:
         return 0, n - 1, 1, 0
     lo = c - w
-    hi = c + w
+    hi = c_hi + w
     if not periodic:
         return max(lo, 0), min(hi, n - 1), 1, 0
     if lo < 0:
@@ -180,6 +183,67 @@ def gather(p0, p1, p2, H, xs3, start, lengths3, periodic3, ncell3, buf, planar=F
     return n
 
 
+@nb.njit(cache=True, inline="always")
+def _gather_run4(p0, p1, H2, xs3, a, b, wrap0, wrap1, order, buf, n):
+    """``_gather_run`` in the plane for four points at once (p0, p1, H2 (4,): their
+    coordinates and H²; n (4,) their counts so far), the candidates a <= j < b written as
+    order[j] (original numbering) into buf[l] (4, ...): each candidate is loaded once and
+    tested against the four points in one vector (``_lanes.near_bits``)."""
+    n0 = index(n[0]); n1 = index(n[1]); n2 = index(n[2]); n3 = index(n[3])
+    one = index(1)
+    for j in range(a, b):
+        bits = near_bits(p0, p1, xs3[index(j), 0], xs3[index(j), 1], wrap0, wrap1, H2)
+        o = order[index(j)]
+        buf[0, n0] = o; buf[1, n1] = o; buf[2, n2] = o; buf[3, n3] = o
+        n0 += bits & one
+        n1 += bits >> index(1) & one
+        n2 += bits >> index(2) & one
+        n3 += bits >> index(3)
+    n[0] = n0; n[1] = n1; n[2] = n2; n[3] = n3
+
+
+@nb.njit(cache=True, inline="always")
+def gather4(points3, i, H, xs3, start, lengths3, periodic3, ncell3, order, p0, p1, H2, buf,
+            n):
+    """``gather`` for the four points i..i + 3 in the plane (ncell3[2] == 1) over one window
+    of cells, the union of theirs, when their cells lie within a reach of each other on both
+    axes (points next to each other in cell order: 4 consecutive cells of a line make a
+    window of 9 x 12 candidates against 4 x 9 x 9): n (4,) their counts, buf[l, :n[l]] point
+    i + l's neighbours in the original numbering (order[j] of the binned j, in the order
+    ``gather`` gives them: the same set, the window's cells visited in ascending order).
+    Returns False, with nothing gathered, for points further apart. p0, p1, H2 (4,),
+    scratch; buf (4, capacity + 1)."""
+    c0 = ncell3[0]; c1 = ncell3[1]
+    lo0 = c0; hi0 = -1; lo1 = c1; hi1 = -1
+    H_max = 0.0
+    for l in range(4):
+        p0[l] = points3[i + l, 0]
+        p1[l] = points3[i + l, 1]
+        k0 = _home(p0[l], lengths3[0], c0)
+        k1 = _home(p1[l], lengths3[1], c1)
+        lo0 = min(lo0, k0); hi0 = max(hi0, k0)
+        lo1 = min(lo1, k1); hi1 = max(hi1, k1)
+        H2[l] = H[i + l] * H[i + l]
+        H_max = max(H_max, H[i + l])
+    w0 = reach(H_max, lengths3[0], c0)
+    w1 = reach(H_max, lengths3[1], c1)
+    if hi0 - lo0 > w0 or hi1 - lo1 > w1:
+        return False
+    r0 = _runs(lo0, w0, c0, periodic3[0], hi0)
+    r1 = _runs(lo1, w1, c1, periodic3[1], hi1)
+    wrap0 = lengths3[0] if periodic3[0] else math.inf
+    wrap1 = lengths3[1] if periodic3[1] else math.inf
+    n[:] = 0
+    for s0 in range(2):
+        for k0 in range(r0[2 * s0], r0[2 * s0 + 1] + 1):
+            for s in range(2):
+                lo = r1[2 * s]; hi = r1[2 * s + 1]
+                if lo <= hi:
+                    _gather_run4(p0, p1, H2, xs3, start[k0 * c1 + lo], start[k0 * c1 + hi + 1],
+                                 wrap0, wrap1, order, buf, n)
+    return True
+
+
 CHUNK = 256  # points per parallel task; each task owns one scratch buffer
 
 
@@ -216,15 +280,35 @@ def fill_neighbors(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity
 @nb.njit(cache=True, parallel=True)
 def gather_staged(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity, planar, order,
                   stage, counts):
-    """One gather per point: counts (n,) and the neighbours (original numbering) of chunk c's
-    points, one after another in point order, from stage[c * CHUNK * capacity] on (a stretch
-    no chunk can overflow); ``copy_staged`` then moves each chunk's run into the CSR array."""
+    """One gather per point (in the plane four at a time where four points in a row lie close,
+    ``gather4``: a TGV 100² build, 1 thread, 2.65 -> 1.36 ms): counts (n,) and the neighbours
+    (original numbering) of chunk c's points, one after another in point order, from
+    stage[c * CHUNK * capacity] on (a stretch no chunk can overflow); ``copy_staged`` or
+    ``sort_staged`` then moves each chunk's run into the CSR array."""
     n = points3.shape[0]
     nchunks = (n + CHUNK - 1) // CHUNK
+    four = planar and ncell3[2] == 1 and ncell3[1] > 1
     for ch in nb.prange(nchunks):
         buf = np.empty(capacity, dtype=np.int64)
+        buf4 = np.empty((4, capacity + 1), dtype=np.int64)
+        p0 = np.empty(4)
+        p1 = np.empty(4)
+        H2 = np.empty(4)
+        n4 = np.empty(4, dtype=np.int64)
         w = ch * CHUNK * capacity
-        for i in range(ch * CHUNK, min(n, (ch + 1) * CHUNK)):
+        hi = min(n, (ch + 1) * CHUNK)
+        i = ch * CHUNK
+        while i < hi:
+            if four and i + 4 <= hi and gather4(points3, i, H, xs3, start, lengths3,
+                                                periodic3, ncell3, order, p0, p1, H2, buf4,
+                                                n4):
+                for l in range(4):
+                    k = n4[l]
+                    counts[i + l] = k
+                    stage[w:w + k] = buf4[l, :k]
+                    w += k
+                i += 4
+                continue
             k = gather(points3[i, 0], points3[i, 1], points3[i, 2], H[i], xs3, start,
                        lengths3, periodic3, ncell3, buf, planar)
             counts[i] = k
@@ -232,6 +316,7 @@ def gather_staged(points3, H, xs3, start, lengths3, periodic3, ncell3, capacity,
             for q in range(k):
                 run[q] = order[index(buf[q])]
             w += k
+            i += 1
 
 
 @nb.njit(cache=True, parallel=True)
@@ -269,18 +354,19 @@ def _trailing_zeros_compiled(b):
 
 
 @nb.njit(cache=True, inline="always")
-def _sort_row_bits(idx, o, k, lo, nw, bits):
-    """Row idx[o:o + k] sorted through a bitmap: entry v sets bit v - lo of bits[:nw] (all 0
-    on entry, and again on return), read back in order, word by word (distinct entries)."""
+def _sort_row_bits(src, s, k, lo, nw, bits, dst, o):
+    """Row src[s:s + k] sorted into dst[o:o + k] (the same stretch or another) through a
+    bitmap: entry v sets bit v - lo of bits[:nw] (all 0 on entry, and again on return), read
+    back in order, word by word (distinct entries)."""
     for q in range(k):
-        v = nb.uint64(idx[o + q] - lo)
+        v = nb.uint64(src[s + q] - lo)
         bits[v >> nb.uint64(6)] |= nb.uint64(1) << (v & nb.uint64(63))
     w = index(0)
     for word in range(nw):
         b = bits[word]
         bits[word] = 0
         while b:
-            idx[o + w] = lo + 64 * word + _trailing_zeros(b)
+            dst[o + w] = lo + 64 * word + _trailing_zeros(b)
             w += index(1)
             b &= b - nb.uint64(1)
 
@@ -324,6 +410,30 @@ def _sort_row_merge(idx, o, k, keep, stray, top_value):
         b += index(0) if first else index(1)
 
 
+@nb.njit(cache=True, inline="always")
+def _sort_row(src, s, k, dst, o, keep, stray, bits, top_value):
+    """Row src[s:s + k] (distinct entries) sorted ascending into dst[o:o + k], which may be
+    the same stretch: through a bitmap of the row's span when it spans at most 128 times its
+    length (``_sort_row_bits``), else split and merged in place (``_sort_row_merge``); keep,
+    stray: buffers of k + 1 entries, bits of 2 k + 1 words, all zero."""
+    if k < 2:
+        if k == 1:
+            dst[o] = src[s]
+        return
+    lo = src[s]
+    hi = src[s]
+    for q in range(k):
+        lo = min(lo, src[s + q])
+        hi = max(hi, src[s + q])
+    nw = index((hi - lo) >> 6) + index(1)
+    if nw <= index(2) * k:
+        _sort_row_bits(src, s, k, lo, nw, bits, dst, o)
+        return
+    for q in range(k):
+        dst[o + q] = src[s + q]
+    _sort_row_merge(dst, o, k, keep, stray, top_value)
+
+
 @nb.njit(cache=True, parallel=True)
 def sort_rows(offsets, idx):
     """Sort each CSR row ascending (distinct entries), so the summation order of a
@@ -341,25 +451,37 @@ def sort_rows(offsets, idx):
     for ch in nb.prange((n + CHUNK - 1) // CHUNK):
         lo_i = ch * CHUNK
         hi_i = min(n, lo_i + CHUNK)
-        longest = longest_row(offsets, None, lo_i, hi_i)
-        keep = np.empty(longest + 1, dtype=idx.dtype)
-        stray = np.empty(longest + 1, dtype=idx.dtype)
-        bits = np.zeros(2 * longest + 1, dtype=np.uint64)
+        keep, stray, bits = _sort_buffers(offsets, lo_i, hi_i, idx.dtype)
         for i in range(lo_i, hi_i):
             o = index(offsets[i])
             k = index(offsets[i + 1]) - o
-            if k < 2:
-                continue
-            lo = idx[o]
-            hi = idx[o]
-            for q in range(k):
-                lo = min(lo, idx[o + q])
-                hi = max(hi, idx[o + q])
-            nw = index((hi - lo) >> 6) + index(1)
-            if nw <= index(2) * k:
-                _sort_row_bits(idx, o, k, lo, nw, bits)
-            else:
-                _sort_row_merge(idx, o, k, keep, stray, top_value)
+            _sort_row(idx, o, k, idx, o, keep, stray, bits, top_value)
+
+
+@nb.njit(cache=True, inline="always")
+def _sort_buffers(offsets, lo, hi, dtype):
+    """(keep, stray, bits): ``_sort_row``'s buffers for the rows lo <= i < hi."""
+    longest = longest_row(offsets, None, lo, hi)
+    return (np.empty(longest + 1, dtype=dtype), np.empty(longest + 1, dtype=dtype),
+            np.zeros(2 * longest + 1, dtype=np.uint64))
+
+
+@nb.njit(cache=True, parallel=True)
+def sort_staged(stage, capacity, offsets, out):
+    """``copy_staged`` and ``sort_rows`` in one pass: each row of ``gather_staged``'s chunk
+    runs sorted straight into its CSR place (a pass over the lists fewer: a build in the run,
+    TGV 100², 1 thread: copy 0.60 + sort 1.48 -> 1.69 ms)."""
+    n = offsets.shape[0] - 1
+    top_value = np.iinfo(out.dtype).max
+    for ch in nb.prange((n + CHUNK - 1) // CHUNK):
+        lo_i = ch * CHUNK
+        hi_i = min(n, lo_i + CHUNK)
+        keep, stray, bits = _sort_buffers(offsets, lo_i, hi_i, out.dtype)
+        shift = ch * CHUNK * capacity - offsets[lo_i]       # stage slot - CSR slot
+        for i in range(lo_i, hi_i):
+            o = index(offsets[i])
+            k = index(offsets[i + 1]) - o
+            _sort_row(stage, index(offsets[i] + shift), k, out, o, keep, stray, bits, top_value)
 
 
 @nb.njit(cache=True, parallel=True)

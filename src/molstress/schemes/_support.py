@@ -10,7 +10,7 @@ from ..kernels._eval import (BREAK, LEAD, NCOEF, piece_and_gradient, piece_coefs
                              slope_over_q_coefs, solve_support)
 from ..neighbors._cells import CHUNK, index, longest_row, min_image, separation
 from ..physics._terms import cole_pressure
-from ._lanes import LANES, compress, inside_bits, popcount
+from .._lanes import LANES, compress, inside_bits, popcount
 
 
 #: LLVM may reorder the rate passes' sums (and contract a * b + c) so that it can vectorise

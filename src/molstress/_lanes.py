@@ -1,6 +1,7 @@
 """Four-lane masks and their compression, which numba cannot write and LLVM does not vectorise
 from a loop: keeping the entries of a row that pass a test, in order (AVX-512's vcompresspd and
-vpcompressq, one instruction for four entries; LLVM expands them on other machines).
+vpcompressq, one instruction for four entries; LLVM expands them on other machines), and the
+test of four points against one neighbour candidate (the list builds' gather).
 
 In compiled code each function is a few LLVM instructions (``numba.extending.intrinsic``,
 written with llvmlite, numba's own code generator); with numba off (``NUMBA_DISABLE_JIT``) the
@@ -65,6 +66,37 @@ def _inside_bits(typingctx, r2, q, H2, idx, iq, i):
 
 
 @intrinsic
+def _near_bits(typingctx, p0, p1, x0, x1, wrap0, wrap1, H2):
+    if not (_row_arrays(p0, p1, H2)
+            and p0.dtype == p1.dtype == H2.dtype == types.float64):
+        return None
+    sig = types.uint64(p0, p1, x0, x1, wrap0, wrap1, H2)
+
+    def codegen(context, builder, signature, args):
+        dty = ir.DoubleType()
+        start = ir.Constant(_I64, 0)
+        r2 = None
+        for axis in (0, 1):
+            p = _vector_at(context, builder, signature.args[axis], args[axis], start)
+            x = context.cast(builder, args[2 + axis], signature.args[2 + axis], types.float64)
+            L = context.cast(builder, args[4 + axis], signature.args[4 + axis], types.float64)
+            L_v = _splat(builder, L, dty)
+            half = _splat(builder, builder.fmul(ir.Constant(dty, 0.5), L), dty)
+            # neighbors._cells.min_image, lane by lane: the same bits
+            d = builder.fsub(p, _splat(builder, x, dty))
+            d = builder.select(builder.fcmp_ordered(">", d, half), builder.fsub(d, L_v), d)
+            d = builder.select(builder.fcmp_ordered("<", d, builder.fneg(half)),
+                               builder.fadd(d, L_v), d)
+            d2 = builder.fmul(d, d)
+            r2 = d2 if r2 is None else builder.fadd(r2, d2)
+        H2_v = _vector_at(context, builder, signature.args[6], args[6], start)
+        bits = builder.bitcast(builder.fcmp_ordered("<", r2, H2_v), ir.IntType(LANES))
+        return builder.zext(bits, _I64)
+
+    return sig, codegen
+
+
+@intrinsic
 def _compress(typingctx, src, s, bits, dst, d):
     if not (_row_arrays(src, dst) and src.dtype == dst.dtype
             and src.dtype in (types.float64, types.int64)):
@@ -114,6 +146,24 @@ def inside_bits(r2, q, H2, idx, iq, i):
     return bits
 
 
+def near_bits(p0, p1, x0, x1, wrap0, wrap1, H2):
+    """Bit l (l < LANES) set where the point (p0[l], p1[l]) lies within sqrt(H2[l]) of
+    (x0, x1) in the plane: r² = d0² + d1² < H2[l] with d the minimum-image separation p - x
+    on axes that wrap at wrap0, wrap1 [m] (inf where one does not), the bits of
+    ``neighbors._cells.min_image`` (four points tested against one candidate at once)."""
+    bits = 0
+    for lane in range(LANES):
+        d0 = p0[lane] - x0
+        d0 = d0 - wrap0 if d0 > 0.5 * wrap0 else d0
+        d0 = d0 + wrap0 if d0 < -(0.5 * wrap0) else d0
+        d1 = p1[lane] - x1
+        d1 = d1 - wrap1 if d1 > 0.5 * wrap1 else d1
+        d1 = d1 + wrap1 if d1 < -(0.5 * wrap1) else d1
+        if d0 * d0 + d1 * d1 < H2[lane]:
+            bits |= 1 << lane
+    return bits
+
+
 def compress(src, s, bits, dst, d):
     """dst[d:d + popcount(bits)] = the src[s + l] whose bit l is set, in order of l. Compiled,
     all of dst[d:d + LANES] is written (the entries past the kept ones are undefined): those
@@ -132,6 +182,12 @@ def popcount(bits):
 @overload(inside_bits)
 def _inside_bits_compiled(r2, q, H2, idx, iq, i):
     return lambda r2, q, H2, idx, iq, i: _inside_bits(r2, q, H2, idx, iq, i)
+
+
+@overload(near_bits)
+def _near_bits_compiled(p0, p1, x0, x1, wrap0, wrap1, H2):
+    return lambda p0, p1, x0, x1, wrap0, wrap1, H2: _near_bits(p0, p1, x0, x1, wrap0, wrap1,
+                                                               H2)
 
 
 @overload(compress)
