@@ -62,7 +62,8 @@ def test_box_minimum_image_and_wrap():
 def test_compiled_fold_and_displacement_match_the_box(rng):
     """The run loop's fold (one add or subtract) equals Box.wrap bit for bit for particles that
     left the box by less than a length, tiny negative coordinates included; the largest
-    displacement equals the minimum-image brute force."""
+    displacement equals the minimum-image brute force, from padded float64 positions and
+    from float32 copies of the box's axes."""
     box = Box([1.0, 0.7], periodic=[True, True])
     x = rng.uniform(-0.99, 1.99, (500, 2)) * box.lengths
     x[:4] = [[-1e-17, 0.3], [1.0, 0.7], [0.0, -0.7], [1.9999999, 0.69999]]
@@ -76,6 +77,12 @@ def test_compiled_fold_and_displacement_match_the_box(rng):
     dy = box.minimum_image(x3[:, :2] - y3[:, :2])
     dz = box.minimum_image(x3[:, :2] - z3[:, :2])
     assert _cells.max_separations2(x3, y3, z3, lengths3, periodic3) == pytest.approx(
+        (np.max(np.sum(dy * dy, axis=1)), np.max(np.sum(dz * dz, axis=1))), rel=1e-14)
+    # the run's float32 copies on the box's axes: the separations from the rounded positions
+    y, z = y3[:, :2].astype(np.float32), z3[:, :2].astype(np.float32)
+    dy = box.minimum_image(x3[:, :2] - y.astype(float))
+    dz = box.minimum_image(x3[:, :2] - z.astype(float))
+    assert _cells.max_separations2(x3, y, z, lengths3, periodic3) == pytest.approx(
         (np.max(np.sum(dy * dy, axis=1)), np.max(np.sum(dz * dz, axis=1))), rel=1e-14)
 
 
@@ -330,7 +337,7 @@ def test_motion_bound_never_misses_a_pair(rng, dim, periodic, field, wide):
 @pytest.mark.nojit
 def test_motion_bound_carries_its_cells_bound_forward(rng):
     """Once the cells' bound C was taken at x1, the cover at x2 is C - 2 max|x2 - x1| (one
-    pass, no cells) while that reaches the need, and it is still a bound: every pair closer
+    pass, no cells; less the float32 rounding of x1) while that reaches the need, and it is still a bound: every pair closer
     than it at x2 was within R at the build (brute force). When the margin is used up, the
     cells' bound is taken afresh at the new positions."""
     box = Box([1.0, 0.8])
@@ -347,7 +354,11 @@ def test_motion_bound_carries_its_cells_bound_forward(rng):
     du = rng.normal(0.0, 0.01 * (C - need), (n, 2))
     x2 = box.wrap(x1 + du)
     cover = bound.cover(pad3(x2), need)
-    assert cover == pytest.approx(C - 2 * np.max(np.linalg.norm(du, axis=1)), rel=1e-12)
+    # measured from float32 copies of the positions, whose rounding the bound gives away
+    # (at most half a float32 spacing an axis, for either end of the sweep)
+    exact = C - 2 * np.max(np.linalg.norm(du, axis=1))
+    slack = np.sqrt(2) * np.spacing(np.float32(box.lengths.max()))
+    assert exact - 4 * slack <= cover <= exact
     assert need <= cover < C
     assert _pairs_within(x2, cover, box) <= listed
     # a step that uses up the margin: the cells' bound is taken at x3, not carried from x1

@@ -231,8 +231,13 @@ class MotionBound:
                      if np.any(farthest >= span) else None for span in self.SPANS]
         ncells = int(np.prod(ncell3))
         self._boxes = [np.empty((ncells, 3)) for _ in range(4)]
-        self._x_cells3 = np.empty_like(x_ref3)     # where the cells' bound was last taken
-        self._cells = None                         # and that bound [m]
+        # the positions the every-step test measures from, as float32 on the box's axes (a
+        # third of the bytes of padded float64 in the plane): each within half a float32
+        # spacing of the true one per axis, which the bounds give away
+        self._ref = np.array(x_ref3[:, :box.dim], dtype=np.float32)
+        self._slack = math.sqrt(box.dim) * float(np.spacing(np.float32(np.max(box.lengths))))
+        self._x_cells = np.empty_like(self._ref)    # where the cells' bound was last taken
+        self._cells = None                          # and that bound [m]
 
     def cover(self, x3: np.ndarray, need: float) -> float:
         """Distance [m] within which every pair at positions x3 (N, 3) is in the lists built at
@@ -243,18 +248,18 @@ class MotionBound:
         taken now."""
         # both displacements in one sweep once there is a cells' bound (then the first test
         # mostly fails); before, x_C is x_ref
-        x_c3 = self.x_ref3 if self._cells is None else self._x_cells3
-        moved2, since2 = _cells.max_separations2(x3, self.x_ref3, x_c3, self.lengths3,
+        x_c = self._ref if self._cells is None else self._x_cells
+        moved2, since2 = _cells.max_separations2(x3, self._ref, x_c, self.lengths3,
                                                  self.periodic3)
-        worst = self.radius - 2.0 * math.sqrt(moved2)
+        worst = self.radius - 2.0 * (math.sqrt(moved2) + self._slack)
         if worst >= need:
             return worst
         if self._cells is not None:
-            since = self._cells - 2.0 * math.sqrt(since2)
+            since = self._cells - 2.0 * (math.sqrt(since2) + self._slack)
             if since >= need:
                 return since
         self._cells = max(worst, self._cells_cover(x3))
-        self._x_cells3[...] = x3
+        self._x_cells[...] = x3[:, :self._ref.shape[1]]
         return self._cells
 
     def _cells_cover(self, x3: np.ndarray) -> float:

@@ -528,15 +528,31 @@ def fold(x3, lengths3, periodic3):
 
 
 @nb.njit(cache=True, parallel=True)
-def max_separations2(x3, y3, z3, lengths3, periodic3):
-    """(max_i |x_i - y_i|², max_i |x_i - z_i|²) under the minimum image, for padded (N, 3)
-    positions [m²]: both in one sweep of x3 (the run's lists test their reuse against two
-    earlier positions every step)."""
+def max_separations2(x3, y, z, lengths3, periodic3):
+    """(max_i |x_i - y_i|², max_i |x_i - z_i|²) under the minimum image [m²]: x3 (N, 3)
+    padded positions, y and z (N, D) earlier ones on the first D axes (x3's others are 0),
+    float64 or float32 (the run's lists test their reuse against two earlier positions every
+    step, both in one sweep, and keep them as float32 in the plane: a third of the bytes)."""
     out_y = 0.0
     out_z = 0.0
+    wrap0, wrap1, wrap2 = lengths3[0], lengths3[1], lengths3[2]
+    p0, p1, p2 = periodic3[0], periodic3[1], periodic3[2]
+    D = y.shape[1]
     for i in nb.prange(x3.shape[0]):
-        r2y = separation(x3, i, y3, i, lengths3, periodic3)[3]
-        r2z = separation(x3, i, z3, i, lengths3, periodic3)[3]
+        a0 = min_image(x3[i, 0] - y[i, 0], wrap0, p0)
+        b0 = min_image(x3[i, 0] - z[i, 0], wrap0, p0)
+        r2y = a0 * a0
+        r2z = b0 * b0
+        if D > 1:
+            a1 = min_image(x3[i, 1] - y[i, 1], wrap1, p1)
+            b1 = min_image(x3[i, 1] - z[i, 1], wrap1, p1)
+            r2y += a1 * a1
+            r2z += b1 * b1
+        if D > 2:
+            a2 = min_image(x3[i, 2] - y[i, 2], wrap2, p2)
+            b2 = min_image(x3[i, 2] - z[i, 2], wrap2, p2)
+            r2y += a2 * a2
+            r2z += b2 * b2
         out_y = max(out_y, r2y)
         out_z = max(out_z, r2z)
     return out_y, out_z
