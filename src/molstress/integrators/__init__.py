@@ -25,7 +25,7 @@ def max_speed(v3: np.ndarray) -> float:
 
 
 def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates, rho, p):
-    """One second-order KDK step in place: v += a dt/2; x += ṽ dt; a = rates(...); v += a dt/2.
+    """One second-order KDK step: v += a dt/2; x += ṽ dt; a = rates(...); v += a dt/2.
 
     ṽ = v (plain) or, with a transport velocity, ṽ = v + ab dt/2 (ab3 not None; Adami et al.
     2013). ``rates(x3, v_half, ṽ - v, rho, p, dt)`` returns the scheme's rates (with fields
@@ -33,7 +33,8 @@ def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates, rho, p):
     velocity, and a density (or pressure) integrated in time advances from ``rho`` (``p``)
     with the rate at the half-step velocity, ρ^{n+1} = ρ^n + dt ρ̇(x^{n+1}, v^{n+1/2}) (the
     staggered leapfrog of the acoustic system: v and ρ a half step apart). Returns those
-    rates.
+    rates, whose a3 and ab3 the caller keeps as the state's (x3 and v3 are advanced in place;
+    a3 and ab3 are not written: the rates' new arrays replace them, no copy).
     """
     if ab3 is None:
         dv3 = np.zeros((1, 3))      # ṽ - v: none (read by no loop)
@@ -44,7 +45,5 @@ def kick_drift_kick(x3, v3, a3, ab3, dt, wrap, rates, rho, p):
         _kdk.drift_transport(x3, v3, dv3, dt)
     wrap(x3)
     r = rates(x3, v3, dv3, rho, p, dt)
-    _kdk.kick_keep(v3, a3, r.a3, 0.5 * dt)
-    if ab3 is not None:
-        ab3[...] = r.ab3
+    _kdk.add_scaled(v3, r.a3, 0.5 * dt)
     return r

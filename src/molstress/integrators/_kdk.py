@@ -30,17 +30,6 @@ def kick_drift(x3, v3, a3, h, dt):
 
 
 @nb.njit(cache=True, parallel=True)
-def kick_keep(v3, a3, a_new3, h):
-    """v3 += h a_new3 and a3 = a_new3: the last kick, keeping the new accelerations."""
-    v = v3.reshape(-1)
-    a = a3.reshape(-1)
-    a_new = a_new3.reshape(-1)
-    for q in nb.prange(v.shape[0]):
-        v[q] += h * a_new[q]
-        a[q] = a_new[q]
-
-
-@nb.njit(cache=True, parallel=True)
 def drift_transport(x3, v3, dv3, dt):
     """x3 += dt (v3 + dv3): the drift with the transport velocity ṽ = v + dv [m]."""
     x = x3.reshape(-1)
