@@ -8,9 +8,9 @@
 PySPH runs ``pysph run taylor_green --nx N --max-steps S --disable-output`` (its TVF default,
 or any scheme of the example) serially (``--no-openmp``) and with OpenMP on 2 threads; its own
 "Run took" line times the steps, without set-up and compilation. molstress runs its
-``taylor-green`` case at the same N × N particles for S steps after compilation, 1 and 2 threads
-(``tvf`` and ``edac``: our WCSPH set up as PySPH's schemes of those names), the median of
-``--repeat`` runs.
+``taylor-green`` case at the same N × N particles for S steps, 1 and 2 threads
+(``tvf`` and ``edac``: our WCSPH set up as PySPH's schemes of those names): the same S steps
+from the initial state, the median of ``--repeat`` runs after one that compiles.
 Prints particle-updates per second (N² × S / wall s) for each, in one run, and each molstress
 scheme's ratio to each PySPH scheme at the same thread count. Without ``--pysph`` only molstress
 runs.
@@ -56,26 +56,28 @@ VARIANTS = {"wcsph": [], "mfm": ["scheme.name=mfm"],
 
 def molstress_rate(variant: str, n: int, steps: int, threads: int,
                    repeat: int = 3) -> tuple[float, float]:
-    """(particle-updates/s, dt) of the taylor-green case at n × n: the median over ``repeat``
-    runs of ``steps`` steps, each going on from the last (a first run can still compile code
-    the five warm-up steps did not reach, such as the re-sorting every 200 steps)."""
+    """(particle-updates/s, dt) of the taylor-green case at n × n over its first ``steps``
+    steps, the steps PySPH runs: the median over ``repeat`` runs, each from the initial state
+    (set-up not timed, as PySPH's "Run took" leaves its own out), after one such run that
+    compiles, or loads from numba's cache, every function the steps reach (the re-sorting
+    every 200 steps, the lists' cell bound and rebuilds: ~40 ms the first time in a run)."""
     out = tempfile.mkdtemp(prefix=f"bench-tgv-{variant}-")
     cfg = config.load("taylor-green", [
         f"lattice.spacing={1.0 / n!r}", *VARIANTS[variant], f'output.dir="{out}"',
         "output.progress=false", "output.snapshot_interval=0", "output.checkpoint_interval=1e9",
         "output.timeseries_interval=1e9"])
-    sim = Simulation(cfg, out)
-    sim.run(max_steps=5, progress=False)                 # compile
     numba.set_num_threads(threads)
     walls = []
     try:
-        for _ in range(repeat):
+        for k in range(repeat + 1):
+            sim = Simulation(cfg, out)
             t0 = time.perf_counter()
             sim.run(max_steps=steps, progress=False)
-            walls.append(time.perf_counter() - t0)
+            if k:                                   # the first run compiles
+                walls.append(time.perf_counter() - t0)
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    return n * n * steps / statistics.median(walls), sim._dt()
+    return n * n * steps / statistics.median(walls), sim.dt0
 
 
 def main() -> None:
