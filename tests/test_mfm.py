@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from molstress import config
-from molstress.cases.initial import initial_state
-from molstress.core.box import pad3, padded_box
+from molstress.cases.initial import initial_state, taylor_green_velocity
+from molstress.core.box import Box, pad3, padded_box
 from molstress.physics._riemann import cell_limiter, hllc_pressure, pair_limiter
 from molstress import schemes
 from molstress.schemes import mfm
@@ -238,6 +238,27 @@ def test_laminar_kolmogorov_amplitude(tmp_path):
     assert np.sqrt(np.mean((s.v3[:, 0] - fit) ** 2)) < 0.02 * abs(A)
     assert np.sqrt(np.mean(s.v3[:, 1] ** 2)) < 0.01 * abs(A)
     np.testing.assert_array_equal(s.m, s.m[0])            # no mass crosses a face
+
+
+@pytest.mark.parametrize("nu", [0.01, 0.1])
+def test_taylor_green_decays_at_the_viscous_rate_until_the_lattice_breaks_up(tmp_path, nu):
+    """Taylor–Green (Re = 100 and 10) on 64 x 64 to t = 0.06 s, before the stretched lattice
+    breaks up at the hyperbolic points (t ≈ 0.1, see benchmarks/taylor_green_error.py): the
+    amplitude projected onto the vortex decays at 2νk² and the velocities stay the vortex.
+    Measured: the rate 0.96 % (Re = 100) and 1.13 % (Re = 10) slow, 0.7 % and 0.6 % of the
+    velocity off the mode; a viscous stress off by a factor, or a pressure that did not hold
+    the vortex together, misses both by far."""
+    cfg = config.load("taylor-green", [
+        "lattice.spacing=0.015625", "scheme.name=mfm", f"fluid.nu={nu}", "time.t_end=0.06",
+        f'output.dir="{tmp_path}"', "output.progress=false", "output.snapshot_interval=0"])
+    s = Simulation(cfg, tmp_path).run(progress=False).state
+    e = taylor_green_velocity(s.x3[:, :2], Box(cfg.domain.lengths), 1.0)
+    w = s.m[:, None]
+    amp = np.sum(w * s.v3[:, :2] * e) / np.sum(w * e * e)
+    rate = -np.log(amp / cfg.initial.amplitude) / s.t
+    assert rate == pytest.approx(2 * nu * (2 * np.pi) ** 2, rel=0.025)
+    off = np.sqrt(np.sum(w * (s.v3[:, :2] - amp * e) ** 2) / np.sum(w * (amp * e) ** 2))
+    assert off < 0.02
 
 
 @pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
