@@ -75,18 +75,19 @@ def main() -> None:
         s = res.state
         a, _ = mode(s.x3, s.v3, s.m, sim.box)
         if args.series:
-            print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} {'err(proj)':>9} "
-                  f"{'noise':>7} {'err(ΣV)':>8}")
+            print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} "
+                  f"{'err(proj)':>9} {'noise':>7} {'err(ΣV)':>8}")
             for path in sorted(Path(out).glob("snapshot_*.hdf5")):
                 snap = read_snapshot(path)
                 a_t, noise = mode(snap.x, snap.v, snap.m, sim.box)
                 exact = U * math.exp(b * snap.time)
                 vmax = np.sqrt((snap.v[:, :2] ** 2).sum(axis=1)).max()
                 vol = np.sum(snap.m / snap.rho) / np.prod(sim.box.lengths) - 1
-                print(f"{'':35}{snap.time:>6.3f} {vmax / exact - 1:>11.4f} {a_t / exact - 1:>9.4f} "
-                      f"{noise:>7.4f} {vol:>8.4f}")
+                print(f"{'':35}{snap.time:>6.3f} {vmax / exact - 1:>11.4f} "
+                      f"{a_t / exact - 1:>9.4f} {noise:>7.4f} {vol:>8.4f}")
+        proj = a / (U * math.exp(b * s.t)) - 1
         print(f"{n:>4} x {n:<3} {res.steps:>6} {err[-1]:>10.4f} {abs(err).max():>9.4f} "
-              f"{a / (U * math.exp(b * s.t)) - 1:>9.4f} {wall:>7.1f} {n * n * res.steps / wall:>10.3g}")
+              f"{proj:>9.4f} {wall:>7.1f} {n * n * res.steps / wall:>10.3g}")
 
 
 if __name__ == "__main__":
