@@ -33,20 +33,10 @@ from pathlib import Path
 import numpy as np
 
 from molstress import config
-from molstress.cases.initial import taylor_green_velocity
+from molstress.cases.initial import taylor_green_mode
 from molstress.io.gizmo import read_snapshot
 from molstress.io.timeseries import read_timeseries
 from molstress.simulation import Simulation
-
-
-def mode(x, v, m, box):
-    """(a, noise): the amplitude a of the velocities v (N, 2) [m/s] projected onto the unit
-    Taylor–Green field e at x (mass-weighted least squares), and rms |v - a e| / rms |a e|."""
-    e = taylor_green_velocity(x[:, :2], box, 1.0)
-    w = m[:, None]
-    a = np.sum(w * v[:, :2] * e) / np.sum(w * e * e)
-    noise = math.sqrt(np.sum(w * (v[:, :2] - a * e) ** 2) / np.sum(w * (a * e) ** 2))
-    return a, noise
 
 
 def main() -> None:
@@ -73,13 +63,13 @@ def main() -> None:
         ts = read_timeseries(f"{out}/timeseries.csv")
         err = ts["max_v"] / (U * np.exp(b * ts["t"])) - 1
         s = res.state
-        a, _ = mode(s.x3, s.v3, s.m, sim.box)
+        a, _ = taylor_green_mode(s.x3, s.v3, s.m, sim.box)
         if args.series:
             print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} "
                   f"{'err(proj)':>9} {'noise':>7} {'err(ΣV)':>8}")
             for path in sorted(Path(out).glob("snapshot_*.hdf5")):
                 snap = read_snapshot(path)
-                a_t, noise = mode(snap.x, snap.v, snap.m, sim.box)
+                a_t, noise = taylor_green_mode(snap.x, snap.v, snap.m, sim.box)
                 exact = U * math.exp(b * snap.time)
                 vmax = np.sqrt((snap.v[:, :2] ** 2).sum(axis=1)).max()
                 vol = np.sum(snap.m / snap.rho) / np.prod(sim.box.lengths) - 1

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from molstress import config
-from molstress.cases.initial import initial_state, taylor_green_velocity
+from molstress.cases.initial import initial_state, taylor_green_mode
 from molstress.core.box import Box, pad3, padded_box
 from molstress.physics._riemann import cell_limiter, hllc_pressure, pair_limiter
 from molstress import schemes
@@ -252,12 +252,9 @@ def test_taylor_green_decays_at_the_viscous_rate_until_the_lattice_breaks_up(tmp
         "lattice.spacing=0.015625", "scheme.name=mfm", f"fluid.nu={nu}", "time.t_end=0.06",
         f'output.dir="{tmp_path}"', "output.progress=false", "output.snapshot_interval=0"])
     s = Simulation(cfg, tmp_path).run(progress=False).state
-    e = taylor_green_velocity(s.x3[:, :2], Box(cfg.domain.lengths), 1.0)
-    w = s.m[:, None]
-    amp = np.sum(w * s.v3[:, :2] * e) / np.sum(w * e * e)
+    amp, off = taylor_green_mode(s.x3, s.v3, s.m, Box(cfg.domain.lengths))
     rate = -np.log(amp / cfg.initial.amplitude) / s.t
     assert rate == pytest.approx(2 * nu * (2 * np.pi) ** 2, rel=0.025)
-    off = np.sqrt(np.sum(w * (s.v3[:, :2] - amp * e) ** 2) / np.sum(w * (amp * e) ** 2))
     assert off < 0.02
 
 

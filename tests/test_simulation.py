@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from molstress import config
-from molstress.cases.initial import taylor_green_velocity
+from molstress.cases.initial import taylor_green_mode
 from molstress.core.box import Box
 from molstress.io import read_snapshot
 from molstress.io.checkpoint import read_checkpoint
@@ -338,8 +338,7 @@ def test_edac_taylor_green_decays_at_the_viscous_rate(tmp_path):
     res = Simulation(cfg, tmp_path).run(progress=False)
     s = res.state
     decay = cfg.initial.amplitude * np.exp(-2 * cfg.fluid.nu * (2 * np.pi) ** 2 * s.t)
-    e = taylor_green_velocity(s.x3[:, :2], Box(cfg.domain.lengths), 1.0)
-    amp = np.sum(s.m[:, None] * s.v3[:, :2] * e) / np.sum(s.m[:, None] * e * e)
+    amp, _ = taylor_green_mode(s.x3, s.v3, s.m, Box(cfg.domain.lengths))
     assert amp == pytest.approx(decay, rel=0.04)
     assert np.sqrt(np.max(np.sum(s.v3**2, axis=1))) == pytest.approx(decay, rel=0.03)
 

@@ -21,6 +21,19 @@ def taylor_green_velocity(x, box, U):
     return v
 
 
+def taylor_green_mode(x, v, m, box):
+    """(a, off): the amplitude a [m/s] of the velocities v (N, 2+) at x (N, 2+) projected onto
+    the unit Taylor–Green field e (mass-weighted least squares over the particles, masses m
+    (N,)), and the share of the velocity off that mode, rms |v - a e| / rms |a e| (mass
+    weighted: the particle noise)."""
+    e = taylor_green_velocity(x[:, :2], box, 1.0)
+    w = m[:, None]
+    vv = v[:, :2]
+    a = float(np.sum(w * vv * e) / np.sum(w * e * e))
+    off = float(np.sqrt(np.sum(w * (vv - a * e) ** 2) / np.sum(w * (a * e) ** 2)))
+    return a, off
+
+
 VELOCITY_FIELDS = ("rest", "taylor_green", "kolmogorov")
 
 
