@@ -367,9 +367,8 @@ class Simulation:
                 dt = min(dt_limit, t_end - s.t)      # the last step lands on t_end
                 r = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap, self._rates, s.rho,
                                     s.p)
-                s.rho, s.p, s.vsig, s.a3 = r.rho, r.p, r.vsig, r.a3
-                if s.ab3 is not None:
-                    s.ab3 = r.ab3
+                # the rates give ab3 exactly when the state has one (the transport velocity)
+                s.rho, s.p, s.vsig, s.a3, s.ab3 = r.rho, r.p, r.vsig, r.a3, r.ab3
                 s.t += dt
                 s.step += 1
                 steps += 1
