@@ -4,6 +4,7 @@
     python benchmarks/taylor_green_error.py --set scheme.transport_velocity=true \
         --set scheme.pressure=edac --set fluid.p_ref=100        # PySPH's EDAC set-up
     python benchmarks/taylor_green_error.py --n 50 --set scheme.name=mfm --series 0.05
+    python benchmarks/taylor_green_error.py --n 100 --set scheme.name=mfm --seeds 5
 
 Prints, per lattice, the relative error of max|v| against U e^{bt}, b = -2 ν k², at t_end (the
 metric of PySPH's example), the largest such error on the way, the error of the amplitude of
@@ -20,6 +21,14 @@ lattice stretched ~2x overestimate the number density by several per cent (Wendl
 N_NGB = 32: +7 % at 1.87x), so the volumes' sum falls short, the spurious pressure there pushes
 the particles apart, and the lattice breaks up into noise at t ≈ 0.1-0.15 whatever the
 resolution: the series shows it as a jump of the noise and a dip of the volumes.
+
+``--seeds K`` runs each lattice K more times, displaced by 1e-6 Δl at random (``lattice.jitter``
+and ``lattice.seed`` = 1 … K, set after ``--set``'s), and prints the median and range of the three
+errors over those runs. Once the lattice has broken up the particles' motion is chaotic: a
+displacement at round-off level moves max|v| at t_end by about a per cent (MFM 100², seeds 1-5:
+-1.9 % to -3.1 %) and the projected amplitude by a few tenths (-3.9 % to -4.2 %), and the exact
+lattice, symmetric until it breaks up, can fall outside that range (-3.0 %, -4.8 %). The range
+says how many of a single run's digits mean something.
 """
 
 from __future__ import annotations
@@ -45,39 +54,65 @@ def main() -> None:
     p.add_argument("--set", action="append", default=[])
     p.add_argument("--series", type=float, default=0.0, metavar="DT",
                    help="also print the errors and the noise every DT of simulated time [s]")
+    p.add_argument("--seeds", type=int, default=0, metavar="K",
+                   help="also run each lattice K times displaced by 1e-6 Δl (seeds 1 … K) and "
+                        "print the median and range of the errors")
     args = p.parse_args()
     print(f"taylor-green, Re = 100, overrides: {args.set or 'none'}")
     print(f"{'lattice':>9} {'steps':>6} {'err(t_end)':>10} {'max|err|':>9} {'err(proj)':>9} "
           f"{'wall s':>7} {'updates/s':>10}")
     for n in args.n:
-        out = tempfile.mkdtemp(prefix="tgv-")
-        cfg = config.load("taylor-green", [f"lattice.spacing={1.0 / n!r}", f'output.dir="{out}"',
-                                           "output.progress=false",
-                                           f"output.snapshot_interval={args.series!r}", *args.set])
-        sim = Simulation(cfg, out)
-        t0 = time.perf_counter()
-        res = sim.run(progress=False)
-        wall = time.perf_counter() - t0
-        U = cfg.initial.amplitude
-        b = -2 * cfg.fluid.nu * (2 * math.pi / cfg.domain.lengths[0]) ** 2
-        ts = read_timeseries(f"{out}/timeseries.csv")
-        err = ts["max_v"] / (U * np.exp(b * ts["t"])) - 1
-        s = res.state
-        a, _ = taylor_green_mode(s.x3, s.v3, s.m, sim.box)
-        if args.series:
-            print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} "
-                  f"{'err(proj)':>9} {'noise':>7} {'err(ΣV)':>8}")
-            for path in sorted(Path(out).glob("snapshot_*.hdf5")):
-                snap = read_snapshot(path)
-                a_t, noise = taylor_green_mode(snap.x, snap.v, snap.m, sim.box)
-                exact = U * math.exp(b * snap.time)
-                vmax = np.sqrt((snap.v[:, :2] ** 2).sum(axis=1)).max()
-                vol = np.sum(snap.m / snap.rho) / np.prod(sim.box.lengths) - 1
-                print(f"{'':35}{snap.time:>6.3f} {vmax / exact - 1:>11.4f} "
-                      f"{a_t / exact - 1:>9.4f} {noise:>7.4f} {vol:>8.4f}")
-        proj = a / (U * math.exp(b * s.t)) - 1
-        print(f"{n:>4} x {n:<3} {res.steps:>6} {err[-1]:>10.4f} {abs(err).max():>9.4f} "
-              f"{proj:>9.4f} {wall:>7.1f} {n * n * res.steps / wall:>10.3g}")
+        steps, errs, wall = run(n, args.set, args.series)
+        print(f"{n:>4} x {n:<3} {steps:>6} {errs[0]:>10.4f} {errs[1]:>9.4f} {errs[2]:>9.4f} "
+              f"{wall:>7.1f} {n * n * steps / wall:>10.3g}")
+        if not args.seeds:
+            continue
+        runs = []
+        for seed in range(1, args.seeds + 1):
+            # after the user's overrides, so these two win
+            steps, errs, wall = run(n, [*args.set, "lattice.jitter=1e-6", f"lattice.seed={seed}"],
+                                    args.series)
+            runs.append(errs)
+            print(f"{'seed':>6} {seed:<2} {steps:>6} {errs[0]:>10.4f} {errs[1]:>9.4f} "
+                  f"{errs[2]:>9.4f} {wall:>7.1f} {n * n * steps / wall:>10.3g}")
+        runs = np.array(runs)
+        med, lo, hi = np.median(runs, axis=0), runs.min(axis=0), runs.max(axis=0)
+        print(f"{'median':>9} {'':6} {med[0]:>10.4f} {med[1]:>9.4f} {med[2]:>9.4f}")
+        print(f"{'range':>9} {'':6} {hi[0] - lo[0]:>10.4f} {hi[1] - lo[1]:>9.4f} "
+              f"{hi[2] - lo[2]:>9.4f}   (max - min over the {args.seeds} displaced runs)")
+
+
+def run(n: int, overrides: list[str], series: float) -> tuple[int, tuple, float]:
+    """One Taylor–Green run on an n x n lattice: (steps, (max|v| error at t_end, largest
+    max|v| error on the way, projected-amplitude error at t_end), wall seconds); with series
+    > 0 it also prints the errors, noise and volumes' sum every ``series`` seconds."""
+    out = tempfile.mkdtemp(prefix="tgv-")
+    cfg = config.load("taylor-green", [f"lattice.spacing={1.0 / n!r}", f'output.dir="{out}"',
+                                       "output.progress=false",
+                                       f"output.snapshot_interval={series!r}", *overrides])
+    sim = Simulation(cfg, out)
+    t0 = time.perf_counter()
+    res = sim.run(progress=False)
+    wall = time.perf_counter() - t0
+    U = cfg.initial.amplitude
+    b = -2 * cfg.fluid.nu * (2 * math.pi / cfg.domain.lengths[0]) ** 2
+    ts = read_timeseries(f"{out}/timeseries.csv")
+    err = ts["max_v"] / (U * np.exp(b * ts["t"])) - 1
+    s = res.state
+    a, _ = taylor_green_mode(s.x3, s.v3, s.m, sim.box)
+    if series:
+        print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} "
+              f"{'err(proj)':>9} {'noise':>7} {'err(ΣV)':>8}")
+        for path in sorted(Path(out).glob("snapshot_*.hdf5")):
+            snap = read_snapshot(path)
+            a_t, noise = taylor_green_mode(snap.x, snap.v, snap.m, sim.box)
+            exact = U * math.exp(b * snap.time)
+            vmax = np.sqrt((snap.v[:, :2] ** 2).sum(axis=1)).max()
+            vol = np.sum(snap.m / snap.rho) / np.prod(sim.box.lengths) - 1
+            print(f"{'':35}{snap.time:>6.3f} {vmax / exact - 1:>11.4f} "
+                  f"{a_t / exact - 1:>9.4f} {noise:>7.4f} {vol:>8.4f}")
+    proj = a / (U * math.exp(b * s.t)) - 1
+    return res.steps, (err[-1], abs(err).max(), proj), wall
 
 
 if __name__ == "__main__":
