@@ -62,9 +62,7 @@ def main() -> None:
     print(f"{'lattice':>9} {'steps':>6} {'err(t_end)':>10} {'max|err|':>9} {'err(proj)':>9} "
           f"{'wall s':>7} {'updates/s':>10}")
     for n in args.n:
-        steps, errs, wall = run(n, args.set, args.series)
-        print(f"{n:>4} x {n:<3} {steps:>6} {errs[0]:>10.4f} {errs[1]:>9.4f} {errs[2]:>9.4f} "
-              f"{wall:>7.1f} {n * n * steps / wall:>10.3g}")
+        print_row(f"{n:>4} x {n:<3}", n, *run(n, args.set, args.series))
         if not args.seeds:
             continue
         runs = []
@@ -73,8 +71,7 @@ def main() -> None:
             steps, errs, wall = run(n, [*args.set, "lattice.jitter=1e-6", f"lattice.seed={seed}"],
                                     args.series)
             runs.append(errs)
-            print(f"{'seed':>6} {seed:<2} {steps:>6} {errs[0]:>10.4f} {errs[1]:>9.4f} "
-                  f"{errs[2]:>9.4f} {wall:>7.1f} {n * n * steps / wall:>10.3g}")
+            print_row(f"{'seed':>6} {seed:<2}", n, steps, errs, wall)
         runs = np.array(runs)
         med, lo, hi = np.median(runs, axis=0), runs.min(axis=0), runs.max(axis=0)
         print(f"{'median':>9} {'':6} {med[0]:>10.4f} {med[1]:>9.4f} {med[2]:>9.4f}")
@@ -82,11 +79,23 @@ def main() -> None:
               f"{hi[2] - lo[2]:>9.4f}   (max - min over the {args.seeds} displaced runs)")
 
 
+def print_row(label: str, n: int, steps: int, errs: tuple, wall: float) -> None:
+    """One row of the table: label (9 characters), steps, the three errors, wall time and
+    particle-updates per second."""
+    print(f"{label} {steps:>6} {errs[0]:>10.4f} {errs[1]:>9.4f} {errs[2]:>9.4f} {wall:>7.1f} "
+          f"{n * n * steps / wall:>10.3g}")
+
+
 def run(n: int, overrides: list[str], series: float) -> tuple[int, tuple, float]:
     """One Taylor–Green run on an n x n lattice: (steps, (max|v| error at t_end, largest
     max|v| error on the way, projected-amplitude error at t_end), wall seconds); with series
-    > 0 it also prints the errors, noise and volumes' sum every ``series`` seconds."""
-    out = tempfile.mkdtemp(prefix="tgv-")
+    > 0 it also prints the errors, noise and volumes' sum every ``series`` seconds. The run's
+    output directory is removed afterwards (--seeds makes many)."""
+    with tempfile.TemporaryDirectory(prefix="tgv-") as out:
+        return _run(n, overrides, series, out)
+
+
+def _run(n: int, overrides: list[str], series: float, out: str) -> tuple[int, tuple, float]:
     cfg = config.load("taylor-green", [f"lattice.spacing={1.0 / n!r}", f'output.dir="{out}"',
                                        "output.progress=false",
                                        f"output.snapshot_interval={series!r}", *overrides])
