@@ -240,6 +240,7 @@ def test_laminar_kolmogorov_amplitude(tmp_path):
     np.testing.assert_array_equal(s.m, s.m[0])            # no mass crosses a face
 
 
+@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
 @pytest.mark.parametrize("nu", [0.01, 0.1])
 def test_taylor_green_decays_at_the_viscous_rate_until_the_lattice_breaks_up(tmp_path, nu):
     """Taylor–Green (Re = 100 and 10) on 64 x 64 to t = 0.06 s, before the stretched lattice
