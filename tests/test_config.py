@@ -52,7 +52,11 @@ def test_overrides():
     (["lattice.spacing=-1e-4"], "lattice.spacing must be > 0"),
     (["kernel.n_ngb=2e6"], "larger than half the smallest box length"),
     (["kernel.name=wendland_c3"], "unknown kernel 'wendland_c3'"),
-    (["scheme.name=sph"], "unknown scheme 'sph'"),
+    (["scheme.name=xyz"], "unknown scheme.name 'xyz'; choose from mfm, wcsph"),
+    (["scheme.viscosity=morriss"],
+     "unknown scheme.viscosity 'morriss' (did you mean 'morris'?); choose from mcg, morris"),
+    (["initial.velocity=taylorgreen"], "unknown initial.velocity 'taylorgreen' (did you mean "
+     "'taylor_green'?); choose from kolmogorov, rest, taylor_green"),
     (["lattice.spacing=1.1e-4"], "not a whole number of lattice.spacing"),
     (["time.t_end"], "--set expects section.key=value"),
 ])

@@ -12,7 +12,7 @@ from dataclasses import fields, replace
 from importlib import resources
 from pathlib import Path
 
-from .._errors import did_you_mean
+from .._errors import did_you_mean, unknown
 from .schema import SECTIONS, Config
 
 BUILTIN = ("kolmogorov", "kolmogorov-laminar", "kolmogorov-demo", "taylor-green")
@@ -144,38 +144,25 @@ def check(cfg: Config) -> Config:
         if value < 0:
             raise ValueError(f"{name} must be >= 0, got {value!r}")
     kernels.get(cfg.kernel.name)
+    from ..cases.initial import VELOCITY_FIELDS
     from ..schemes import DENSITIES, LIMITERS, PRESSURES, SCHEMES, SMOOTHINGS, VISCOSITIES
-    if cfg.scheme.name not in SCHEMES:
-        raise ValueError(f"unknown scheme {cfg.scheme.name!r}"
-                         f"{did_you_mean(cfg.scheme.name, SCHEMES)}; choose from "
-                         f"{', '.join(SCHEMES)}")
-    if cfg.scheme.viscosity not in VISCOSITIES:
-        raise ValueError(f"unknown viscosity {cfg.scheme.viscosity!r}"
-                         f"{did_you_mean(cfg.scheme.viscosity, VISCOSITIES)}; choose from "
-                         f"{', '.join(VISCOSITIES)}")
-    if cfg.scheme.slope_limiter not in LIMITERS:
-        raise ValueError(f"unknown scheme.slope_limiter {cfg.scheme.slope_limiter!r}"
-                         f"{did_you_mean(cfg.scheme.slope_limiter, LIMITERS)}; choose from "
-                         f"{', '.join(LIMITERS)}")
-    if cfg.kernel.smoothing not in SMOOTHINGS:
-        raise ValueError(f"unknown kernel.smoothing {cfg.kernel.smoothing!r}"
-                         f"{did_you_mean(cfg.kernel.smoothing, SMOOTHINGS)}; choose from "
-                         f"{', '.join(SMOOTHINGS)}")
+    choices = [("scheme.name", cfg.scheme.name, SCHEMES),
+               ("scheme.viscosity", cfg.scheme.viscosity, VISCOSITIES),
+               ("scheme.slope_limiter", cfg.scheme.slope_limiter, LIMITERS),
+               ("scheme.density", cfg.scheme.density, DENSITIES),
+               ("scheme.pressure", cfg.scheme.pressure, PRESSURES),
+               ("kernel.smoothing", cfg.kernel.smoothing, SMOOTHINGS),
+               ("initial.velocity", cfg.initial.velocity, VELOCITY_FIELDS)]
+    for name, value, options in choices:
+        if value not in options:
+            raise unknown(name, value, options)
     if cfg.scheme.transport_velocity and cfg.scheme.name != "wcsph":
         raise ValueError(f"scheme.transport_velocity is a WCSPH option; scheme "
                          f"{cfg.scheme.name!r} has none")
-    if cfg.scheme.density not in DENSITIES:
-        raise ValueError(f"unknown scheme.density {cfg.scheme.density!r}"
-                         f"{did_you_mean(cfg.scheme.density, DENSITIES)}; choose from "
-                         f"{', '.join(DENSITIES)}")
     if cfg.scheme.density == "continuity" and (cfg.scheme.name != "wcsph"
                                                or cfg.scheme.transport_velocity):
         raise ValueError("scheme.density = \"continuity\" is for plain WCSPH (no "
                          "transport velocity)")
-    if cfg.scheme.pressure not in PRESSURES:
-        raise ValueError(f"unknown scheme.pressure {cfg.scheme.pressure!r}"
-                         f"{did_you_mean(cfg.scheme.pressure, PRESSURES)}; choose from "
-                         f"{', '.join(PRESSURES)}")
     if cfg.scheme.pressure == "edac" and not (cfg.scheme.name == "wcsph"
                                               and cfg.scheme.transport_velocity):
         raise ValueError("scheme.pressure = \"edac\" is for WCSPH with the transport velocity "
@@ -186,10 +173,6 @@ def check(cfg: Config) -> Config:
         raise ValueError("scheme.transport_velocity needs kernel.smoothing = \"constant\"")
     if cfg.initial.snapshot and not Path(cfg.initial.snapshot).is_file():
         raise ValueError(f"initial.snapshot: no such file {cfg.initial.snapshot!r}")
-    from ..cases.initial import VELOCITY_FIELDS
-    if cfg.initial.velocity not in VELOCITY_FIELDS:
-        raise ValueError(f"unknown initial.velocity {cfg.initial.velocity!r}"
-                         f"{did_you_mean(cfg.initial.velocity, VELOCITY_FIELDS)}")
     for a, L in enumerate(d.lengths):
         n = L / cfg.lattice.spacing
         if abs(n - round(n)) > 1e-6 * n:
