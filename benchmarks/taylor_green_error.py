@@ -92,35 +92,36 @@ def run(n: int, overrides: list[str], series: float) -> tuple[int, tuple, float]
     > 0 it also prints the errors, noise and volumes' sum every ``series`` seconds. The run's
     output directory is removed afterwards (--seeds makes many)."""
     with tempfile.TemporaryDirectory(prefix="tgv-") as out:
-        return _run(n, overrides, series, out)
+        cfg = config.load("taylor-green", [f"lattice.spacing={1.0 / n!r}", f'output.dir="{out}"',
+                                           "output.progress=false",
+                                           f"output.snapshot_interval={series!r}", *overrides])
+        sim = Simulation(cfg, out)
+        t0 = time.perf_counter()
+        res = sim.run(progress=False)
+        wall = time.perf_counter() - t0
+        U = cfg.initial.amplitude
+        b = -2 * cfg.fluid.nu * (2 * math.pi / cfg.domain.lengths[0]) ** 2
 
+        def exact(t):
+            """The analytic amplitude U e^{bt} [m/s]."""
+            return U * np.exp(b * t)
 
-def _run(n: int, overrides: list[str], series: float, out: str) -> tuple[int, tuple, float]:
-    cfg = config.load("taylor-green", [f"lattice.spacing={1.0 / n!r}", f'output.dir="{out}"',
-                                       "output.progress=false",
-                                       f"output.snapshot_interval={series!r}", *overrides])
-    sim = Simulation(cfg, out)
-    t0 = time.perf_counter()
-    res = sim.run(progress=False)
-    wall = time.perf_counter() - t0
-    U = cfg.initial.amplitude
-    b = -2 * cfg.fluid.nu * (2 * math.pi / cfg.domain.lengths[0]) ** 2
-    ts = read_timeseries(f"{out}/timeseries.csv")
-    err = ts["max_v"] / (U * np.exp(b * ts["t"])) - 1
-    s = res.state
-    a, _ = taylor_green_mode(s.x3, s.v3, s.m, sim.box)
-    if series:
-        print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} "
-              f"{'err(proj)':>9} {'noise':>7} {'err(ΣV)':>8}")
-        for path in sorted(Path(out).glob("snapshot_*.hdf5")):
-            snap = read_snapshot(path)
-            a_t, noise = taylor_green_mode(snap.x, snap.v, snap.m, sim.box)
-            exact = U * math.exp(b * snap.time)
-            vmax = np.sqrt((snap.v[:, :2] ** 2).sum(axis=1)).max()
-            vol = np.sum(snap.m / snap.rho) / np.prod(sim.box.lengths) - 1
-            print(f"{'':35}{snap.time:>6.3f} {vmax / exact - 1:>11.4f} "
-                  f"{a_t / exact - 1:>9.4f} {noise:>7.4f} {vol:>8.4f}")
-    proj = a / (U * math.exp(b * s.t)) - 1
+        ts = read_timeseries(f"{out}/timeseries.csv")
+        err = ts["max_v"] / exact(ts["t"]) - 1
+        s = res.state
+        a, _ = taylor_green_mode(s.x3, s.v3, s.m, sim.box)
+        if series:
+            print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} "
+                  f"{'err(proj)':>9} {'noise':>7} {'err(ΣV)':>8}")
+            for path in sorted(Path(out).glob("snapshot_*.hdf5")):
+                snap = read_snapshot(path)
+                a_t, noise = taylor_green_mode(snap.x, snap.v, snap.m, sim.box)
+                vmax = np.sqrt((snap.v[:, :2] ** 2).sum(axis=1)).max()
+                vol = np.sum(snap.m / snap.rho) / np.prod(sim.box.lengths) - 1
+                e = exact(snap.time)
+                print(f"{'':35}{snap.time:>6.3f} {vmax / e - 1:>11.4f} {a_t / e - 1:>9.4f} "
+                      f"{noise:>7.4f} {vol:>8.4f}")
+        proj = a / exact(s.t) - 1
     return res.steps, (err[-1], abs(err).max(), proj), wall
 
 
