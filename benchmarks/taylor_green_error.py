@@ -5,6 +5,7 @@
         --set scheme.pressure=edac --set fluid.p_ref=100        # PySPH's EDAC set-up
     python benchmarks/taylor_green_error.py --n 50 --set scheme.name=mfm --series 0.05
     python benchmarks/taylor_green_error.py --n 100 --set scheme.name=mfm --seeds 5
+    python benchmarks/taylor_green_error.py --set scheme.name=mfm --set scheme.low_mach=0.1
 
 Prints, per lattice, the relative error of max|v| against U e^{bt}, b = -2 ν k², at t_end (the
 metric of PySPH's example), the largest such error on the way, the error of the amplitude of

@@ -36,23 +36,24 @@ def rates_of(cfg, v=None, H=None):
 
 @pytest.mark.nojit
 def test_hllc_equal_states_and_mirror_symmetry():
-    assert hllc_pressure(1000.0, 400.0, 0.3, 1000.0, 400.0, 0.3, 2.0) == pytest.approx(400.0,
-                                                                                       rel=1e-14)
+    assert hllc_pressure(1000.0, 400.0, 0.3, 1000.0, 400.0, 0.3, 2.0, 1.0) == \
+        pytest.approx(400.0, rel=1e-14)
     rng = np.random.default_rng(1)
     for _ in range(50):
         rL, rR = rng.uniform(990, 1010, 2)
         pL, pR = 400 + 4 * (rL - 1000), 400 + 4 * (rR - 1000)
         uL, uR = rng.normal(0, 0.3, 2)
-        P = hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0)
+        P = hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0, 1.0)
         # the mirrored problem (R on the left, velocities reversed) has the same star pressure
-        assert hllc_pressure(rR, pR, -uR, rL, pL, -uL, 2.0) == pytest.approx(P, rel=1e-13)
+        assert hllc_pressure(rR, pR, -uR, rL, pL, -uL, 2.0, 1.0) == pytest.approx(P, rel=1e-13)
         # Galilean invariance
-        assert hllc_pressure(rL, pL, uL + 0.7, rR, pR, uR + 0.7, 2.0) == pytest.approx(P, rel=1e-12)
+        assert hllc_pressure(rL, pL, uL + 0.7, rR, pR, uR + 0.7, 2.0, 1.0) == \
+            pytest.approx(P, rel=1e-12)
         # equal densities: in expansion (u_L <= u_R) the wave speeds are u_L - c and u_R + c
         # and P* is the linearised (acoustic) star pressure; in compression Davis' speeds are
         # faster and P* exceeds it
         acoustic = 0.5 * (pL + pL) - 0.5 * rL * 2.0 * (uR - uL)
-        P_eq = hllc_pressure(rL, pL, uL, rL, pL, uR, 2.0)
+        P_eq = hllc_pressure(rL, pL, uL, rL, pL, uR, 2.0, 1.0)
         if uL <= uR:
             assert P_eq == pytest.approx(acoustic, rel=1e-13)
         else:
@@ -60,8 +61,33 @@ def test_hllc_equal_states_and_mirror_symmetry():
 
 
 @pytest.mark.nojit
+def test_low_mach_correction_scales_the_upwind_term():
+    """With z < 1 the velocity jump enters P* scaled by z: for equal densities in expansion
+    P* = p̄ - z ρ c (u_R - u_L)/2 exactly; in general the upwind part P* - p̄ shrinks about
+    z-fold for small jumps, and P* stays Galilean invariant and mirror-symmetric."""
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        rL, rR = rng.uniform(990, 1010, 2)
+        pL, pR = 400 + 4 * (rL - 1000), 400 + 4 * (rR - 1000)
+        uL, uR = rng.normal(0, 0.03, 2)
+        z = rng.uniform(0.05, 0.9)
+        lo, hi = min(uL, uR), max(uL, uR)
+        P = hllc_pressure(rL, pL, lo, rL, pL, hi, 2.0, z)
+        assert P == pytest.approx(pL - 0.5 * z * rL * 2.0 * (hi - lo), rel=1e-13)
+        p_bar = 0.5 * (pL + pR)
+        full = hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0, 1.0) - p_bar
+        low = hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0, z) - p_bar
+        upwind = -0.5 * 1000.0 * 2.0 * (uR - uL)       # the jump's part of P* at z = 1
+        assert low - full == pytest.approx((z - 1) * upwind, rel=0.05)
+        assert hllc_pressure(rR, pR, -uR, rL, pL, -uL, 2.0, z) == \
+            pytest.approx(hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0, z), rel=1e-13)
+        assert hllc_pressure(rL, pL, uL + 0.7, rR, pR, uR + 0.7, 2.0, z) == \
+            pytest.approx(hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0, z), rel=1e-12)
+
+
+@pytest.mark.nojit
 def test_hllc_falls_back_on_a_negative_reconstructed_density():
-    P = hllc_pressure(-1.0, 400.0, 0.0, 1000.0, 404.0, 0.0, 2.0)
+    P = hllc_pressure(-1.0, 400.0, 0.0, 1000.0, 404.0, 0.0, 2.0, 1.0)
     assert np.isfinite(P) and P == pytest.approx(402.0)
 
 
@@ -149,11 +175,13 @@ def test_gradients_of_linear_fields_are_exact_on_an_irregular_set(kernel, dim):
 
 
 @pytest.mark.nojit
-@pytest.mark.parametrize("smoothing", ["constant", "adaptive"])
-def test_faces_are_antisymmetric_so_momentum_is_conserved(smoothing):
+@pytest.mark.parametrize("smoothing, low_mach", [("constant", 1.0), ("adaptive", 1.0),
+                                                 ("constant", 0.1)])
+def test_faces_are_antisymmetric_so_momentum_is_conserved(smoothing, low_mach):
     """Σ_i m_i a_i = -Σ_ij F_ij = 0 to round-off for random velocities on a jittered set (any
     asymmetry of A_ij, P* or the viscous face stress would show)."""
-    cfg = tgv("lattice.jitter=0.3", f"kernel.smoothing={smoothing}", "fluid.nu=0.05")
+    cfg = tgv("lattice.jitter=0.3", f"kernel.smoothing={smoothing}", "fluid.nu=0.05",
+              f"scheme.low_mach={low_mach}")
     x, _, m, H, box = initial_state(cfg)
     rng = np.random.default_rng(7)
     v = rng.normal(0, 0.5, x.shape)
@@ -166,11 +194,13 @@ def test_faces_are_antisymmetric_so_momentum_is_conserved(smoothing):
 
 
 @pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
-def test_uniform_flow_changes_nothing_on_a_perturbed_lattice(tmp_path):
+@pytest.mark.parametrize("low_mach", [1.0, 0.1])
+def test_uniform_flow_changes_nothing_on_a_perturbed_lattice(tmp_path, low_mach):
     """Galilean invariance: a uniform velocity added to a perturbed lattice changes no
     acceleration beyond round-off (the Riemann problem sees only relative motion, the viscous
     stress only gradients); run for 40 steps the velocity deviations stay at round-off."""
-    cfg = tgv("lattice.jitter=0.25", "initial.velocity=rest", "fluid.nu=0.05")
+    lm = f"scheme.low_mach={low_mach}"
+    cfg = tgv("lattice.jitter=0.25", "initial.velocity=rest", "fluid.nu=0.05", lm)
     x, _, m, H, box = initial_state(cfg)
     U = np.array([0.4, -0.25])
     rest = rates_of(cfg, v=np.zeros_like(x))[2]
@@ -179,7 +209,7 @@ def test_uniform_flow_changes_nothing_on_a_perturbed_lattice(tmp_path):
     # and over 40 steps of a run (fixed Δt, so both runs take the same steps)
     runs = []
     for name, u in (("rest", np.zeros(2)), ("moving", U)):
-        c = tgv("lattice.jitter=0.25", "initial.velocity=rest", "time.dt=1e-3",
+        c = tgv("lattice.jitter=0.25", "initial.velocity=rest", "time.dt=1e-3", lm,
                 "output.snapshot_interval=0", f'output.dir="{tmp_path / name}"')
         sim = Simulation(c, tmp_path / name)
         sim.state.v3[:, :2] += u
@@ -259,28 +289,61 @@ def test_taylor_green_decays_at_the_viscous_rate_until_the_lattice_breaks_up(tmp
     assert off < 0.02
 
 
+@pytest.mark.slow
+def test_taylor_green_with_the_low_mach_correction(tmp_path):
+    """Taylor–Green at Re = 100 on 100 x 100 to t = 2 (make validate), past the lattice's
+    break-up: with the Riemann problems' velocity jumps scaled by M = 0.1 the amplitude projected
+    onto the vortex stays within 1 % of U e^{-2νk²t} (measured -0.58 %; GIZMO's solver, M = 1,
+    loses 4.84 %). max|v| is not asserted: it carries the particles' noise (4.6 % of the
+    velocity off the mode at t = 2), +1.8 % here."""
+    cfg = config.load("taylor-green", [
+        "lattice.spacing=0.01", "scheme.name=mfm", "scheme.low_mach=0.1",
+        f'output.dir="{tmp_path}"', "output.progress=false", "output.snapshot_interval=0"])
+    s = Simulation(cfg, tmp_path).run(progress=False).state
+    amp, off = taylor_green_mode(s.x3, s.v3, s.m, Box(cfg.domain.lengths))
+    decay = cfg.initial.amplitude * np.exp(-2 * cfg.fluid.nu * (2 * np.pi) ** 2 * s.t)
+    assert s.t == pytest.approx(2.0)
+    assert amp == pytest.approx(decay, rel=0.01)
+    assert off < 0.08
+
+
+def free_mode_nu_eff(out, *sets):
+    """(ν_eff, ν) of the free Kolmogorov mode u1 = A sin(k2 x2) of the Table I fluid at
+    Δl = 420 µm over 10 ms, from ln(A0/A) = ν_eff k2² t (benchmarks/numerical_viscosity.py
+    fits 20 ms)."""
+    base = config.load("kolmogorov")
+    A0 = base.forcing.chi / (base.fluid.nu * base.forcing.k2**2 + base.forcing.mu)
+    cfg = config.load("kolmogorov", [
+        "scheme.name=mfm", "lattice.spacing=420e-6", "initial.velocity=kolmogorov",
+        f"initial.amplitude={A0!r}", "forcing.chi=0", "forcing.mu=0", "time.t_end=0.01",
+        f'output.dir="{out}"', "output.progress=false", "output.snapshot_interval=0", *sets])
+    s = Simulation(cfg, out).run(progress=False).state
+    k = cfg.forcing.k2
+    A = 2 * np.mean(s.v3[:, 0] * np.sin(k * s.x3[:, 1]))
+    return np.log(A0 / A) / (k * k * s.t), cfg.fluid.nu
+
+
 @pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
 def test_conservative_limiters_are_more_dissipative(tmp_path):
     """GIZMO's conservative limiters (no overshoot at faces) damp the free Kolmogorov mode at
     Δl = 420 µm far more than its standard ones: ν_eff ≈ 16 ν against 5.8 ν over 20 ms (see the
-    closing note); here over 10 ms, with ν_eff from ln(A0/A) = ν_eff k² t."""
-    def nu_eff(limiter):
-        base = config.load("kolmogorov")
-        A0 = base.forcing.chi / (base.fluid.nu * base.forcing.k2**2 + base.forcing.mu)
-        cfg = config.load("kolmogorov", [
-            "scheme.name=mfm", f'scheme.slope_limiter="{limiter}"', "lattice.spacing=420e-6",
-            "initial.velocity=kolmogorov", f"initial.amplitude={A0!r}", "forcing.chi=0",
-            "forcing.mu=0", "time.t_end=0.01", f'output.dir="{tmp_path / limiter}"',
-            "output.progress=false", "output.snapshot_interval=0"])
-        s = Simulation(cfg, tmp_path / limiter).run(progress=False).state
-        k = cfg.forcing.k2
-        A = 2 * np.mean(s.v3[:, 0] * np.sin(k * s.x3[:, 1]))
-        return np.log(A0 / A) / (k * k * s.t), cfg.fluid.nu
-
-    standard, nu = nu_eff("standard")
-    conservative, _ = nu_eff("conservative")
+    closing note)."""
+    standard, nu = free_mode_nu_eff(tmp_path / "standard")
+    conservative, _ = free_mode_nu_eff(tmp_path / "conservative",
+                                       'scheme.slope_limiter="conservative"')
     assert 3 * nu < standard < 9 * nu
     assert conservative > 2 * standard
+
+
+@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+def test_low_mach_correction_cuts_the_numerical_viscosity(tmp_path):
+    """The free Kolmogorov mode's numerical viscosity ν_eff - ν comes from the Riemann
+    solver's upwind term (the limiters leave jumps at the faces): with the velocity jumps
+    scaled by M = 0.1 it falls about tenfold (20 ms fits: 5.82 ν to 0.49 ν), and the scheme
+    does not turn anti-dissipative."""
+    standard, nu = free_mode_nu_eff(tmp_path / "standard")
+    low, _ = free_mode_nu_eff(tmp_path / "low", "scheme.low_mach=0.1")
+    assert nu < low < nu + 0.15 * (standard - nu)
 
 
 @pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")

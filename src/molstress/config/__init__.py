@@ -159,6 +159,11 @@ def check(cfg: Config) -> Config:
     if cfg.scheme.transport_velocity and cfg.scheme.name != "wcsph":
         raise ValueError(f"scheme.transport_velocity is a WCSPH option; scheme "
                          f"{cfg.scheme.name!r} has none")
+    if not 0 < cfg.scheme.low_mach <= 1:
+        raise ValueError(f"scheme.low_mach must be in (0, 1], got {cfg.scheme.low_mach!r}")
+    if cfg.scheme.low_mach != 1 and cfg.scheme.name != "mfm":
+        raise ValueError(f"scheme.low_mach is an MFM option; scheme {cfg.scheme.name!r} has "
+                         f"no Riemann solver")
     if cfg.scheme.density == "continuity" and (cfg.scheme.name != "wcsph"
                                                or cfg.scheme.transport_velocity):
         raise ValueError("scheme.density = \"continuity\" is for plain WCSPH (no "

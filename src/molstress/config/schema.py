@@ -81,6 +81,10 @@ class Scheme:
     slope_limiter: str = F("standard", "MFM slope limiters, GIZMO's SLOPE_LIMITER_TOLERANCE: "
                                        "conservative (0) | standard (1, GIZMO's default) | "
                                        "aggressive (2, the GIZMO paper's; for smooth flows)")
+    low_mach: float = F(1.0, "MFM low-Mach correction (Thornber et al. 2008; not in GIZMO): "
+                             "each Riemann problem's velocity jump is scaled by M in (0, 1], "
+                             "so its dissipation ρ c_s Δu/2 becomes ρ M c_s Δu/2; 1: none "
+                             "(GIZMO's HLLC); a flow built with c_s = 10 U takes M = 0.1")
     skin: float = F(0.15, "neighbour-list skin as a fraction of H (lists are reused while no "
                           "pair can have crossed it: particles that move alike, as in a smooth "
                           "flow, use it up slower than the fastest particle)")

@@ -57,16 +57,26 @@ def pair_limiter(q_face, q_i, q_j, frac, psi1, psi2):
 
 
 @nb.njit(cache=True, inline="always")
-def hllc_pressure(rho_L, p_L, u_L, rho_R, p_R, u_R, c):
+def hllc_pressure(rho_L, p_L, u_L, rho_R, p_R, u_R, c, z):
     """Star pressure P* of the HLLC Riemann solver (Toro 2009, Eqs. 10.37 and 10.42) for a
     barotropic EOS with constant sound speed c (the Cole EOS of Eq. 17, γ = 1). u_L, u_R are the
     velocities along the face normal (from L to R) [m/s]; wave speeds after Davis:
     S_L = min(u_L, u_R) - c, S_R = max(u_L, u_R) + c. Galilean invariant, so the states need no
     boost to the face frame. Equal states give P* = p exactly.
 
+    z in (0, 1] is the low-Mach correction (Thornber et al. 2008, J. Comput. Phys. 227, 4873;
+    Rieper 2011, J. Comput. Phys. 230, 5263): the velocity jump is scaled by z about its mean
+    before the solve, so that the upwind term of P* ≈ (p_L + p_R)/2 - ρ c (u_R - u_L)/2 becomes
+    z ρ c (u_R - u_L)/2. In a weakly compressible flow c is a numerical choice (c = U/M), and
+    with z = M the dissipation is ρ U Δu/2, whatever c is. z = 1: GIZMO's solver, unchanged.
+
     Robust fallback: a non-positive reconstructed density or a non-finite result falls back to
     the linearised (acoustic) solver P* = (p_L + p_R)/2 - ρ̄ c (u_R - u_L)/2.
     """
+    if z < 1.0:
+        u_bar = 0.5 * (u_L + u_R)
+        u_L = u_bar + z * (u_L - u_bar)
+        u_R = u_bar + z * (u_R - u_bar)
     if rho_L > 0.0 and rho_R > 0.0:
         S_L = min(u_L, u_R) - c
         S_R = max(u_L, u_R) + c

@@ -7,6 +7,8 @@ gradients of ρ, p and v with GIZMO's cell slope limiter; for each pair the effe
 the states reconstructed at the midpoint with the pairwise limiter (both limiters as GIZMO's
 ``scheme.slope_limiter`` setting selects, LIMITERS), the HLLC star pressure P* along A_ij and
 the mean viscous stress of the two particles; m_i dv_i/dt = -Σ_j (P* I - Π) A_ij.
+``scheme.low_mach = M < 1`` scales the velocity jump of each Riemann problem by M (a low-Mach
+correction, not in GIZMO): its upwind dissipation ρ c_s Δu/2 becomes ρ M c_s Δu/2.
 The faces move with the contact, so no mass crosses them: particle masses never change.
 """
 
@@ -47,6 +49,7 @@ class MFM:
         self.eta = f.rho_ref * f.nu
         c, s_p, s_v, self.psi1, self.psi2 = LIMITERS[cfg.scheme.slope_limiter]
         self.cell_limiter = np.array([c, s_p, s_v])
+        self.low_mach = cfg.scheme.low_mach
         self._work = None
         self._faces = None
 
@@ -83,7 +86,7 @@ class MFM:
         F, S = self._faces
         _loops.faces(x3, v3, rho, p, V, H, B, g_rho, g_p, g_v, Pi, nl.offsets, nl.indices,
                      lists.mirror(), lengths3, periodic3, self.dim, self.sigma, self.table,
-                     self.c_s, self.psi1, self.psi2, F, S)
+                     self.c_s, self.psi1, self.psi2, self.low_mach, F, S)
         a3, vsig = np.empty((n, 3)), np.empty(n)
         _loops.face_sums(m, nl.offsets, nl.indices, F, S, self.c_s, a3, vsig)
         return rho, p, a3, None, vsig

@@ -257,18 +257,19 @@ def _gradient(i, sums, H, dim, limiter, eta, B, g_rho, g_p, g_v, Pi, cond):
 
 @nb.njit(cache=True, parallel=True)
 def faces(x3, v3, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, mirror, lengths3,
-          periodic3, dim, sigma, table, c_s, psi1, psi2, F, S):
+          periodic3, dim, sigma, table, c_s, psi1, psi2, z, F, S):
     """The face force of every pair (Hopkins 2015, Eqs. 10–18, zero mass flux), each face
     solved once (i < j) and written to both rows through the lists' mirror slots:
     F[q] = (P*_ij I - Π_ij) · A_ij [N] for slot q of (i, j), F[mirror[q]] = -F[q], over all pairs
     with r < max(H_i, H_j) (0 beyond), with the effective face
     A_ij = [V_i W_ij(H_i) B_i + V_j W_ij(H_j) B_j] (x_j - x_i) (= -A_ji), P* the HLLC star
     pressure of the states reconstructed at the midpoint with the limited gradients and the
-    pairwise limiter (psi1, psi2; velocities in the face frame), Π_ij = (Π_i + Π_j)/2 the
-    viscous face stress. S (both slots): the pair's signal speed 2 c_s - min(0, v_ij · x_ij /
-    r_ij) [m/s] of GIZMO's time-step criterion (0 where there is no face). F (size, 3), S (size,)
-    as long as idx; self slots are not written. One writer per slot: race-free, and the momentum
-    exchanged by a pair cancels exactly."""
+    pairwise limiter (psi1, psi2; velocities in the face frame) and the low-Mach factor z
+    (physics._riemann.hllc_pressure; 1: none), Π_ij = (Π_i + Π_j)/2 the viscous face stress.
+    S (both slots): the pair's signal speed 2 c_s - min(0, v_ij · x_ij / r_ij) [m/s] of GIZMO's
+    time-step criterion (0 where there is no face). F (size, 3), S (size,) as long as idx; self
+    slots are not written. One writer per slot: race-free, and the momentum exchanged by a pair
+    cancels exactly."""
     n = x3.shape[0]
     for i in nb.prange(n):
         Hi = H[i]
@@ -338,7 +339,7 @@ def faces(x3, v3, rho, p, V, H, B, g_rho, g_p, g_v, Pi, offsets, idx, mirror, le
                 na = n0 if a == 0 else (n1 if a == 1 else n2)
                 u_L += vL * na
                 u_R += vR * na
-            P = hllc_pressure(rho_L, p_L, u_L, rho_R, p_R, u_R, c_s)
+            P = hllc_pressure(rho_L, p_L, u_L, rho_R, p_R, u_R, c_s, z)
             f0 = P * A0 - 0.5 * ((s00 + Pi[j, 0, 0]) * A0 + (s01 + Pi[j, 0, 1]) * A1
                                  + (s02 + Pi[j, 0, 2]) * A2)
             f1 = P * A1 - 0.5 * ((s10 + Pi[j, 1, 0]) * A0 + (s11 + Pi[j, 1, 1]) * A1
