@@ -37,10 +37,12 @@ def small_tgv(tmp_path, *sets, name="run"):
 SCHEMES = {"wcsph": [], "wcsph-adaptive": ["kernel.smoothing=adaptive"],
            "wcsph-delta": ["scheme.density=continuity", "scheme.delta=0.1"],
            "mfm": ["scheme.name=mfm", "kernel.smoothing=adaptive"]}
-#: ... and variants of WCSPH; EDAC's neighbourhood-mean pressure does not conserve momentum to
-#: round-off (1.8e-3 of Σ m|v| drifted in the conservation test's 72 steps)
+#: ... and variants: WCSPH's transport velocity and EDAC (whose neighbourhood-mean pressure
+#: does not conserve momentum to round-off: 1.8e-3 of Σ m|v| drifted in the conservation test's
+#: 72 steps), MFM's low-Mach correction (with constant H)
 VARIANTS = {**SCHEMES, "wcsph-tvf": ["scheme.transport_velocity=true"],
-            "wcsph-edac": ["scheme.transport_velocity=true", "scheme.pressure=edac"]}
+            "wcsph-edac": ["scheme.transport_velocity=true", "scheme.pressure=edac"],
+            "mfm-low-mach": ["scheme.name=mfm", "scheme.low_mach=0.1"]}
 
 
 @pytest.mark.parametrize("variant", ["plain", "tvf", "delta", "edac"])
@@ -73,7 +75,7 @@ def test_laminar_kolmogorov_follows_the_analytic_spin_up(tmp_path, variant):
     assert np.sqrt(np.mean(s.v3[:, 1] ** 2)) < 0.01 * abs(A)
 
 
-@pytest.mark.parametrize("scheme", [*SCHEMES, "wcsph-tvf"])
+@pytest.mark.parametrize("scheme", [*SCHEMES, "wcsph-tvf", "mfm-low-mach"])
 def test_mass_and_momentum_are_conserved_without_forcing(tmp_path, scheme):
     cfg = small_tgv(tmp_path, "time.t_end=0.1", *VARIANTS[scheme])
     sim = Simulation(cfg, cfg.output.dir)
@@ -102,7 +104,7 @@ def test_resume_is_bit_identical(tmp_path, variant):
     assert b.finished and b.state.step == a.state.step
     for name in ("x3", "v3", "a3", "rho", "p", "H", "ids"):
         np.testing.assert_array_equal(getattr(b.state, name), getattr(a.state, name))
-    if variant == "mfm":
+    if variant.startswith("mfm"):
         np.testing.assert_array_equal(b.state.vsig, a.state.vsig)
     if "adaptive" in " ".join(sets):
         assert np.ptp(a.state.H) > 0
