@@ -323,12 +323,19 @@ def free_mode_nu_eff(out, *sets):
     return np.log(A0 / A) / (k * k * s.t), cfg.fluid.nu
 
 
+@pytest.fixture(scope="module")
+def standard_free_mode(tmp_path_factory):
+    """``free_mode_nu_eff`` with GIZMO's standard limiters and solver, run once for the tests
+    that compare against it."""
+    return free_mode_nu_eff(tmp_path_factory.mktemp("standard"))
+
+
 @pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
-def test_conservative_limiters_are_more_dissipative(tmp_path):
+def test_conservative_limiters_are_more_dissipative(tmp_path, standard_free_mode):
     """GIZMO's conservative limiters (no overshoot at faces) damp the free Kolmogorov mode at
     Δl = 420 µm far more than its standard ones: ν_eff ≈ 16 ν against 5.8 ν over 20 ms (see the
     closing note)."""
-    standard, nu = free_mode_nu_eff(tmp_path / "standard")
+    standard, nu = standard_free_mode
     conservative, _ = free_mode_nu_eff(tmp_path / "conservative",
                                        'scheme.slope_limiter="conservative"')
     assert 3 * nu < standard < 9 * nu
@@ -336,12 +343,12 @@ def test_conservative_limiters_are_more_dissipative(tmp_path):
 
 
 @pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
-def test_low_mach_correction_cuts_the_numerical_viscosity(tmp_path):
+def test_low_mach_correction_cuts_the_numerical_viscosity(tmp_path, standard_free_mode):
     """The free Kolmogorov mode's numerical viscosity ν_eff - ν comes from the Riemann
     solver's upwind term (the limiters leave jumps at the faces): with the velocity jumps
     scaled by M = 0.1 it falls about tenfold (20 ms fits: 5.82 ν to 0.49 ν), and the scheme
     does not turn anti-dissipative."""
-    standard, nu = free_mode_nu_eff(tmp_path / "standard")
+    standard, nu = standard_free_mode
     low, _ = free_mode_nu_eff(tmp_path / "low", "scheme.low_mach=0.1")
     assert nu < low < nu + 0.15 * (standard - nu)
 
