@@ -10,21 +10,25 @@
 Prints, per lattice, the relative error of max|v| against U e^{bt}, b = -2 ν k², at t_end (the
 metric of PySPH's example), the largest such error on the way, the error of the amplitude of
 the final velocities projected onto the Taylor–Green field at the particles (mass-weighted
-least squares; steadier than a maximum over noisy particles), the wall time and
-particle-updates per second.
+least squares; steadier than a maximum over noisy particles), the error of the largest kernel
+velocity U (Eq. 4, the fluid element's velocity, on the grid twice as fine) against the same
+average of the exact field at the same particles (``taylor_green_kernel_error``: max|v| with
+the particle-scale peculiar velocities averaged out), the wall time and particle-updates per
+second.
 
 ``--series DT`` also prints, every DT of simulated time (from snapshots), the max|v| error, the
-projected amplitude's error, the velocity off the mode, rms |v - a e| / rms |a e| (a the
-projected amplitude, e the unit Taylor–Green field at the particles: the particle noise), and
-the error of the particles' volumes m/ρ summed over the box. Started on the lattice, the flow
-stretches it at the hyperbolic points (by e^{kUt} along the outflow axis); kernel sums over a
-lattice stretched ~2x overestimate the number density by several per cent (Wendland C4,
-N_NGB = 32: +7 % at 1.87x), so the volumes' sum falls short, the spurious pressure there pushes
-the particles apart, and the lattice breaks up into noise at t ≈ 0.1-0.15 whatever the
-resolution: the series shows it as a jump of the noise and a dip of the volumes.
+projected amplitude's error, the kernel velocity's error, the velocity off the mode,
+rms |v - a e| / rms |a e| (a the projected amplitude, e the unit Taylor–Green field at the
+particles: the particle noise), and the error of the particles' volumes m/ρ summed over the
+box. Started on the lattice, the flow stretches it at the hyperbolic points (by e^{kUt} along
+the outflow axis); kernel sums over a lattice stretched ~2x overestimate the number density by
+several per cent (Wendland C4, N_NGB = 32: +7 % at 1.87x), so the volumes' sum falls short, the
+spurious pressure there pushes the particles apart, and the lattice breaks up into noise at
+t ≈ 0.1-0.15 whatever the resolution: the series shows it as a jump of the noise and a dip of
+the volumes.
 
 ``--seeds K`` runs each lattice K more times, displaced by 1e-6 Δl at random (``lattice.jitter``
-and ``lattice.seed`` = 1 … K, set after ``--set``'s), and prints the median and range of the three
+and ``lattice.seed`` = 1 … K, set after ``--set``'s), and prints the median and range of the four
 errors over those runs. Once the lattice has broken up the particles' motion is chaotic: a
 displacement at round-off level moves max|v| at t_end by about a per cent (MFM 100², seeds 1-5:
 -1.9 % to -3.1 %) and the projected amplitude by a few tenths (-3.9 % to -4.2 %), and the exact
@@ -43,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from molstress import config
-from molstress.cases.initial import taylor_green_mode
+from molstress.cases.initial import taylor_green_kernel_error, taylor_green_mode
 from molstress.io.gizmo import read_snapshot
 from molstress.io.timeseries import read_timeseries
 from molstress.simulation import Simulation
@@ -61,7 +65,7 @@ def main() -> None:
     args = p.parse_args()
     print(f"taylor-green, Re = 100, overrides: {args.set or 'none'}")
     print(f"{'lattice':>9} {'steps':>6} {'err(t_end)':>10} {'max|err|':>9} {'err(proj)':>9} "
-          f"{'wall s':>7} {'updates/s':>10}")
+          f"{'err(U)':>8} {'wall s':>7} {'updates/s':>10}")
     for n in args.n:
         print_row(f"{n:>4} x {n:<3}", n, *run(n, args.set, args.series))
         if not args.seeds:
@@ -75,23 +79,26 @@ def main() -> None:
             print_row(f"{'seed':>6} {seed:<2}", n, steps, errs, wall)
         runs = np.array(runs)
         med, lo, hi = np.median(runs, axis=0), runs.min(axis=0), runs.max(axis=0)
-        print(f"{'median':>9} {'':6} {med[0]:>10.4f} {med[1]:>9.4f} {med[2]:>9.4f}")
-        print(f"{'range':>9} {'':6} {hi[0] - lo[0]:>10.4f} {hi[1] - lo[1]:>9.4f} "
-              f"{hi[2] - lo[2]:>9.4f}   (max - min over the {args.seeds} displaced runs)")
+        print(f"{'median':>9} {'':6} {med[0]:>10.4f} {med[1]:>9.4f} {med[2]:>9.4f} "
+              f"{med[3]:>8.4f}")
+        span = hi - lo
+        print(f"{'range':>9} {'':6} {span[0]:>10.4f} {span[1]:>9.4f} {span[2]:>9.4f} "
+              f"{span[3]:>8.4f}   (max - min over the {args.seeds} displaced runs)")
 
 
 def print_row(label: str, n: int, steps: int, errs: tuple, wall: float) -> None:
-    """One row of the table: label (9 characters), steps, the three errors, wall time and
+    """One row of the table: label (9 characters), steps, the four errors, wall time and
     particle-updates per second."""
-    print(f"{label} {steps:>6} {errs[0]:>10.4f} {errs[1]:>9.4f} {errs[2]:>9.4f} {wall:>7.1f} "
-          f"{n * n * steps / wall:>10.3g}")
+    print(f"{label} {steps:>6} {errs[0]:>10.4f} {errs[1]:>9.4f} {errs[2]:>9.4f} {errs[3]:>8.4f} "
+          f"{wall:>7.1f} {n * n * steps / wall:>10.3g}")
 
 
 def run(n: int, overrides: list[str], series: float) -> tuple[int, tuple, float]:
     """One Taylor–Green run on an n x n lattice: (steps, (max|v| error at t_end, largest
-    max|v| error on the way, projected-amplitude error at t_end), wall seconds); with series
-    > 0 it also prints the errors, noise and volumes' sum every ``series`` seconds. The run's
-    output directory is removed afterwards (--seeds makes many)."""
+    max|v| error on the way, projected-amplitude error at t_end, kernel-velocity error at
+    t_end), wall seconds); with series > 0 it also prints the errors, noise and volumes' sum
+    every ``series`` seconds. The run's output directory is removed afterwards (--seeds makes
+    many)."""
     with tempfile.TemporaryDirectory(prefix="tgv-") as out:
         cfg = config.load("taylor-green", [f"lattice.spacing={1.0 / n!r}", f'output.dir="{out}"',
                                            "output.progress=false",
@@ -113,17 +120,21 @@ def run(n: int, overrides: list[str], series: float) -> tuple[int, tuple, float]
         a, _ = taylor_green_mode(s.x3, s.v3, s.m, sim.box)
         if series:
             print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} "
-                  f"{'err(proj)':>9} {'noise':>7} {'err(ΣV)':>8}")
+                  f"{'err(proj)':>9} {'err(U)':>8} {'noise':>7} {'err(ΣV)':>8}")
             for path in sorted(Path(out).glob("snapshot_*.hdf5")):
                 snap = read_snapshot(path)
                 a_t, noise = taylor_green_mode(snap.x, snap.v, snap.m, sim.box)
                 vmax = np.sqrt((snap.v[:, :2] ** 2).sum(axis=1)).max()
                 vol = np.sum(snap.m / snap.rho) / np.prod(sim.box.lengths) - 1
                 e = exact(snap.time)
+                err_U = taylor_green_kernel_error(snap.x, snap.v, snap.m, sim.box, e,
+                                                  cfg.kernel.n_ngb, cfg.kernel.name)
                 print(f"{'':35}{snap.time:>6.3f} {vmax / e - 1:>11.4f} {a_t / e - 1:>9.4f} "
-                      f"{noise:>7.4f} {vol:>8.4f}")
+                      f"{err_U:>8.4f} {noise:>7.4f} {vol:>8.4f}")
         proj = a / exact(s.t) - 1
-    return res.steps, (err[-1], abs(err).max(), proj), wall
+        err_U = taylor_green_kernel_error(s.x3, s.v3, s.m, sim.box, exact(s.t), cfg.kernel.n_ngb,
+                                          cfg.kernel.name)
+    return res.steps, (err[-1], abs(err).max(), proj, err_U), wall
 
 
 if __name__ == "__main__":

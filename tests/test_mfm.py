@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from molstress import config
-from molstress.cases.initial import initial_state, taylor_green_mode
+from molstress.cases.initial import (initial_state, taylor_green_kernel_error,
+                                     taylor_green_mode)
 from molstress.core.box import Box, pad3, padded_box
 from molstress.physics._riemann import cell_limiter, hllc_pressure, pair_limiter
 from molstress import schemes
@@ -294,16 +295,20 @@ def test_taylor_green_with_the_low_mach_correction(tmp_path):
     """Taylor–Green at Re = 100 on 100 x 100 to t = 2 (make validate), past the lattice's
     break-up: with the Riemann problems' velocity jumps scaled by M = 0.1 the amplitude projected
     onto the vortex stays within 1 % of U e^{-2νk²t} (measured -0.58 %; GIZMO's solver, M = 1,
-    loses 4.84 %). max|v| is not asserted: it carries the particles' noise (4.6 % of the
-    velocity off the mode at t = 2), +1.8 % here."""
+    loses 4.84 %), and so does the largest kernel velocity U (Eq. 4) on the grid twice as fine,
+    against the same average of the exact field (-0.26 %; M = 1: -5.45 %). The particles' own
+    max|v| is not asserted: it carries their peculiar velocities (4.6 % of the velocity off the
+    mode at t = 2), +1.8 % here."""
     cfg = config.load("taylor-green", [
         "lattice.spacing=0.01", "scheme.name=mfm", "scheme.low_mach=0.1",
         f'output.dir="{tmp_path}"', "output.progress=false", "output.snapshot_interval=0"])
     s = Simulation(cfg, tmp_path).run(progress=False).state
-    amp, off = taylor_green_mode(s.x3, s.v3, s.m, Box(cfg.domain.lengths))
+    box = Box(cfg.domain.lengths)
+    amp, off = taylor_green_mode(s.x3, s.v3, s.m, box)
     decay = cfg.initial.amplitude * np.exp(-2 * cfg.fluid.nu * (2 * np.pi) ** 2 * s.t)
     assert s.t == pytest.approx(2.0)
     assert amp == pytest.approx(decay, rel=0.01)
+    assert abs(taylor_green_kernel_error(s.x3, s.v3, s.m, box, decay)) < 0.01
     assert off < 0.08
 
 

@@ -7,6 +7,7 @@ from molstress import Box, kernels
 from molstress.analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law,
                                 sample_grid, time_average, u_rms, vorticity)
 from molstress.cases import lattice
+from molstress.cases.initial import taylor_green_kernel_error, taylor_green_velocity
 
 
 @pytest.mark.nojit
@@ -41,6 +42,28 @@ def test_kernel_sampling_reproduces_a_linear_field():
     inner = (X > H) & (X < 1 - H) & (Y > H) & (Y < 1 - H)
     # the Shepard average of a linear field is linear up to the kernel-centroid offset
     np.testing.assert_allclose(g[..., 0][inner], (G[0, 0] * X + G[0, 1] * Y)[inner], atol=2e-3)
+
+
+def test_kernel_velocity_error_passes_the_vortex_and_averages_out_the_particle_scale(rng):
+    """taylor_green_kernel_error on a jittered lattice of equal masses: a vortex scaled by 1.02
+    reads +2 % (the kernel's smoothing cancels against the exact field's), while a ±5 %
+    checkerboard on the particles, which max|v| reads in full, leaves the kernel velocity's
+    maximum within 0.5 %, and white noise is cut to under half."""
+    box, a, n = Box([1.0, 1.0]), 0.8, 50
+    x = lattice(n, box, jitter=0.2, seed=3)
+    m = np.full(n * n, 1.0 / n**2)
+    exact = taylor_green_velocity(x, box, a)
+    assert taylor_green_kernel_error(x, 1.02 * exact, m, box, a) == pytest.approx(0.02,
+                                                                                abs=1e-12)
+    i, j = np.divmod(np.arange(n * n), n)         # the lattice's indices, row by row
+    noises = {"checkerboard": 0.05 * a * (-1.0) ** (i + j)[:, None] * np.ones(2),
+              "white": 0.05 * a * rng.normal(size=x.shape)}
+    for name, noise in noises.items():
+        v = exact + noise
+        err_v = np.sqrt((v**2).sum(axis=1)).max() / a - 1
+        err_U = taylor_green_kernel_error(x, v, m, box, a)
+        assert err_v > 0.05
+        assert abs(err_U) < (0.005 if name == "checkerboard" else err_v / 2), name
 
 
 @pytest.mark.nojit

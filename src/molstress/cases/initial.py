@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import kernels
+from ..analysis import sample_grid
 from ..core.box import Box
 from .synthetic import lattice
 
@@ -32,6 +33,30 @@ def taylor_green_mode(x, v, m, box):
     a = float(np.sum(w * vv * e) / np.sum(w * e * e))
     off = float(np.sqrt(np.sum(w * (vv - a * e) ** 2) / np.sum(w * (a * e) ** 2)))
     return a, off
+
+
+def taylor_green_kernel_error(x, v, m, box, a, n_ngb=32.0, kernel="wendland_c4"):
+    """max|U| / max|U_a| - 1: the error of the largest kernel velocity of the particles.
+
+    U is the kernel velocity of Eq. (4) of Okraschevski et al. (2021), the velocity of the
+    kernel's fluid element, sampled on the grid twice as fine as the particles' mean spacing
+    Δl (``sample_grid``'s kernel method, constant H from n_ngb and Δl). U_a is the same average
+    of the exact field a e that the same particles would carry (a [m/s], e the unit
+    Taylor–Green field at x). The kernel's smoothing and the particles' arrangement thus appear
+    in both and cancel: particles that carry a e give 0, a velocity field scaled by (1 + ε)
+    gives ε, and peculiar velocities at the particle scale (Eq. 5, the particles' noise) are
+    mostly averaged out, where max|v| picks the noisiest particle.
+
+    x, v: (N, 2+) [m], [m/s] (the first two axes are used); m: (N,) [kg]; box: the 2D box.
+    """
+    x, v = x[:, :2], v[:, :2]
+    spacing = (box.volume / x.shape[0]) ** 0.5
+    H = kernels.support_radius(n_ngb, spacing, 2)
+    shape = [2 * int(round(L / spacing)) for L in box.lengths]
+    ex = taylor_green_velocity(x, box, a)
+    U, U_a = (sample_grid(x, w, box, shape, method="kernel", m=m, H=H, kernel=kernel)
+              for w in (v, ex))
+    return float(np.sqrt((U**2).sum(axis=-1)).max() / np.sqrt((U_a**2).sum(axis=-1)).max() - 1)
 
 
 VELOCITY_FIELDS = ("rest", "taylor_green", "kolmogorov")
