@@ -79,18 +79,20 @@ def main() -> None:
             print_row(f"{'seed':>6} {seed:<2}", n, steps, errs, wall)
         runs = np.array(runs)
         med, lo, hi = np.median(runs, axis=0), runs.min(axis=0), runs.max(axis=0)
-        print(f"{'median':>9} {'':6} {med[0]:>10.4f} {med[1]:>9.4f} {med[2]:>9.4f} "
-              f"{med[3]:>8.4f}")
-        span = hi - lo
-        print(f"{'range':>9} {'':6} {span[0]:>10.4f} {span[1]:>9.4f} {span[2]:>9.4f} "
-              f"{span[3]:>8.4f}   (max - min over the {args.seeds} displaced runs)")
+        print(f"{'median':>9} {'':6} {error_columns(med)}")
+        print(f"{'range':>9} {'':6} {error_columns(hi - lo)}   (max - min over the {args.seeds} "
+              f"displaced runs)")
+
+
+def error_columns(errs) -> str:
+    """The four errors in the table's columns (err(t_end), max|err|, err(proj), err(U))."""
+    return f"{errs[0]:>10.4f} {errs[1]:>9.4f} {errs[2]:>9.4f} {errs[3]:>8.4f}"
 
 
 def print_row(label: str, n: int, steps: int, errs: tuple, wall: float) -> None:
     """One row of the table: label (9 characters), steps, the four errors, wall time and
     particle-updates per second."""
-    print(f"{label} {steps:>6} {errs[0]:>10.4f} {errs[1]:>9.4f} {errs[2]:>9.4f} {errs[3]:>8.4f} "
-          f"{wall:>7.1f} {n * n * steps / wall:>10.3g}")
+    print(f"{label} {steps:>6} {error_columns(errs)} {wall:>7.1f} {n * n * steps / wall:>10.3g}")
 
 
 def run(n: int, overrides: list[str], series: float) -> tuple[int, tuple, float]:
@@ -117,7 +119,9 @@ def run(n: int, overrides: list[str], series: float) -> tuple[int, tuple, float]
         ts = read_timeseries(f"{out}/timeseries.csv")
         err = ts["max_v"] / exact(ts["t"]) - 1
         s = res.state
-        a, _ = taylor_green_mode(s.x3, s.v3, s.m, sim.box)
+        proj = taylor_green_mode(s.x3, s.v3, s.m, sim.box)[0] / exact(s.t) - 1
+        err_U = taylor_green_kernel_error(s.x3, s.v3, s.m, sim.box, exact(s.t), cfg.kernel.n_ngb,
+                                          cfg.kernel.name)
         if series:
             print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} "
                   f"{'err(proj)':>9} {'err(U)':>8} {'noise':>7} {'err(ΣV)':>8}")
@@ -127,13 +131,10 @@ def run(n: int, overrides: list[str], series: float) -> tuple[int, tuple, float]
                 vmax = np.sqrt((snap.v[:, :2] ** 2).sum(axis=1)).max()
                 vol = np.sum(snap.m / snap.rho) / np.prod(sim.box.lengths) - 1
                 e = exact(snap.time)
-                err_U = taylor_green_kernel_error(snap.x, snap.v, snap.m, sim.box, e,
-                                                  cfg.kernel.n_ngb, cfg.kernel.name)
+                err_U_t = taylor_green_kernel_error(snap.x, snap.v, snap.m, sim.box, e,
+                                                    cfg.kernel.n_ngb, cfg.kernel.name)
                 print(f"{'':35}{snap.time:>6.3f} {vmax / e - 1:>11.4f} {a_t / e - 1:>9.4f} "
-                      f"{err_U:>8.4f} {noise:>7.4f} {vol:>8.4f}")
-        proj = a / exact(s.t) - 1
-        err_U = taylor_green_kernel_error(s.x3, s.v3, s.m, sim.box, exact(s.t), cfg.kernel.n_ngb,
-                                          cfg.kernel.name)
+                      f"{err_U_t:>8.4f} {noise:>7.4f} {vol:>8.4f}")
     return res.steps, (err[-1], abs(err).max(), proj, err_U), wall
 
 

@@ -75,15 +75,13 @@ def test_low_mach_correction_scales_the_upwind_term():
         lo, hi = min(uL, uR), max(uL, uR)
         P = hllc_pressure(rL, pL, lo, rL, pL, hi, 2.0, z)
         assert P == pytest.approx(pL - 0.5 * z * rL * 2.0 * (hi - lo), rel=1e-13)
-        p_bar = 0.5 * (pL + pR)
-        full = hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0, 1.0) - p_bar
-        low = hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0, z) - p_bar
+        P_full = hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0, 1.0)
+        P_low = hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0, z)
         upwind = -0.5 * 1000.0 * 2.0 * (uR - uL)       # the jump's part of P* at z = 1
-        assert low - full == pytest.approx((z - 1) * upwind, rel=0.05)
-        assert hllc_pressure(rR, pR, -uR, rL, pL, -uL, 2.0, z) == \
-            pytest.approx(hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0, z), rel=1e-13)
+        assert P_low - P_full == pytest.approx((z - 1) * upwind, rel=0.05)
+        assert hllc_pressure(rR, pR, -uR, rL, pL, -uL, 2.0, z) == pytest.approx(P_low, rel=1e-13)
         assert hllc_pressure(rL, pL, uL + 0.7, rR, pR, uR + 0.7, 2.0, z) == \
-            pytest.approx(hllc_pressure(rL, pL, uL, rR, pR, uR, 2.0, z), rel=1e-12)
+            pytest.approx(P_low, rel=1e-12)
 
 
 @pytest.mark.nojit
