@@ -5,9 +5,10 @@
 
 Table I fluid in the ``kolmogorov`` box (L = 0.042 m), started on the lattice with
 u1 = A sin(k2 x2), A = χ/(ν k2² + μ) (the laminar amplitude), no forcing and no drag. The
-amplitude A(t) = 2⟨v1 sin(k2 x2)⟩ is sampled every t_fit/20 and ln A fitted by a straight line
-over [0, t_fit]: A ∝ exp(-ν_eff k2² t). Prints ν_eff and the scheme's numerical viscosity
-ν_eff - ν per scheme and spacing.
+amplitude A(t), the mass-weighted projection onto sin(k2 x2) e1 (``kolmogorov_mode``), is
+sampled every t_fit/20 and ln A fitted by a straight line over [0, t_fit]:
+A ∝ exp(-ν_eff k2² t). Prints ν_eff and the scheme's numerical viscosity ν_eff - ν per scheme
+and spacing.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import time
 import numpy as np
 
 from molstress import config
+from molstress.cases.initial import kolmogorov_mode
 from molstress.simulation import Simulation
 
 
@@ -44,7 +46,7 @@ def decay(scheme: str, spacing: float, t_fit: float, sets: list[str]):
                     progress=False)
         s = sim.state
         t.append(s.t)
-        A.append(2 * np.mean(s.v3[:, 0] * np.sin(k * s.x3[:, 1])))
+        A.append(kolmogorov_mode(s.x3, s.v3, s.m, k)[0])
     wall = time.perf_counter() - t0
     slope = np.polyfit(np.array(t), np.log(np.array(A)), 1)[0]
     return -slope / k**2, cfg.fluid.nu, len(s.m), s.step, wall

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from molstress import config
-from molstress.cases.initial import (initial_state, taylor_green_kernel_error,
+from molstress.cases.initial import (initial_state, kolmogorov_mode, taylor_green_kernel_error,
                                      taylor_green_mode)
 from molstress.core.box import Box, pad3, padded_box
 from molstress.physics._riemann import cell_limiter, hllc_pressure, pair_limiter
@@ -261,7 +261,7 @@ def test_laminar_kolmogorov_amplitude(tmp_path):
     res = Simulation(cfg, tmp_path).run(progress=False)
     s = res.state
     k, lam = cfg.forcing.k2, cfg.fluid.nu * cfg.forcing.k2**2 + cfg.forcing.mu
-    A = 2 * np.mean(s.v3[:, 0] * np.sin(k * s.x3[:, 1]))
+    A = kolmogorov_mode(s.x3, s.v3, s.m, k)[0]
     assert A == pytest.approx(cfg.forcing.chi / lam, rel=0.02)
     fit = A * np.sin(k * s.x3[:, 1])
     assert np.sqrt(np.mean((s.v3[:, 0] - fit) ** 2)) < 0.02 * abs(A)
@@ -322,7 +322,7 @@ def free_mode_nu_eff(out, *sets):
         f'output.dir="{out}"', "output.progress=false", "output.snapshot_interval=0", *sets])
     s = Simulation(cfg, out).run(progress=False).state
     k = cfg.forcing.k2
-    A = 2 * np.mean(s.v3[:, 0] * np.sin(k * s.x3[:, 1]))
+    A = kolmogorov_mode(s.x3, s.v3, s.m, k)[0]
     return np.log(A0 / A) / (k * k * s.t), cfg.fluid.nu
 
 
@@ -378,7 +378,7 @@ def test_against_gizmo_on_its_own_initial_condition(tmp_path):
     k = cfg.forcing.k2
 
     def amp(s):
-        return 2 * np.mean(s.v[:, 0] * np.sin(k * s.x[:, 1]))
+        return kolmogorov_mode(s.x, s.v, s.m, k)[0]
 
     assert amp(g0) == pytest.approx(0.7127, abs=1e-4)
     assert amp(ours) == pytest.approx(amp(gz), rel=0.005)

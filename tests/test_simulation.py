@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from molstress import config
-from molstress.cases.initial import taylor_green_mode
+from molstress.cases.initial import kolmogorov_mode, taylor_green_mode
 from molstress.core.box import Box
 from molstress.io import read_snapshot
 from molstress.io.checkpoint import read_checkpoint
@@ -64,7 +64,7 @@ def test_laminar_kolmogorov_follows_the_analytic_spin_up(tmp_path, variant):
         while sim.state.t < t * (1 - 1e-12):
             sim.run(max_steps=50, progress=False)
         s = sim.state
-        A = 2 * np.mean(s.v3[:, 0] * np.sin(k * s.x3[:, 1]))
+        A = kolmogorov_mode(s.x3, s.v3, s.m, k)[0]
         assert A == pytest.approx(chi / lam * (1 - np.exp(-lam * s.t)), rel=0.01), s.t
     assert A == pytest.approx(chi / lam, rel=0.02)
     # a fitted profile, not just a projection: residual of the sine fit and no cross flow.
@@ -385,7 +385,7 @@ def test_laminar_kolmogorov_at_the_paper_resolution(tmp_path):
         "output.progress=false", "output.snapshot_interval=0"])
     res = Simulation(cfg, tmp_path).run(progress=False)
     k, lam = cfg.forcing.k2, cfg.fluid.nu * cfg.forcing.k2**2 + cfg.forcing.mu
-    A = 2 * np.mean(res.state.v3[:, 0] * np.sin(k * res.state.x3[:, 1]))
+    A = kolmogorov_mode(res.state.x3, res.state.v3, res.state.m, k)[0]
     assert A == pytest.approx(cfg.forcing.chi / lam * (1 - np.exp(-lam * 0.4)), rel=0.015)
     assert A == pytest.approx(cfg.forcing.chi / lam, rel=0.02)
     assert np.sqrt(np.mean(res.state.v3[:, 1] ** 2)) < 0.01 * abs(A)

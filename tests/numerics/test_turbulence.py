@@ -7,7 +7,8 @@ from molstress import Box, kernels
 from molstress.analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law,
                                 sample_grid, time_average, u_rms, vorticity)
 from molstress.cases import lattice
-from molstress.cases.initial import taylor_green_kernel_error, taylor_green_velocity
+from molstress.cases.initial import (kolmogorov_mode, taylor_green_kernel_error,
+                                     taylor_green_mode, taylor_green_velocity)
 
 
 @pytest.mark.nojit
@@ -64,6 +65,36 @@ def test_kernel_velocity_error_passes_the_vortex_and_averages_out_the_particle_s
         err_U = taylor_green_kernel_error(x, v, m, box, a)
         assert err_v > 0.05
         assert abs(err_U) < (0.005 if name == "checkerboard" else err_v / 2), name
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("mode", ["kolmogorov", "taylor_green"])
+def test_mode_projections_are_exact_on_any_arrangement(rng, mode):
+    """kolmogorov_mode and taylor_green_mode on a jittered lattice whose rows are bunched
+    towards the crests, unequal masses: particles that carry A e give A to round-off and no
+    share off the mode (the lattice form 2<v1 sin(k2 x2)> is 15 % off here); 5 % white noise
+    reads as its rms against that of A e."""
+    box, A, k = Box([1.0, 1.0]), 0.7, 6 * np.pi
+    x = lattice(40, box, jitter=0.3, seed=2)
+    x[:, 1] = box.wrap(x + np.c_[np.zeros(len(x)), 0.15 / k * np.sin(2 * k * x[:, 1])])[:, 1]
+    m = rng.uniform(0.5, 1.5, len(x))
+    kolmogorov = mode == "kolmogorov"
+    e = (np.c_[np.sin(k * x[:, 1]), np.zeros(len(x))] if kolmogorov
+         else taylor_green_velocity(x, box, 1.0))
+
+    def project(v):
+        return kolmogorov_mode(x, v, m, k) if kolmogorov else taylor_green_mode(x, v, m, box)
+
+    if kolmogorov:
+        assert 2 * np.mean(A * e[:, 0] ** 2) == pytest.approx(1.15 * A, rel=0.01)
+    a, off = project(A * e)
+    assert a == pytest.approx(A, rel=1e-13)
+    assert off < 1e-13
+    noise = 0.05 * A * rng.normal(size=x.shape)
+    a, off = project(A * e + noise)
+    assert a == pytest.approx(A, rel=0.01)
+    assert off == pytest.approx(np.sqrt(np.sum(m[:, None] * noise**2)
+                                        / np.sum(m[:, None] * (A * e) ** 2)), rel=0.05)
 
 
 @pytest.mark.nojit

@@ -35,6 +35,21 @@ def taylor_green_mode(x, v, m, box):
     return a, off
 
 
+def kolmogorov_mode(x, v, m, k2):
+    """(A, off): the amplitude A [m/s] of the velocities v (N, 2+) at x (N, 2+) projected onto
+    the Kolmogorov mode sin(k2 x2) e1 (k2 [1/m]; mass-weighted least squares over the
+    particles, masses m (N,): exact for any arrangement of particles that carry A sin(k2 x2)
+    e1, where 2<v1 sin(k2 x2)> is exact only on a lattice), and the share of the velocity off
+    that mode, rms |v - A sin(k2 x2) e1| / rms |A sin(k2 x2)| (mass weighted)."""
+    s = np.sin(k2 * x[:, 1])
+    vv = v[:, :2]
+    ms = m * s
+    A = float(ms @ vv[:, 0] / (ms @ s))
+    r2 = (vv[:, 0] - A * s) ** 2 + vv[:, 1] ** 2
+    off = float(np.sqrt((m @ r2) / (A * A * (ms @ s))))
+    return A, off
+
+
 def taylor_green_kernel_error(x, v, m, box, a, n_ngb=32.0, kernel="wendland_c4"):
     """max|U| / max|U_a| - 1: the error of the largest kernel velocity of the particles.
 
