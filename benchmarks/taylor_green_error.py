@@ -39,7 +39,6 @@ says how many of a single run's digits mean something.
 from __future__ import annotations
 
 import argparse
-import math
 import tempfile
 import time
 from pathlib import Path
@@ -47,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from molstress import config
-from molstress.cases.initial import taylor_green_kernel_error, taylor_green_mode
+from molstress.cases.initial import taylor_green_amplitude, taylor_green_errors
 from molstress.io.gizmo import read_snapshot
 from molstress.io.timeseries import read_timeseries
 from molstress.simulation import Simulation
@@ -109,33 +108,31 @@ def run(n: int, overrides: list[str], series: float) -> tuple[int, tuple, float]
         t0 = time.perf_counter()
         res = sim.run(progress=False)
         wall = time.perf_counter() - t0
-        U = cfg.initial.amplitude
-        b = -2 * cfg.fluid.nu * (2 * math.pi / cfg.domain.lengths[0]) ** 2
 
         def exact(t):
-            """The analytic amplitude U e^{bt} [m/s]."""
-            return U * np.exp(b * t)
+            """The analytic amplitude [m/s] at t."""
+            return taylor_green_amplitude(cfg.initial.amplitude, cfg.fluid.nu,
+                                          cfg.domain.lengths[0], t, cfg.forcing.mu)
+
+        def errors(x, v, m, t):
+            """taylor_green_errors of one state at time t."""
+            return taylor_green_errors(x, v, m, sim.box, exact(t), cfg.kernel.n_ngb,
+                                       cfg.kernel.name)
 
         ts = read_timeseries(f"{out}/timeseries.csv")
         err = ts["max_v"] / exact(ts["t"]) - 1
         s = res.state
-        proj = taylor_green_mode(s.x3, s.v3, s.m, sim.box)[0] / exact(s.t) - 1
-        err_U = taylor_green_kernel_error(s.x3, s.v3, s.m, sim.box, exact(s.t), cfg.kernel.n_ngb,
-                                          cfg.kernel.name)
+        final = errors(s.x3, s.v3, s.m, s.t)
         if series:
             print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} "
                   f"{'err(proj)':>9} {'err(U)':>8} {'noise':>7} {'err(ΣV)':>8}")
             for path in sorted(Path(out).glob("snapshot_*.hdf5")):
                 snap = read_snapshot(path)
-                a_t, noise = taylor_green_mode(snap.x, snap.v, snap.m, sim.box)
-                vmax = np.sqrt((snap.v[:, :2] ** 2).sum(axis=1)).max()
+                e = errors(snap.x, snap.v, snap.m, snap.time)
                 vol = np.sum(snap.m / snap.rho) / np.prod(sim.box.lengths) - 1
-                e = exact(snap.time)
-                err_U_t = taylor_green_kernel_error(snap.x, snap.v, snap.m, sim.box, e,
-                                                    cfg.kernel.n_ngb, cfg.kernel.name)
-                print(f"{'':35}{snap.time:>6.3f} {vmax / e - 1:>11.4f} {a_t / e - 1:>9.4f} "
-                      f"{err_U_t:>8.4f} {noise:>7.4f} {vol:>8.4f}")
-    return res.steps, (err[-1], abs(err).max(), proj, err_U), wall
+                print(f"{'':35}{snap.time:>6.3f} {e['max_v']:>11.4f} {e['projected']:>9.4f} "
+                      f"{e['kernel']:>8.4f} {e['noise']:>7.4f} {vol:>8.4f}")
+    return res.steps, (err[-1], abs(err).max(), final["projected"], final["kernel"]), wall
 
 
 if __name__ == "__main__":

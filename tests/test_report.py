@@ -35,6 +35,7 @@ def short_run(tmp_path_factory):
 def test_numbers_equal_the_api(short_run, tmp_path):
     s = build_report(short_run, tmp_path, interval=(0.02, 0.06), t_star=0.04)
     assert s["reached_interval"] and s["snapshots"] == 4
+    assert "taylor_green" not in s            # a forced Kolmogorov run has no analytic decay
     t, ur, om = [], [], []
     for p in sorted(short_run.glob("snapshot_*.hdf5")):
         snap = read_snapshot(p)
@@ -77,6 +78,45 @@ def test_a_run_short_of_the_interval_says_so(short_run, tmp_path):
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["reached_interval"] is False and "u_rms" not in s and "enstrophy" not in s
     assert "not reached" in (tmp_path / "index.html").read_text()
+
+
+@needs_jit
+@pytest.mark.parametrize("mu", [0.0, 5.0])
+def test_taylor_green_run_reports_its_decay(tmp_path, mu):
+    """A Taylor–Green run (MFM, Re = 10, 32 x 32, to t = 0.06 s, before the lattice breaks up;
+    with and without Rayleigh drag μ) reports its decay against U e^{-(2νk²+μ)t}: on the
+    lattice at t = 0 the projected amplitude and the kernel velocity are exact, and max|v|
+    misses the vortex's maximum between the lattice points; by 0.06 s both measures are
+    within 2 % of the analytic decay (measured +1.17 % and +1.31 % with μ = 0, +0.87 % and
+    +1.00 % with μ = 5 1/s; a viscosity off by a factor of two, or the drag left out of the
+    analytic rate, would put them more than 20 % off)."""
+    run = tmp_path / "run"
+    cfg = config.load("taylor-green", [
+        "scheme.name=mfm", "lattice.spacing=0.03125", "fluid.nu=0.1", f"forcing.mu={mu}",
+        "time.t_end=0.06", "output.snapshot_interval=0.02", "output.timeseries_interval=0.005",
+        f'output.dir="{run}"', "output.progress=false"])
+    Simulation(cfg, run).run(progress=False)
+    tg = build_report(run, tmp_path / "report")["taylor_green"]
+    snaps = [read_snapshot(p) for p in sorted(run.glob("snapshot_*.hdf5"))]
+    t = np.array([snap.time for snap in snaps])
+    b = -2 * 0.1 * (2 * np.pi) ** 2 - mu
+    np.testing.assert_allclose(tg["t"], t, rtol=1e-15)
+    np.testing.assert_allclose(tg["exact"], np.exp(b * t), rtol=1e-12)
+    vmax = [np.sqrt((snap.v**2).sum(axis=1)).max() for snap in snaps]
+    np.testing.assert_allclose(tg["max_v"], vmax / np.exp(b * t) - 1, rtol=1e-12)
+    assert -0.02 < tg["max_v"][0] < 0
+    assert abs(tg["projected"][0]) < 1e-12 and abs(tg["kernel"][0]) < 1e-12
+    assert tg["noise"][0] < 1e-12
+    assert abs(tg["projected"][-1]) < 0.02 and abs(tg["kernel"][-1]) < 0.02
+    ts = read_timeseries(run / "timeseries.csv")
+    err = ts["max_v"] / np.exp(b * ts["t"]) - 1
+    assert abs(tg["largest_max_v"]["error"]) == pytest.approx(np.abs(err).max(), rel=1e-12)
+    assert (tmp_path / "report" / "taylor_green_decay.png").read_bytes()[:4] == b"\x89PNG"
+    assert "Taylor–Green decay" in (tmp_path / "report" / "index.html").read_text()
+    r = subprocess.run([sys.executable, "-m", "molstress", "report", str(run), "--out",
+                        str(tmp_path / "cli")], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert f"projected {100 * tg['projected'][-1]:+.2f} %" in r.stdout
 
 
 @pytest.mark.nojit

@@ -104,6 +104,13 @@ def _run(args) -> None:
         else:
             print(f"u_rms = {summary['u_rms']:.4g} m/s, Omega = {summary['enstrophy']:.4g} 1/s^2 "
                   f"over [{summary['interval'][0]:.3g}, {summary['interval'][1]:.3g}] s")
+        if "taylor_green" in summary:
+            tg = summary["taylor_green"]
+            print(f"taylor-green decay at t = {tg['t'][-1]:.4g} s: max|v| "
+                  f"{100 * tg['max_v'][-1]:+.2f} %, projected {100 * tg['projected'][-1]:+.2f} %, "
+                  f"max|U| {100 * tg['kernel'][-1]:+.2f} % (largest max|v| error "
+                  f"{100 * tg['largest_max_v']['error']:+.2f} % at t = "
+                  f"{tg['largest_max_v']['t']:.3g} s)")
         print(f"report: {Path(out) / 'index.html'}")
     elif args.command == "check":
         from . import config

@@ -4,7 +4,9 @@ For every 2D snapshot of the run: nearest-particle sampling on a grid twice as f
 particle spacing, vorticity, u_rms (Eq. 18), enstrophy (Eq. 20) and the spectrum (Durran et al.
 2017); time averages over I_T (default [3, 8.4] s, clipped to the run), the energy balance
 (Eq. 19) with ε_inj from the time series, fitted cascade slopes, and the molecular-stress maps of
-Figs. 5–6 at t* (default 4.1 s, or the snapshot nearest to it). Writes ``index.html``,
+Figs. 5–6 at t* (default 4.1 s, or the snapshot nearest to it). A Taylor–Green run (unforced,
+from the lattice) also gets its decay against the analytic amplitude: the errors of max|v|, of
+the projected amplitude and of the largest kernel velocity (Eq. 4). Writes ``index.html``,
 ``summary.json`` and PNG figures.
 """
 
@@ -21,6 +23,7 @@ from . import kernels
 from .analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law, grid_points,
                        kernel_fields, mean_spectrum, principal_stresses, sample_grid,
                        time_average, u_rms, vorticity)
+from .cases.initial import taylor_green_amplitude, taylor_green_errors, taylor_green_rate
 from .io import read_snapshot
 from .io.atomic import atomic_path
 from .io.timeseries import read_timeseries
@@ -81,12 +84,45 @@ def _saturation_k(spec, k2: float) -> float | None:
     return float(r.k[sel][np.argmin(r.E[sel])])
 
 
+def _taylor_green(states, series, cfg: dict):
+    """(summary, curves) of the decay of an unforced Taylor–Green run (``initial.velocity =
+    "taylor_green"`` on the lattice, χ = 0) against its analytic amplitude U e^{bt},
+    b = -(2νk² + μ): per snapshot the errors of ``taylor_green_errors``, and from the time
+    series (every row) the largest max|v| error on the way, PySPH's L∞ metric. curves are
+    (t, analytic, max|v|) of the time series for the figure. None for any other run."""
+    init, fluid = cfg.get("initial", {}), cfg.get("fluid", {})
+    forcing, kern = cfg.get("forcing", {}), cfg.get("kernel", {})
+    if (init.get("velocity") != "taylor_green" or init.get("snapshot")
+            or float(forcing.get("chi", 0.0)) != 0.0):
+        return None
+    U, nu, mu = float(init["amplitude"]), float(fluid["nu"]), float(forcing.get("mu", 0.0))
+    L = float(states[0].snap.box.lengths[0])
+
+    def exact(t):
+        return taylor_green_amplitude(U, nu, L, t, mu)
+
+    errors = [taylor_green_errors(s.snap.x, s.snap.v, s.snap.m, s.snap.box, exact(s.t),
+                                  float(kern.get("n_ngb", 32)), kern.get("name", "wendland_c4"))
+              for s in states]
+    t = np.array([s.t for s in states])
+    summary = {"U": U, "decay_rate": taylor_green_rate(nu, L, mu), "t": t.tolist(),
+               "exact": exact(t).tolist(), **{k: [e[k] for e in errors] for k in errors[0]}}
+    if series is not None:
+        ts, vmax = series["t"], series["max_v"]
+    else:
+        ts, vmax = t, exact(t) * (1 + np.array(summary["max_v"]))
+    err = vmax / exact(ts) - 1
+    i = int(np.argmax(np.abs(err)))
+    summary["largest_max_v"] = {"error": float(err[i]), "t": float(ts[i])}
+    return summary, (ts, exact(ts), vmax)
+
+
 def build_report(run_dir: str | Path, out: str | Path | None = None,
                  interval=(3.0, 8.4), t_star: float = 4.1) -> dict:
     """Build the report of ``run_dir`` in ``out`` (default RUN_DIR/report); returns the summary."""
     from .plots import plot_stress_maps
     from .plots.turbulence import (plot_fields, plot_juxtaposition, plot_spectrum,
-                                   plot_timeseries)
+                                   plot_taylor_green, plot_timeseries)
 
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
@@ -177,6 +213,13 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
                                                np.stack([st.u, st.v], -1), st.omega, sub,
                                                out / "fig6_tII_vs_velocity.png")
     summary["tau_II_min"] = float(vals[..., 1].min())
+    tg = _taylor_green(states, series, cfg)
+    if tg is not None:
+        summary["taylor_green"], (ts, analytic, vmax) = tg
+        figs["taylor_green"] = plot_taylor_green(ts, analytic, vmax, t,
+                                                 summary["taylor_green"]["exact"],
+                                                 summary["taylor_green"],
+                                                 out / "taylor_green_decay.png")
     summary["figures"] = {k: str(v.name) for k, v in figs.items()}
     with atomic_path(out / "summary.json") as tmp:
         tmp.write_text(json.dumps(summary, indent=2, default=float) + "\n")
@@ -192,6 +235,23 @@ def _row(name, key, fmt, summary):
     paper = fmt.format(PAPER[key]) if key in PAPER else "–"
     exp = fmt.format(EXPERIMENT[key]) if key in EXPERIMENT else "–"
     return f"<tr><td>{name}</td><td>{cell}</td><td>{paper}</td><td>{exp}</td></tr>"
+
+
+def _taylor_green_html(tg: dict) -> str:
+    """The Taylor–Green section: the errors per snapshot and the largest on the way."""
+    rows = "".join(
+        f"<tr><td>{t:.4g}</td><td>{a:.4g}</td><td>{100 * mv:+.2f} %</td>"
+        f"<td>{100 * pr:+.2f} %</td><td>{100 * ke:+.2f} %</td><td>{100 * no:.2f} %</td></tr>"
+        for t, a, mv, pr, ke, no in zip(tg["t"], tg["exact"], tg["max_v"], tg["projected"],
+                                        tg["kernel"], tg["noise"]))
+    big = tg["largest_max_v"]
+    return ("<h2>Taylor–Green decay</h2>"
+            f"<p>Against the analytic amplitude U e<sup>bt</sup>, U = {tg['U']:.4g} m/s, "
+            f"b = {tg['decay_rate']:.4g} 1/s. Largest max|v| error on the way (time series): "
+            f"{100 * big['error']:+.2f} % at t = {big['t']:.4g} s.</p>"
+            "<table><tr><th>t [s]</th><th>U e<sup>bt</sup> [m/s]</th><th>max|v|</th>"
+            "<th>projected amplitude</th><th>max|U| (kernel velocity, Eq. 4)</th>"
+            f"<th>velocity off the mode</th></tr>{rows}</table>")
 
 
 def _html(s: dict) -> str:
@@ -214,6 +274,7 @@ def _html(s: dict) -> str:
                f"<tr><td>{b['eps_inj']:.4g}</td><td>{b['eps_nu']:.4g}</td>"
                f"<td>{b['eps_rayleigh']:.4g}</td><td>{b['residual']:.3g} "
                f"({100 * b['relative_residual']:.1f} %)</td></tr></table>")
+    tg = _taylor_green_html(s["taylor_green"]) if "taylor_green" in s else ""
     figs = "".join(f'<figure><img src="{html.escape(v)}" style="max-width:100%">'
                    f"<figcaption>{html.escape(k)}</figcaption></figure>"
                    for k, v in s["figures"].items())
@@ -223,5 +284,5 @@ def _html(s: dict) -> str:
             f"</style></head><body><h1>molstress report: {html.escape(s['run'])}</h1>"
             f"<p>{s['snapshots']} snapshots up to t = {s['t_last']:.4g} s; t* = "
             f"{s['t_star']:.4g} s.</p>{note}<table><tr><th>quantity</th><th>this run</th>"
-            f"<th>paper (MFM, Δl = 125 µm)</th><th>experiment</th></tr>{rows}</table>{bal}"
+            f"<th>paper (MFM, Δl = 125 µm)</th><th>experiment</th></tr>{rows}</table>{bal}{tg}"
             f"{figs}</body></html>\n")

@@ -1,4 +1,5 @@
-"""Initial particle states built from a configuration."""
+"""Initial particle states built from a configuration, and the measures of the flows that have
+an analytic solution: the Taylor–Green vortex's decay and the Kolmogorov mode's amplitude."""
 
 from __future__ import annotations
 
@@ -22,6 +23,20 @@ def taylor_green_velocity(x, box, U):
     return v
 
 
+def taylor_green_rate(nu, L, mu=0.0):
+    """b = -(2νk² + μ) [1/s], k = 2π/L: the decay rate of the Taylor–Green vortex's amplitude
+    U e^{bt} in a box of side L [m], with kinematic viscosity ν [m²/s] and Rayleigh drag μ
+    [1/s] (Eq. 16 without forcing; the vortex is an eigenfunction of both)."""
+    k = 2 * np.pi / L
+    return -(2 * nu * k * k + mu)
+
+
+def taylor_green_amplitude(U, nu, L, t, mu=0.0):
+    """U e^{bt} [m/s] (b of ``taylor_green_rate``): the amplitude of the decaying Taylor–Green
+    vortex at time t [s] (scalar or array), started with amplitude U [m/s]."""
+    return U * np.exp(taylor_green_rate(nu, L, mu) * np.asarray(t))
+
+
 def taylor_green_mode(x, v, m, box):
     """(a, off): the amplitude a [m/s] of the velocities v (N, 2+) at x (N, 2+) projected onto
     the unit Taylor–Green field e (mass-weighted least squares over the particles, masses m
@@ -33,21 +48,6 @@ def taylor_green_mode(x, v, m, box):
     a = float(np.sum(w * vv * e) / np.sum(w * e * e))
     off = float(np.sqrt(np.sum(w * (vv - a * e) ** 2) / np.sum(w * (a * e) ** 2)))
     return a, off
-
-
-def kolmogorov_mode(x, v, m, k2):
-    """(A, off): the amplitude A [m/s] of the velocities v (N, 2+) at x (N, 2+) projected onto
-    the Kolmogorov mode sin(k2 x2) e1 (k2 [1/m]; mass-weighted least squares over the
-    particles, masses m (N,): exact for any arrangement of particles that carry A sin(k2 x2)
-    e1, where 2<v1 sin(k2 x2)> is exact only on a lattice), and the share of the velocity off
-    that mode, rms |v - A sin(k2 x2) e1| / rms |A sin(k2 x2)| (mass weighted)."""
-    s = np.sin(k2 * x[:, 1])
-    vv = v[:, :2]
-    ms = m * s
-    A = float(ms @ vv[:, 0] / (ms @ s))
-    r2 = (vv[:, 0] - A * s) ** 2 + vv[:, 1] ** 2
-    off = float(np.sqrt((m @ r2) / (A * A * (ms @ s))))
-    return A, off
 
 
 def taylor_green_kernel_error(x, v, m, box, a, n_ngb=32.0, kernel="wendland_c4"):
@@ -72,6 +72,38 @@ def taylor_green_kernel_error(x, v, m, box, a, n_ngb=32.0, kernel="wendland_c4")
     U, U_a = (sample_grid(x, w, box, shape, method="kernel", m=m, H=H, kernel=kernel)
               for w in (v, ex))
     return float(np.sqrt((U**2).sum(axis=-1)).max() / np.sqrt((U_a**2).sum(axis=-1)).max() - 1)
+
+
+def taylor_green_errors(x, v, m, box, a, n_ngb=32.0, kernel="wendland_c4") -> dict:
+    """The decay errors of one state of the Taylor–Green vortex against its analytic amplitude
+    a [m/s] (``taylor_green_amplitude``), as fractions:
+
+    - ``max_v``: max|v| / a - 1, the particles' largest speed (PySPH's metric, its L∞ error);
+    - ``projected``: the amplitude of ``taylor_green_mode``, over a, minus 1;
+    - ``kernel``: ``taylor_green_kernel_error``, the largest kernel velocity (Eq. 4);
+    - ``noise``: the share of the velocity off the mode (``taylor_green_mode``'s).
+
+    x, v: (N, 2+) [m], [m/s]; m: (N,) [kg]; box: the 2D box."""
+    proj, noise = taylor_green_mode(x, v, m, box)
+    return {"max_v": float(np.sqrt((v[:, :2] ** 2).sum(axis=1)).max() / a - 1),
+            "projected": proj / a - 1,
+            "kernel": taylor_green_kernel_error(x, v, m, box, a, n_ngb, kernel),
+            "noise": noise}
+
+
+def kolmogorov_mode(x, v, m, k2):
+    """(A, off): the amplitude A [m/s] of the velocities v (N, 2+) at x (N, 2+) projected onto
+    the Kolmogorov mode sin(k2 x2) e1 (k2 [1/m]; mass-weighted least squares over the
+    particles, masses m (N,): exact for any arrangement of particles that carry A sin(k2 x2)
+    e1, where 2<v1 sin(k2 x2)> is exact only on a lattice), and the share of the velocity off
+    that mode, rms |v - A sin(k2 x2) e1| / rms |A sin(k2 x2)| (mass weighted)."""
+    s = np.sin(k2 * x[:, 1])
+    vv = v[:, :2]
+    ms = m * s
+    A = float(ms @ vv[:, 0] / (ms @ s))
+    r2 = (vv[:, 0] - A * s) ** 2 + vv[:, 1] ** 2
+    off = float(np.sqrt((m @ r2) / (A * A * (ms @ s))))
+    return A, off
 
 
 VELOCITY_FIELDS = ("rest", "taylor_green", "kolmogorov")

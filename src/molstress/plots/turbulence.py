@@ -1,4 +1,5 @@
-"""Figures of the turbulence report: time series, Fig. 3 (|v|, ω), Fig. 4 (spectrum), Fig. 6."""
+"""Figures of the turbulence report: time series, Fig. 3 (|v|, ω), Fig. 4 (spectrum), Fig. 6,
+and the decay of a Taylor–Green run."""
 
 from __future__ import annotations
 
@@ -87,4 +88,36 @@ def plot_juxtaposition(X, Y, t2, v, omega, sub, path) -> Path:
         a.set_xlabel(r"$x_1$ [m]")
         a.set_ylabel(r"$x_2$ [m]")
         fig.colorbar(im, ax=a, label=r"$\omega$ [1/s]")
+    return _save(fig, path)
+
+
+def plot_taylor_green(t_series, exact_series, max_v_series, t_snap, exact_snap, errors,
+                      path) -> Path:
+    """The decay of a Taylor–Green run: (a) the particles' max|v| (time series), the projected
+    amplitude and the largest kernel velocity (snapshots, both scaled to the analytic amplitude
+    they are measured against) beside U e^{bt}; (b) the errors and the particle noise in per
+    cent. errors: ``taylor_green_errors``' keys, each a list over the snapshots."""
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    ex = np.asarray(exact_snap)
+    ax[0].semilogy(t_series, exact_series, "k-", lw=1, label=r"analytic $U e^{bt}$")
+    ax[0].semilogy(t_series, max_v_series, lw=1, label="max|v| (particles)")
+    ax[0].semilogy(t_snap, ex * (1 + np.asarray(errors["projected"])), "o", ms=4,
+                   label="projected amplitude")
+    ax[0].semilogy(t_snap, ex * (1 + np.asarray(errors["kernel"])), "s", ms=4, mfc="none",
+                   label="max|U| (kernel velocity, Eq. 4)")
+    ax[0].set_ylabel("amplitude [m/s]")
+    ax[0].set_title("(a) decay")
+    err_series = 100 * (np.asarray(max_v_series) / np.asarray(exact_series) - 1)
+    ax[1].plot(t_series, err_series, lw=1, label="max|v|")
+    ax[1].plot(t_snap, 100 * np.asarray(errors["projected"]), "o-", ms=4, label="projected")
+    ax[1].plot(t_snap, 100 * np.asarray(errors["kernel"]), "s-", ms=4, mfc="none",
+               label="max|U|")
+    ax[1].plot(t_snap, 100 * np.asarray(errors["noise"]), "k^:", ms=3, lw=1,
+               label="velocity off the mode")
+    ax[1].axhline(0, color="0.6", lw=0.8)
+    ax[1].set_ylabel("error [%]")
+    ax[1].set_title("(b) errors against the analytic amplitude")
+    for a in ax:
+        a.set_xlabel("t [s]")
+        a.legend(fontsize=8)
     return _save(fig, path)
