@@ -36,6 +36,7 @@ def test_numbers_equal_the_api(short_run, tmp_path):
     s = build_report(short_run, tmp_path, interval=(0.02, 0.06), t_star=0.04)
     assert s["reached_interval"] and s["snapshots"] == 4
     assert "taylor_green" not in s            # a forced Kolmogorov run has no analytic decay
+    assert s["spectrum"]["fits"] and s["spectrum"]["saturation_k"] is not None
     t, ur, om = [], [], []
     for p in sorted(short_run.glob("snapshot_*.hdf5")):
         snap = read_snapshot(p)
@@ -96,7 +97,10 @@ def test_taylor_green_run_reports_its_decay(tmp_path, mu):
         "time.t_end=0.06", "output.snapshot_interval=0.02", "output.timeseries_interval=0.005",
         f'output.dir="{run}"', "output.progress=false"])
     Simulation(cfg, run).run(progress=False)
-    tg = build_report(run, tmp_path / "report")["taylor_green"]
+    summary = build_report(run, tmp_path / "report")
+    tg = summary["taylor_green"]
+    # no forcing, so no cascades to fit and no saturation past the forcing wavenumber
+    assert summary["spectrum"]["fits"] == {} and summary["spectrum"]["saturation_k"] is None
     snaps = [read_snapshot(p) for p in sorted(run.glob("snapshot_*.hdf5"))]
     t = np.array([snap.time for snap in snaps])
     b = -2 * 0.1 * (2 * np.pi) ** 2 - mu

@@ -175,11 +175,14 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
                                ** 0.5, 2)
     k_kernel = 2 * np.pi / (2 * H)
     shown = spec if spec is not None else spectra[i_star]
-    fits = _fits(shown, k2, k_kernel)
+    # cascades and saturation are told from the forcing wavenumber: an unforced run (a decaying
+    # Taylor–Green vortex) has neither
+    forced = float(forcing.get("chi", 1.75)) != 0.0
+    fits = _fits(shown, k2, k_kernel) if forced else {}
     summary["spectrum"] = {"averaged": spec is not None, "k_kernel": k_kernel,
                            "fits": {n: {"slope": f[0], "error": f[1], "kmin": f[2], "kmax": f[3]}
                                     for n, f in fits.items()},
-                           "saturation_k": _saturation_k(shown, k2)}
+                           "saturation_k": _saturation_k(shown, k2) if forced else None}
     if reached:
         summary["slope_inverse"] = fits.get("inverse cascade", (None,))[0]
         summary["slope_direct"] = fits.get("direct cascade", (None,))[0]
@@ -193,7 +196,8 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     figs["fields"] = plot_fields(st.X, st.Y, np.hypot(st.u, st.v), st.omega, st.t,
                                  out / "fig3_fields.png")
     r = shown.resolved()
-    figs["spectrum"] = plot_spectrum(r.k, r.E, fits, k2, k_kernel, out / "fig4_spectrum.png",
+    figs["spectrum"] = plot_spectrum(r.k, r.E, fits, k2 if forced else None, k_kernel,
+                                     out / "fig4_spectrum.png",
                                      title="time-averaged" if spec is not None
                                      else f"t = {st.t:.3g} s")
     # Figs. 5–6: kernel fields at grid points (twice as fine as the particles)

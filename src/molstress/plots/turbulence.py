@@ -53,7 +53,8 @@ def plot_fields(X, Y, speed, omega, t, path) -> Path:
 
 
 def plot_spectrum(k, E, fits, k_forcing, k_kernel, path, title="") -> Path:
-    """Fig. 4: E(k) with fitted power laws; forcing and kernel-diameter wavenumbers marked."""
+    """Fig. 4: E(k) with fitted power laws; forcing (unless None) and kernel-diameter
+    wavenumbers marked."""
     fig, ax = plt.subplots(figsize=(6.5, 5), constrained_layout=True)
     ax.loglog(k, E, "k.-", lw=1, label="E(k)")
     for name, (slope, err, kmin, kmax) in fits.items():
@@ -62,7 +63,9 @@ def plot_spectrum(k, E, fits, k_forcing, k_kernel, path, title="") -> Path:
             k0 = k[sel][0]
             ax.loglog(k[sel], E[sel][0] * (k[sel] / k0) ** slope, "--",
                       label=f"{name}: $k^{{{slope:.2f} \\pm {err:.2f}}}$")
-    ax.axvline(k_forcing, color="tab:green", lw=1, label=f"forcing $k_2$ = {k_forcing:.0f} 1/m")
+    if k_forcing is not None:
+        ax.axvline(k_forcing, color="tab:green", lw=1,
+                   label=f"forcing $k_2$ = {k_forcing:.0f} 1/m")
     ax.axvline(k_kernel, color="tab:red", lw=1, label=f"kernel diameter $2\\pi/(2H)$ = {k_kernel:.0f} 1/m")
     ax.set_xlabel("k [1/m]")
     ax.set_ylabel(r"E(k) [m$^3$/s$^2$]")
