@@ -85,15 +85,15 @@ def _saturation_k(spec, k2: float) -> float | None:
 
 
 def _taylor_green(states, series, cfg: dict):
-    """(summary, curves) of the decay of an unforced Taylor–Green run (``initial.velocity =
-    "taylor_green"`` on the lattice, χ = 0) against its analytic amplitude U e^{bt},
+    """(summary, curves) of the decay of an unforced run (the caller checks χ = 0) that started
+    as the Taylor–Green vortex on the lattice (``initial.velocity = "taylor_green"``) against
+    its analytic amplitude U e^{bt},
     b = -(2νk² + μ): per snapshot the errors of ``taylor_green_errors``, and from the time
     series (every row) the largest max|v| error on the way, PySPH's L∞ metric. curves are
     (t, analytic, max|v|) of the time series for the figure. None for any other run."""
     init, fluid = cfg.get("initial", {}), cfg.get("fluid", {})
     forcing, kern = cfg.get("forcing", {}), cfg.get("kernel", {})
-    if (init.get("velocity") != "taylor_green" or init.get("snapshot")
-            or float(forcing.get("chi", 0.0)) != 0.0):
+    if init.get("velocity") != "taylor_green" or init.get("snapshot"):
         return None
     U, nu, mu = float(init["amplitude"]), float(fluid["nu"]), float(forcing.get("mu", 0.0))
     L = float(states[0].snap.box.lengths[0])
@@ -217,12 +217,10 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
                                                np.stack([st.u, st.v], -1), st.omega, sub,
                                                out / "fig6_tII_vs_velocity.png")
     summary["tau_II_min"] = float(vals[..., 1].min())
-    tg = _taylor_green(states, series, cfg)
+    tg = None if forced else _taylor_green(states, series, cfg)
     if tg is not None:
         summary["taylor_green"], (ts, analytic, vmax) = tg
-        figs["taylor_green"] = plot_taylor_green(ts, analytic, vmax, t,
-                                                 summary["taylor_green"]["exact"],
-                                                 summary["taylor_green"],
+        figs["taylor_green"] = plot_taylor_green(ts, analytic, vmax, summary["taylor_green"],
                                                  out / "taylor_green_decay.png")
     summary["figures"] = {k: str(v.name) for k, v in figs.items()}
     with atomic_path(out / "summary.json") as tmp:

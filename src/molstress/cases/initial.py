@@ -37,17 +37,23 @@ def taylor_green_amplitude(U, nu, L, t, mu=0.0):
     return U * np.exp(taylor_green_rate(nu, L, mu) * np.asarray(t))
 
 
-def taylor_green_mode(x, v, m, box):
-    """(a, off): the amplitude a [m/s] of the velocities v (N, 2+) at x (N, 2+) projected onto
-    the unit Taylor–Green field e (mass-weighted least squares over the particles, masses m
-    (N,)), and the share of the velocity off that mode, rms |v - a e| / rms |a e| (mass
-    weighted: the particle noise)."""
-    e = taylor_green_velocity(x[:, :2], box, 1.0)
+def _project(v, e, m):
+    """(a, off): the amplitude a of the velocities v (N, 2+) projected onto the field e (N, 2)
+    by mass-weighted least squares (masses m (N,)), and the share of the velocity off it,
+    rms |v - a e| / rms |a e| (mass weighted: the particle noise)."""
     w = m[:, None]
     vv = v[:, :2]
     a = float(np.sum(w * vv * e) / np.sum(w * e * e))
     off = float(np.sqrt(np.sum(w * (vv - a * e) ** 2) / np.sum(w * (a * e) ** 2)))
     return a, off
+
+
+def taylor_green_mode(x, v, m, box):
+    """(a, off): the amplitude a [m/s] of the velocities v (N, 2+) at x (N, 2+) projected onto
+    the unit Taylor–Green field e (mass-weighted least squares over the particles, masses m
+    (N,)), and the share of the velocity off that mode, rms |v - a e| / rms |a e| (mass
+    weighted: the particle noise)."""
+    return _project(v, taylor_green_velocity(x[:, :2], box, 1.0), m)
 
 
 def taylor_green_kernel_error(x, v, m, box, a, n_ngb=32.0, kernel="wendland_c4"):
@@ -92,18 +98,13 @@ def taylor_green_errors(x, v, m, box, a, n_ngb=32.0, kernel="wendland_c4") -> di
 
 
 def kolmogorov_mode(x, v, m, k2):
-    """(A, off): the amplitude A [m/s] of the velocities v (N, 2+) at x (N, 2+) projected onto
-    the Kolmogorov mode sin(k2 x2) e1 (k2 [1/m]; mass-weighted least squares over the
-    particles, masses m (N,): exact for any arrangement of particles that carry A sin(k2 x2)
-    e1, where 2<v1 sin(k2 x2)> is exact only on a lattice), and the share of the velocity off
-    that mode, rms |v - A sin(k2 x2) e1| / rms |A sin(k2 x2)| (mass weighted)."""
-    s = np.sin(k2 * x[:, 1])
-    vv = v[:, :2]
-    ms = m * s
-    A = float(ms @ vv[:, 0] / (ms @ s))
-    r2 = (vv[:, 0] - A * s) ** 2 + vv[:, 1] ** 2
-    off = float(np.sqrt((m @ r2) / (A * A * (ms @ s))))
-    return A, off
+    """(A, off): ``taylor_green_mode`` for the Kolmogorov mode sin(k2 x2) e1 (k2 [1/m]): the
+    amplitude A [m/s] of the velocities v (N, 2+) at x (N, 2+) by mass-weighted least squares
+    (exact for any arrangement of particles that carry A sin(k2 x2) e1, where 2<v1 sin(k2 x2)>
+    is exact only on a lattice), and the share of the velocity off that mode."""
+    e = np.zeros((x.shape[0], 2))
+    e[:, 0] = np.sin(k2 * x[:, 1])
+    return _project(v, e, m)
 
 
 VELOCITY_FIELDS = ("rest", "taylor_green", "kolmogorov")

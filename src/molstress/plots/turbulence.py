@@ -94,28 +94,28 @@ def plot_juxtaposition(X, Y, t2, v, omega, sub, path) -> Path:
     return _save(fig, path)
 
 
-def plot_taylor_green(t_series, exact_series, max_v_series, t_snap, exact_snap, errors,
-                      path) -> Path:
+def plot_taylor_green(t_series, exact_series, max_v_series, tg, path) -> Path:
     """The decay of a Taylor–Green run: (a) the particles' max|v| (time series), the projected
     amplitude and the largest kernel velocity (snapshots, both scaled to the analytic amplitude
     they are measured against) beside U e^{bt}; (b) the errors and the particle noise in per
-    cent. errors: ``taylor_green_errors``' keys, each a list over the snapshots."""
+    cent. tg: the report's Taylor–Green summary (per snapshot: ``t``, the analytic ``exact``
+    and ``taylor_green_errors``' keys)."""
     fig, ax = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
-    ex = np.asarray(exact_snap)
+    t_snap, ex = tg["t"], np.asarray(tg["exact"])
     ax[0].semilogy(t_series, exact_series, "k-", lw=1, label=r"analytic $U e^{bt}$")
     ax[0].semilogy(t_series, max_v_series, lw=1, label="max|v| (particles)")
-    ax[0].semilogy(t_snap, ex * (1 + np.asarray(errors["projected"])), "o", ms=4,
+    ax[0].semilogy(t_snap, ex * (1 + np.asarray(tg["projected"])), "o", ms=4,
                    label="projected amplitude")
-    ax[0].semilogy(t_snap, ex * (1 + np.asarray(errors["kernel"])), "s", ms=4, mfc="none",
+    ax[0].semilogy(t_snap, ex * (1 + np.asarray(tg["kernel"])), "s", ms=4, mfc="none",
                    label="max|U| (kernel velocity, Eq. 4)")
     ax[0].set_ylabel("amplitude [m/s]")
     ax[0].set_title("(a) decay")
     err_series = 100 * (np.asarray(max_v_series) / np.asarray(exact_series) - 1)
     ax[1].plot(t_series, err_series, lw=1, label="max|v|")
-    ax[1].plot(t_snap, 100 * np.asarray(errors["projected"]), "o-", ms=4, label="projected")
-    ax[1].plot(t_snap, 100 * np.asarray(errors["kernel"]), "s-", ms=4, mfc="none",
+    ax[1].plot(t_snap, 100 * np.asarray(tg["projected"]), "o-", ms=4, label="projected")
+    ax[1].plot(t_snap, 100 * np.asarray(tg["kernel"]), "s-", ms=4, mfc="none",
                label="max|U|")
-    ax[1].plot(t_snap, 100 * np.asarray(errors["noise"]), "k^:", ms=3, lw=1,
+    ax[1].plot(t_snap, 100 * np.asarray(tg["noise"]), "k^:", ms=3, lw=1,
                label="velocity off the mode")
     ax[1].axhline(0, color="0.6", lw=0.8)
     ax[1].set_ylabel("error [%]")
