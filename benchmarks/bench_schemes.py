@@ -55,7 +55,7 @@ def main() -> None:
                 times.append(time.perf_counter() - t0)
             med = statistics.median(times)
             rate = n * args.steps / med
-            dt = sim._dt()
+            dt = sim.time_step()
             full = cfg.time.t_end / dt * n / rate / 3600
             print(f"{scheme:>6} {t:>7} {dt:>9.3g} {med:>9.3f} {rate:>11.3g} {full:>9.1f}h "
                   f"{sim.lists.builds - builds:>5} in {sim.state.step - steps}")

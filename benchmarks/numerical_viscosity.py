@@ -42,7 +42,7 @@ def decay(scheme: str, spacing: float, t_fit: float, sets: list[str]):
     for target in np.linspace(0.0, t_fit, 21):
         # one run call per sample (each ends with a checkpoint), as many steps as reach it
         while sim.state.t < target * (1 - 1e-12):
-            sim.run(max_steps=max(1, int((target - sim.state.t) / sim._dt())),
+            sim.run(max_steps=max(1, int((target - sim.state.t) / sim.time_step())),
                     progress=False)
         s = sim.state
         t.append(s.t)

@@ -77,7 +77,8 @@ def test_a_run_short_of_the_interval_says_so(short_run, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "has not reached the averaging interval [3, 8.4] s" in r.stdout
     s = json.loads((tmp_path / "summary.json").read_text())
-    assert s["reached_interval"] is False and "u_rms" not in s and "enstrophy" not in s
+    assert s["forced"] and s["reached_interval"] is False
+    assert "u_rms" not in s and "enstrophy" not in s
     assert "not reached" in (tmp_path / "index.html").read_text()
 
 
@@ -99,8 +100,11 @@ def test_taylor_green_run_reports_its_decay(tmp_path, mu):
     Simulation(cfg, run).run(progress=False)
     summary = build_report(run, tmp_path / "report")
     tg = summary["taylor_green"]
-    # no forcing, so no cascades to fit and no saturation past the forcing wavenumber
+    # no forcing, so no cascades to fit and no saturation past the forcing wavenumber, and no
+    # saturated state to average or to set beside the paper's forced flow
     assert summary["spectrum"]["fits"] == {} and summary["spectrum"]["saturation_k"] is None
+    assert summary["forced"] is False and not summary["reached_interval"]
+    assert "not_reached" not in summary and "u_rms" not in summary
     snaps = [read_snapshot(p) for p in sorted(run.glob("snapshot_*.hdf5"))]
     t = np.array([snap.time for snap in snaps])
     b = -2 * 0.1 * (2 * np.pi) ** 2 - mu
@@ -116,11 +120,14 @@ def test_taylor_green_run_reports_its_decay(tmp_path, mu):
     err = ts["max_v"] / np.exp(b * ts["t"]) - 1
     assert abs(tg["largest_max_v"]["error"]) == pytest.approx(np.abs(err).max(), rel=1e-12)
     assert (tmp_path / "report" / "taylor_green_decay.png").read_bytes()[:4] == b"\x89PNG"
-    assert "Taylor–Green decay" in (tmp_path / "report" / "index.html").read_text()
+    page = (tmp_path / "report" / "index.html").read_text()
+    assert "Taylor–Green decay" in page and "An unforced run" in page
+    assert "paper (MFM" not in page and "not reached" not in page
     r = subprocess.run([sys.executable, "-m", "molstress", "report", str(run), "--out",
                         str(tmp_path / "cli")], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     assert f"projected {100 * tg['projected'][-1]:+.2f} %" in r.stdout
+    assert "averaging interval" not in r.stdout
 
 
 @pytest.mark.nojit

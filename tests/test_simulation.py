@@ -270,11 +270,11 @@ def test_the_time_step_takes_the_largest_speed_from_the_blow_up_check(tmp_path):
     s.v3[7] = [3.0, -4.0, 0.0]                       # |v| = 5, the largest, in two components
     sim._check(sim.dt0)
     assert sim._max_v == (s.step, 5.0)
-    assert sim._dt() == sim.scheme.time_step(s, cfg.time)
-    assert sim._dt() != sim.scheme.time_step(s, cfg.time, 0.0)
+    assert sim.time_step() == sim.scheme.time_step(s, cfg.time)
+    assert sim.time_step() != sim.scheme.time_step(s, cfg.time, 0.0)
     s.step += 1                                       # a state the check has not seen
     s.v3[7] = [30.0, -40.0, 0.0]
-    assert sim._dt() == sim.scheme.time_step(s, cfg.time) < sim.scheme.time_step(s, cfg.time,
+    assert sim.time_step() == sim.scheme.time_step(s, cfg.time) < sim.scheme.time_step(s, cfg.time,
                                                                                   5.0)
 
 

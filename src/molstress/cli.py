@@ -99,9 +99,9 @@ def _run(args) -> None:
         out = args.out or str(Path(args.run_dir) / "report")
         summary = build_report(args.run_dir, out, interval=tuple(args.interval),
                                t_star=args.t_star)
-        if not summary["reached_interval"]:
+        if "not_reached" in summary:
             print(summary["not_reached"])
-        else:
+        elif summary["reached_interval"]:
             print(f"u_rms = {summary['u_rms']:.4g} m/s, Omega = {summary['enstrophy']:.4g} 1/s^2 "
                   f"over [{summary['interval'][0]:.3g}, {summary['interval'][1]:.3g}] s")
         if "taylor_green" in summary:

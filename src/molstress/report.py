@@ -145,13 +145,19 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     series = read_timeseries(run_dir / "timeseries.csv") \
         if (run_dir / "timeseries.csv").exists() else None
 
-    u_avg = time_average(t, urms, interval)
-    o_avg = time_average(t, omega2, interval)
+    # the saturated state, its averages and the table against the paper are the forced flow's:
+    # an unforced run (a decaying Taylor–Green vortex or Kolmogorov mode) has none of them, and
+    # neither cascades nor a saturation past the forcing wavenumber
+    forced = float(forcing.get("chi", 1.75)) != 0.0
+    u_avg = time_average(t, urms, interval) if forced else None
+    o_avg = time_average(t, omega2, interval) if forced else None
     reached = u_avg is not None and o_avg is not None
     summary: dict = {"run": str(run_dir), "snapshots": len(states), "t_last": float(t[-1]),
-                     "interval_requested": list(interval), "reached_interval": reached,
+                     "forced": forced, "interval_requested": list(interval),
+                     "reached_interval": reached,
                      "per_snapshot": {"t": t.tolist(), "u_rms": urms.tolist(),
                                       "enstrophy": omega2.tolist()}}
+    spec = None
     if reached:
         span = u_avg[1]
         inside = (t >= span[0]) & (t <= span[1])
@@ -162,10 +168,9 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
             e = time_average(series["t"], series["injected_power"], span)
             if e is not None:
                 summary["energy_balance"] = energy_balance(e[0], nu, o_avg[0], mu, u_avg[0])
-    else:
+    elif forced:
         summary["not_reached"] = (f"the run ends at t = {t[-1]:.4g} s and has not reached the "
                                   f"averaging interval [{interval[0]:g}, {interval[1]:g}] s")
-        spec = None
 
     # t*: the snapshot nearest to it
     i_star = int(np.argmin(np.abs(t - t_star)))
@@ -175,9 +180,6 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
                                ** 0.5, 2)
     k_kernel = 2 * np.pi / (2 * H)
     shown = spec if spec is not None else spectra[i_star]
-    # cascades and saturation are told from the forcing wavenumber: an unforced run (a decaying
-    # Taylor–Green vortex) has neither
-    forced = float(forcing.get("chi", 1.75)) != 0.0
     fits = _fits(shown, k2, k_kernel) if forced else {}
     summary["spectrum"] = {"averaged": spec is not None, "k_kernel": k_kernel,
                            "fits": {n: {"slope": f[0], "error": f[1], "kmin": f[2], "kmax": f[3]}
@@ -257,17 +259,25 @@ def _taylor_green_html(tg: dict) -> str:
 
 
 def _html(s: dict) -> str:
-    rows = "".join([
-        _row("u<sub>rms</sub> [m/s] (Eq. 18)", "u_rms", "{:.3g}", s),
-        _row("Ω [1/s²] (Eq. 20)", "enstrophy", "{:.4g}", s),
-        _row("Ω / Ω<sub>exp</sub>", "enstrophy_ratio", "{:.3g}", s),
-        _row("inverse-cascade slope", "slope_inverse", "{:.2f}", s),
-        _row("direct-cascade slope", "slope_direct", "{:.2f}", s),
-        _row("spectrum saturation k [1/m]", "saturation_k", "{:.0f}", s),
-    ])
-    note = f"<p><b>{html.escape(s['not_reached'])}</b>: no averaged numbers.</p>" \
-        if not s["reached_interval"] else \
-        f"<p>Averages over [{s['interval'][0]:.3g}, {s['interval'][1]:.3g}] s.</p>"
+    if not s["forced"]:
+        note = ("<p>An unforced run (χ = 0): it decays, so it has no saturated state to average "
+                "and nothing to set beside the paper's forced Kolmogorov flow; u<sub>rms</sub> "
+                "and Ω per snapshot are in the time-series figure.</p>")
+        table = ""
+    else:
+        note = f"<p><b>{html.escape(s['not_reached'])}</b>: no averaged numbers.</p>" \
+            if not s["reached_interval"] else \
+            f"<p>Averages over [{s['interval'][0]:.3g}, {s['interval'][1]:.3g}] s.</p>"
+        rows = "".join([
+            _row("u<sub>rms</sub> [m/s] (Eq. 18)", "u_rms", "{:.3g}", s),
+            _row("Ω [1/s²] (Eq. 20)", "enstrophy", "{:.4g}", s),
+            _row("Ω / Ω<sub>exp</sub>", "enstrophy_ratio", "{:.3g}", s),
+            _row("inverse-cascade slope", "slope_inverse", "{:.2f}", s),
+            _row("direct-cascade slope", "slope_direct", "{:.2f}", s),
+            _row("spectrum saturation k [1/m]", "saturation_k", "{:.0f}", s),
+        ])
+        table = ("<table><tr><th>quantity</th><th>this run</th><th>paper (MFM, Δl = 125 µm)"
+                 f"</th><th>experiment</th></tr>{rows}</table>")
     bal = ""
     if "energy_balance" in s:
         b = s["energy_balance"]
@@ -285,6 +295,5 @@ def _html(s: dict) -> str:
             f"td,th{{border:1px solid #aaa;padding:4px 8px}}table{{border-collapse:collapse}}"
             f"</style></head><body><h1>molstress report: {html.escape(s['run'])}</h1>"
             f"<p>{s['snapshots']} snapshots up to t = {s['t_last']:.4g} s; t* = "
-            f"{s['t_star']:.4g} s.</p>{note}<table><tr><th>quantity</th><th>this run</th>"
-            f"<th>paper (MFM, Δl = 125 µm)</th><th>experiment</th></tr>{rows}</table>{bal}{tg}"
+            f"{s['t_star']:.4g} s.</p>{note}{table}{bal}{tg}"
             f"{figs}</body></html>\n")

@@ -191,7 +191,7 @@ class Simulation:
         self.state = state
         self._series_step = None
         self._max_v = (-1, None)            # (step, max|v|) of the last blow-up check
-        self.dt0 = self._dt()
+        self.dt0 = self.time_step()
 
     # -- physics -------------------------------------------------------------------------------
     def _rates(self, x3, v3, dv3=None, rho_old=None, p_old=None, dt=0.0):
@@ -223,7 +223,10 @@ class Simulation:
     def _wrap(self, x3):
         _cells.fold(x3, self.lists.lengths3, self.lists.periodic3)
 
-    def _dt(self) -> float:
+    def time_step(self) -> float:
+        """The step [s] the scheme's criterion allows the current state (before the last step
+        of a run is shortened to land on t_end): what the next ``run`` step takes, for callers
+        that run to a given time in pieces."""
         # the largest speed as the blow-up check of this step's state found it, if it ran
         step, max_v = self._max_v
         return self.scheme.time_step(self.state, self.cfg.time,
@@ -363,7 +366,7 @@ class Simulation:
                 every = self.cfg.scheme.sort_interval
                 if every and s.step % every == 0:
                     self._sort()
-                dt_limit = self._dt()
+                dt_limit = self.time_step()
                 dt = min(dt_limit, t_end - s.t)      # the last step lands on t_end
                 r = kick_drift_kick(s.x3, s.v3, s.a3, s.ab3, dt, self._wrap, self._rates, s.rho,
                                     s.p)
