@@ -84,19 +84,18 @@ def _saturation_k(spec, k2: float) -> float | None:
     return float(r.k[sel][np.argmin(r.E[sel])])
 
 
-def _taylor_green(states, series, cfg: dict):
+def _taylor_green(states, series, cfg: dict, nu: float, mu: float, L: float):
     """(summary, curves) of the decay of an unforced run (the caller checks χ = 0) that started
     as the Taylor–Green vortex on the lattice (``initial.velocity = "taylor_green"``) against
     its analytic amplitude U e^{bt},
     b = -(2νk² + μ): per snapshot the errors of ``taylor_green_errors``, and from the time
     series (every row) the largest max|v| error on the way, PySPH's L∞ metric. curves are
-    (t, analytic, max|v|) of the time series for the figure. None for any other run."""
-    init, fluid = cfg.get("initial", {}), cfg.get("fluid", {})
-    forcing, kern = cfg.get("forcing", {}), cfg.get("kernel", {})
+    (t, analytic, max|v|) of the time series for the figure; ν [m²/s], μ [1/s] and the box
+    side L [m] are the report's. None for any other run."""
+    init, kern = cfg.get("initial", {}), cfg.get("kernel", {})
     if init.get("velocity") != "taylor_green" or init.get("snapshot"):
         return None
-    U, nu, mu = float(init["amplitude"]), float(fluid["nu"]), float(forcing.get("mu", 0.0))
-    L = float(states[0].snap.box.lengths[0])
+    U = float(init["amplitude"])
 
     def exact(t):
         return taylor_green_amplitude(U, nu, L, t, mu)
@@ -219,7 +218,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
                                                np.stack([st.u, st.v], -1), st.omega, sub,
                                                out / "fig6_tII_vs_velocity.png")
     summary["tau_II_min"] = float(vals[..., 1].min())
-    tg = None if forced else _taylor_green(states, series, cfg)
+    tg = None if forced else _taylor_green(states, series, cfg, nu, mu, L)
     if tg is not None:
         summary["taylor_green"], (ts, analytic, vmax) = tg
         figs["taylor_green"] = plot_taylor_green(ts, analytic, vmax, summary["taylor_green"],
