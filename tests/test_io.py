@@ -4,9 +4,10 @@ import h5py
 import numpy as np
 import pytest
 
-from molstress import Box, kernels
+from molstress import Box, config, kernels
 from molstress.analysis import kernel_fields, principal_stresses
 from molstress.cases import synthetic_flow
+from molstress.cases.initial import initial_state
 from molstress.io import YT_UNIT_BASE, Snapshot, read_snapshot, write_snapshot
 
 from .conftest import gizmo_snapshot
@@ -173,6 +174,90 @@ def test_bad_files(tmp_path, snap):
     with pytest.raises(ValueError, match="needs H"):
         write_snapshot(tmp_path / "x.hdf5", Snapshot(x=snap.x, v=snap.v, m=snap.m, box=snap.box))
 
+
+def split_snapshot(src, folder, sizes, time=None):
+    """GIZMO's own layout of a snapshot in len(sizes) files (NumFilesPerSnapshot):
+    folder/snapshot_000.K.hdf5, K = 0 …, each with the full Header but its own
+    NumPart_ThisFile and its slice of every PartType0 dataset; a file of no gas has no
+    PartType0 group, as GIZMO writes it."""
+    folder.mkdir()
+    paths = []
+    with h5py.File(src, "r") as f:
+        start = 0
+        for k, size in enumerate(sizes):
+            path = folder / f"snapshot_000.{k}.hdf5"
+            with h5py.File(path, "w") as g:
+                h = g.create_group("Header")
+                for key, val in f["Header"].attrs.items():
+                    h.attrs[key] = val
+                h.attrs["NumFilesPerSnapshot"] = len(sizes)
+                own = np.zeros(6, dtype=np.int32)
+                own[0] = size
+                h.attrs["NumPart_ThisFile"] = own
+                if time is not None and k == len(sizes) - 1:
+                    h.attrs["Time"] = time
+                if size:
+                    gas = g.create_group("PartType0")
+                    for name, data in f["PartType0"].items():
+                        gas[name] = data[start:start + size]
+            start += size
+            paths.append(path)
+    return paths
+
+
+@pytest.mark.nojit
+def test_reads_a_snapshot_gizmo_wrote_in_several_files(tmp_path):
+    """GIZMO's real snapshot cut into four files (one without gas) reads back bit for bit
+    from any of its files and from its snapdir folder, the particles in file order."""
+    src = gizmo_snapshot("snapshot_002.hdf5")
+    whole = read_snapshot(src)
+    paths = split_snapshot(src, tmp_path / "snapdir_000", [3000, 0, 4999, 2001])
+    for path in [*paths, tmp_path / "snapdir_000"]:
+        s = read_snapshot(path)
+        assert s.source == "gizmo" and s.n == 10000 and s.box == whole.box
+        assert s.time == whole.time
+        for name in ("x", "v", "m", "H", "rho", "p", "ids"):
+            np.testing.assert_array_equal(getattr(s, name), getattr(whole, name), err_msg=name)
+    assert mode_amplitude(read_snapshot(paths[2])) == pytest.approx(0.6330, abs=5e-5)
+    # a run starts from the folder as from the single file
+    starts = [initial_state(config.load("kolmogorov", [
+        "lattice.spacing=420e-6", "kernel.smoothing=adaptive", f'initial.snapshot="{path}"']))
+        for path in (src, tmp_path / "snapdir_000")]
+    for a, b in zip(*starts):
+        np.testing.assert_array_equal(a.lengths if isinstance(a, Box) else a,
+                                      b.lengths if isinstance(b, Box) else b)
+
+
+@pytest.mark.nojit
+def test_a_multi_file_snapshot_with_a_part_wrong_says_which(tmp_path):
+    src = gizmo_snapshot("snapshot_002.hdf5")
+    paths = split_snapshot(src, tmp_path / "missing", [5000, 5000, 0])
+    paths[1].unlink()
+    with pytest.raises(ValueError, match=r"file 1 of the snapshot's 3 is missing"):
+        read_snapshot(paths[0])
+    # a file of another snapshot (another time) among the parts
+    paths = split_snapshot(src, tmp_path / "mixed", [5000, 5000], time=0.02)
+    with pytest.raises(ValueError, match=r"snapshot_000\.1\.hdf5: does not belong with .*Time"):
+        read_snapshot(paths[0])
+    # fewer particles in the files than the header's total
+    paths = split_snapshot(src, tmp_path / "short", [5000, 4000])
+    with pytest.raises(ValueError, match="hold 9000 gas particles, the header's NumPart_Total "
+                                         "10000"):
+        read_snapshot(paths[1])
+    # a dataset in some of the files only
+    paths = split_snapshot(src, tmp_path / "uneven", [5000, 5000])
+    with h5py.File(paths[1], "a") as f:
+        del f["PartType0/Pressure"]
+    with pytest.raises(ValueError, match="lacks the dataset Pressure that the snapshot's other"):
+        read_snapshot(paths[0])
+    # a part renamed: its siblings cannot be found
+    odd = tmp_path / "uneven" / "joined.hdf5"
+    paths[0].rename(odd)
+    with pytest.raises(ValueError, match="not named STEM.K.hdf5"):
+        read_snapshot(odd)
+    # a folder that is not one snapshot's
+    with pytest.raises(ValueError, match="holds 0"):
+        read_snapshot(tmp_path / "uneven")
 
 @pytest.mark.nojit
 def test_write_is_atomic(tmp_path, snap):

@@ -176,7 +176,8 @@ def check(cfg: Config) -> Config:
         raise ValueError("scheme.delta (δ-SPH) needs scheme.density = \"continuity\"")
     if cfg.scheme.transport_velocity and cfg.kernel.smoothing != "constant":
         raise ValueError("scheme.transport_velocity needs kernel.smoothing = \"constant\"")
-    if cfg.initial.snapshot and not Path(cfg.initial.snapshot).is_file():
+    # a file, or the snapdir folder of a snapshot in several files
+    if cfg.initial.snapshot and not Path(cfg.initial.snapshot).exists():
         raise ValueError(f"initial.snapshot: no such file {cfg.initial.snapshot!r}")
     for a, L in enumerate(d.lengths):
         n = L / cfg.lattice.spacing

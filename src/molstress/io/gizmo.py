@@ -4,6 +4,8 @@ Layout (GIZMO's ``io.c``, the Gadget HDF5 convention that ``yt.load`` recognises
 dataset): a ``Header`` group of attributes and a ``PartType0`` group with ``Coordinates`` (N, 3;
 z = 0 in 2D, y = z = 0 in 1D), ``Velocities``, ``Masses``, ``Density``, ``SmoothingLength`` (= H,
 the kernel support radius), ``ParticleIDs`` and optionally ``Pressure`` and ``Acceleration``.
+GIZMO may write one snapshot in several files (``NumFilesPerSnapshot``), each with the whole
+header and its share of the particles; the reader joins them.
 Files we write carry a ``molstress`` group with the dimension, box lengths, periodicity, units
 and the resolved configuration (JSON).
 
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -161,62 +164,135 @@ def _detect_dim(coords: np.ndarray) -> int:
 def read_snapshot(path: str | os.PathLike, periodic: bool | None = None) -> Snapshot:
     """Read a GIZMO-format snapshot (ours or GIZMO's) into SI units.
 
-    The dimension and box come from our ``molstress`` group when present; otherwise the
-    dimension is detected from all-zero coordinate columns and the box is ``BoxSize`` on every
-    axis, periodic unless ``periodic=False`` (GIZMO's header does not record periodicity).
-    Raises ValueError for a missing file, a non-HDF5 file, or a file that is not a single-file
-    gas snapshot.
+    ``path`` is a single-file snapshot, any one file of a snapshot that GIZMO wrote in several
+    (``NumFilesPerSnapshot`` > 1: ``snapdir_NNN/snapshot_NNN.K.hdf5``, K = 0 … count − 1, read
+    together in the order of K), or the ``snapdir_NNN`` folder itself. The dimension and box
+    come from our ``molstress`` group when present; otherwise the dimension is detected from
+    all-zero coordinate columns and the box is ``BoxSize`` on every axis, periodic unless
+    ``periodic=False`` (GIZMO's header does not record periodicity). Raises ValueError for a
+    missing file, a non-HDF5 file, a file that is not a gas snapshot, or a multi-file snapshot
+    with a part missing, a part from another snapshot or a particle count short of its total.
     """
     path = Path(path)
+    if path.is_dir():
+        path = _first_part(path)
     if not path.is_file():
         raise _fail(path, "no such file")
     if not h5py.is_hdf5(path):
         raise _fail(path, "not an HDF5 file, so not a GIZMO snapshot")
     try:
         with h5py.File(path, "r") as f:
-            return _read(f, path, periodic)
+            count = _file_count(f, path)
+            if count == 1:
+                return _read([f], [path], periodic)
+        parts = _parts(path, count)
+        with ExitStack() as files:
+            return _read([files.enter_context(h5py.File(q, "r")) for q in parts], parts,
+                         periodic)
     except OSError as exc:
         raise _fail(path, f"unreadable HDF5 file ({exc})") from None
 
 
-def _read(f: h5py.File, path: Path, periodic: bool | None) -> Snapshot:
-    if "Header" not in f or "PartType0" not in f:
+def _first_part(folder: Path) -> Path:
+    """File 0 of the multi-file snapshot in ``folder`` (GIZMO's snapdir_NNN)."""
+    first = sorted(folder.glob("*.0.hdf5"))
+    if len(first) != 1:
+        raise _fail(folder, "a folder, but not of one multi-file snapshot (it must hold exactly "
+                            f"one file *.0.hdf5, and holds {len(first)})")
+    return first[0]
+
+
+def _file_count(f: h5py.File, path: Path) -> int:
+    if "Header" not in f:
         raise _fail(path, "not a GIZMO snapshot (needs the groups Header and PartType0)")
-    hdr = dict(f["Header"].attrs)
+    count = int(np.ravel(f["Header"].attrs.get("NumFilesPerSnapshot", 1))[0])
+    if count < 1:
+        raise _fail(path, f"NumFilesPerSnapshot is {count}")
+    return count
+
+
+def _parts(path: Path, count: int) -> list[Path]:
+    """The ``count`` files STEM.0.hdf5 … of the snapshot that ``path`` (one of them) is part of."""
+    base, dot, k = path.name.removesuffix(".hdf5").rpartition(".")
+    if not path.name.endswith(".hdf5") or not dot or not k.isdigit():
+        raise _fail(path, f"one of the {count} files of a snapshot (NumFilesPerSnapshot), but "
+                          "not named STEM.K.hdf5, so its other files cannot be found")
+    parts = [path.with_name(f"{base}.{j}.hdf5") for j in range(count)]
+    for j, q in enumerate(parts):
+        if not q.is_file() or not h5py.is_hdf5(q):
+            raise _fail(path, f"file {j} of the snapshot's {count} is missing or not HDF5: {q}")
+    return parts
+
+
+#: Header attributes that every file of one snapshot shares.
+SHARED = ("BoxSize", "Time", "NumFilesPerSnapshot", "MassTable", "UnitLength_In_CGS",
+          "UnitMass_In_CGS", "UnitVelocity_In_CGS")
+
+
+def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None) -> Snapshot:
+    """The gas (PartType0) of the files of one snapshot, joined in their order."""
+    f, path = files[0], paths[0]
+    hdrs = [dict(g["Header"].attrs) if "Header" in g else None for g in files]
+    hdr = hdrs[0]
     for key in ("NumPart_ThisFile", "BoxSize"):
         if key not in hdr:
             raise _fail(path, f"Header lacks the attribute {key}")
-    if int(np.ravel(hdr.get("NumFilesPerSnapshot", 1))[0]) != 1:
-        raise _fail(path, "multi-file snapshots are not supported; join the files first")
     if int(np.ravel(hdr.get("ComovingIntegrationOn", 0))[0]) != 0:
         raise _fail(path, "cosmological (comoving) snapshots are not supported")
-    g = f["PartType0"]
-    n = int(np.ravel(hdr["NumPart_ThisFile"])[0])
+    for h, q in zip(hdrs[1:], paths[1:]):
+        if h is None or "NumPart_ThisFile" not in h:
+            raise _fail(q, "not a GIZMO snapshot file (its Header or NumPart_ThisFile is missing)")
+        for key in SHARED:
+            if not np.array_equal(h.get(key), hdr.get(key)):
+                raise _fail(q, f"does not belong with {path}: its Header's {key} differs")
+    counts = [int(np.ravel(h["NumPart_ThisFile"])[0]) for h in hdrs]
+    n = sum(counts)
     if n <= 0:
         raise _fail(path, "PartType0 holds no particles")
+    if len(files) > 1 and "NumPart_Total" in hdr:
+        total = int(np.ravel(hdr["NumPart_Total"])[0]) + (
+            int(np.ravel(hdr.get("NumPart_Total_HighWord", [0]))[0]) << 32)
+        if total != n:
+            raise _fail(path, f"its {len(files)} files hold {n} gas particles, the header's "
+                              f"NumPart_Total {total}")
+    for g, q, k in zip(files, paths, counts):
+        if k > 0 and "PartType0" not in g:
+            raise _fail(q, "not a GIZMO snapshot (needs the groups Header and PartType0)")
 
-    def dataset(name: str, shape: tuple, required: bool = True) -> np.ndarray | None:
-        if name not in g:
+    def dataset(name: str, cols: int | None, required: bool = True,
+                dtype=np.float64) -> np.ndarray | None:
+        """PartType0/name of every file that holds gas, joined; None where none has it."""
+        held = [(g["PartType0"], q, k) for g, q, k in zip(files, paths, counts) if k > 0]
+        have = [name in grp for grp, _, _ in held]
+        if not any(have):
             if required:
-                raise _fail(path, f"PartType0 lacks the dataset {name}")
+                raise _fail(held[0][1], f"PartType0 lacks the dataset {name}")
             return None
-        arr = np.asarray(g[name][()], dtype=np.float64)
-        if arr.shape != shape:
-            raise _fail(path, f"PartType0/{name} has shape {arr.shape}, expected {shape}")
-        if not np.all(np.isfinite(arr)):
-            raise _fail(path, f"PartType0/{name} contains NaN or inf")
-        return arr
+        if not all(have):
+            q = held[have.index(False)][1]
+            raise _fail(q, f"PartType0 lacks the dataset {name} that the snapshot's other "
+                           "files have")
+        out = []
+        for grp, q, k in held:
+            arr = np.asarray(grp[name][()], dtype=dtype)
+            shape = (k,) if cols is None else (k, cols)
+            if arr.shape != shape:
+                raise _fail(q, f"PartType0/{name} has shape {arr.shape}, expected {shape}")
+            if dtype is np.float64 and not np.all(np.isfinite(arr)):
+                raise _fail(q, f"PartType0/{name} contains NaN or inf")
+            out.append(arr)
+        return np.concatenate(out) if len(out) > 1 else out[0]
 
-    coords = dataset("Coordinates", (n, 3))
-    vel = dataset("Velocities", (n, 3))
-    mass = dataset("Masses", (n,), required=False)
+    coords = dataset("Coordinates", 3)
+    vel = dataset("Velocities", 3)
+    mass = dataset("Masses", None, required=False)
     if mass is None:
         table = float(np.ravel(hdr.get("MassTable", [0.0]))[0])
         if table <= 0:
             raise _fail(path, "PartType0 lacks Masses and MassTable[0] is zero")
         mass = np.full(n, table)
 
-    ours = f.get(GROUP)
+    ours = f.get(GROUP) if len(files) == 1 else None
     if ours is not None and "dim" in ours.attrs:
         dim = int(ours.attrs["dim"])
         lengths = np.asarray(ours.attrs["box_lengths"], dtype=np.float64)
@@ -243,15 +319,15 @@ def _read(f: h5py.File, path: Path, periodic: bool | None) -> Snapshot:
     def scaled(arr, unit):
         return None if arr is None else arr * unit
 
-    acc = dataset("Acceleration", (n, 3), required=False)
-    ids = np.asarray(g["ParticleIDs"][()]) if "ParticleIDs" in g else None
+    acc = dataset("Acceleration", 3, required=False)
+    ids = dataset("ParticleIDs", None, required=False, dtype=None)
     try:
         snap = Snapshot(
             x=coords[:, :dim] * ul, v=vel[:, :dim] * uv, m=mass * um,
             box=Box(lengths * ul, per), time=float(np.ravel(hdr.get("Time", 0.0))[0]) * ut,
-            H=scaled(dataset("SmoothingLength", (n,), required=False), ul),
-            rho=scaled(dataset("Density", (n,), required=False), rho_u),
-            p=scaled(dataset("Pressure", (n,), required=False), p_u),
+            H=scaled(dataset("SmoothingLength", None, required=False), ul),
+            rho=scaled(dataset("Density", None, required=False), rho_u),
+            p=scaled(dataset("Pressure", None, required=False), p_u),
             a=None if acc is None else acc[:, :dim] * (uv / ut),
             ids=ids, config=config, source=source)
         return snap.validated()
