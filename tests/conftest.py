@@ -9,6 +9,8 @@ from molstress import Box
 
 REPO = Path(__file__).resolve().parents[1]
 GIZMO_DATA = REPO.parent / "shared" / "data" / "gizmo-kolmogorov-mode-100"
+#: real PySPH output, made as its README says
+PYSPH_DATA = Path(__file__).resolve().parent / "data" / "pysph"
 JIT_DISABLED = os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
 
 
@@ -33,4 +35,5 @@ def gizmo_snapshot(name):
     return path
 
 
-__all__ = ["molstress", "random_set", "gizmo_snapshot", "JIT_DISABLED", "GIZMO_DATA"]
+__all__ = ["molstress", "random_set", "gizmo_snapshot", "JIT_DISABLED", "GIZMO_DATA",
+           "PYSPH_DATA"]

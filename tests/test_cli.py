@@ -9,7 +9,7 @@ import pytest
 
 from molstress.cli import main
 
-from .conftest import gizmo_snapshot
+from .conftest import PYSPH_DATA, gizmo_snapshot
 
 
 def run(*args):
@@ -49,6 +49,19 @@ def test_analyze_with_adaptive_H(tmp_path, capsys):
         np.testing.assert_allclose(f["n_eff"][()], 32.0, rtol=1e-9)
 
 
+def test_analyze_pysph_output(tmp_path, capsys):
+    """PySPH's own output, with its domain from the command line: the kernel density of Eq. 2
+    with PySPH's kernel (quintic spline, support 3h = 0.25 m) is PySPH's density."""
+    out = tmp_path / "a"
+    assert main(["analyze", str(PYSPH_DATA / "taylor_green_00027.hdf5"), "--domain", "0", "1",
+                 "0", "1", "--H", "0.25", "--kernel", "quintic_spline", "--out", str(out)]) == 0
+    assert "144 particles, dim 2, t = 0.05 s" in capsys.readouterr().out
+    with h5py.File(out / "fields.hdf5") as f, \
+            h5py.File(PYSPH_DATA / "taylor_green_00027.hdf5") as g:
+        np.testing.assert_allclose(f["rho"][()], g["particles/fluid/arrays/rho"][()], rtol=2e-4)
+    assert (out / "molecular_stress.png").read_bytes()[:4] == b"\x89PNG"
+
+
 def test_nozzle_command(tmp_path, capsys):
     assert main(["nozzle", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
@@ -66,6 +79,12 @@ def test_nozzle_command(tmp_path, capsys):
     (["analyze", "SNAP", "--H", "big"], "--H must be a number, 'snapshot' or 'adaptive'"),
     (["analyze", "SNAP", "--H", "1.0"], "larger than half the periodic box"),
     (["analyze", "SNAP", "--n-ngb", "32", "--H", "0.001"], "not allowed with argument"),
+    (["analyze", "PYSPH"], "PySPH output does not record its domain"),
+    (["analyze", "PYSPH", "--domain", "0", "1", "0"], "--domain takes 2, 4 or 6 numbers"),
+    (["analyze", "PYSPH", "--domain", "0", "1", "0", "1", "--array", "flud"],
+     "did you mean 'fluid'"),
+    (["analyze", "SNAP", "--domain", "0", "1", "0", "1"], "records its own box"),
+    (["analyze", "SNAP", "--open"], "--open goes with --domain"),
     (["nozzle", "--spacing", "0"], "spacing must be finite and > 0"),
     (["frobnicate"], "invalid choice"),
 ])
@@ -73,7 +92,8 @@ def test_errors_are_one_line(args, msg, tmp_path):
     snap = str(gizmo_snapshot("snapshot_000.hdf5"))
     text = tmp_path / "notes.hdf5"
     text.write_text("plain text")
-    args = [{"SNAP": snap, "TEXT": str(text)}.get(a, a) for a in args]
+    args = [{"SNAP": snap, "TEXT": str(text), "PYSPH": str(PYSPH_DATA / "taylor_green_00027.npz")
+             }.get(a, a) for a in args]
     if args[0] == "analyze":
         args += ["--out", str(tmp_path / "o"), "--no-figures"]
     r = run(*args)

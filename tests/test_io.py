@@ -1,4 +1,5 @@
-"""GIZMO-format snapshots: real GIZMO files, round trips, yt, bad files, units."""
+"""Snapshots: real GIZMO files (single and multi-file), round trips, yt, bad files, units, and
+PySPH's output in both its formats."""
 
 import h5py
 import numpy as np
@@ -7,10 +8,10 @@ import pytest
 from molstress import Box, config, kernels
 from molstress.analysis import kernel_fields, principal_stresses
 from molstress.cases import synthetic_flow
-from molstress.cases.initial import initial_state
+from molstress.cases.initial import initial_state, taylor_green_mode
 from molstress.io import YT_UNIT_BASE, Snapshot, read_snapshot, write_snapshot
 
-from .conftest import gizmo_snapshot
+from .conftest import PYSPH_DATA, gizmo_snapshot
 
 K2 = 1047.2
 
@@ -269,3 +270,90 @@ def test_write_is_atomic(tmp_path, snap):
         write_snapshot(path, bad)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["snap.hdf5"]
+
+
+UNIT_SQUARE = [(0.0, 1.0), (0.0, 1.0)]
+
+
+@pytest.mark.nojit
+def test_reads_pysph_output_in_both_its_formats():
+    """PySPH's Taylor–Green vortex (12 x 12, EDAC, t = 0.05 s) from its HDF5 and its .npz
+    output: the same particles bit for bit, masses ρ Δl², and the velocity of the vortex
+    (u along x1, v along x2) decayed as e^{-2νk²t} (PySPH's error there is +0.16 %)."""
+    h5 = read_snapshot(PYSPH_DATA / "taylor_green_00027.hdf5", domain=UNIT_SQUARE)
+    npz = read_snapshot(PYSPH_DATA / "taylor_green_00027.npz", domain=UNIT_SQUARE)
+    for s in (h5, npz):
+        assert s.source == "pysph" and s.n == 144 and s.dim == 2 and s.time == 0.05
+        assert s.box == Box([1.0, 1.0], periodic=True) and s.H is None and s.ids is None
+        np.testing.assert_allclose(s.m, 1.0 / 144, rtol=1e-14)
+    for name in ("x", "v", "m", "rho", "p"):
+        np.testing.assert_array_equal(getattr(h5, name), getattr(npz, name), err_msg=name)
+    # the detailed HDF5 output has the accelerations, the plain .npz none
+    assert h5.a.shape == (144, 2) and np.abs(h5.a).max() > 0 and npz.a is None
+    with h5py.File(PYSPH_DATA / "taylor_green_00027.hdf5") as f:
+        np.testing.assert_array_equal(h5.a[:, 1], f["particles/fluid/arrays/av"][()])
+    amp, off = taylor_green_mode(h5.x, h5.v, h5.m, h5.box)
+    assert amp == pytest.approx(np.exp(-2 * 0.01 * (2 * np.pi) ** 2 * 0.05), rel=0.005)
+    assert off < 0.03
+    # positions are relative to the domain's corner: a domain shifted by half a period moves
+    # them by half a period (mod 1) on the periodic square
+    shifted = read_snapshot(PYSPH_DATA / "taylor_green_00027.npz",
+                            domain=[(-0.5, 0.5), (0.0, 1.0)])
+    np.testing.assert_allclose(shifted.x[:, 0], (npz.x[:, 0] + 0.5) % 1.0, atol=1e-15)
+    np.testing.assert_array_equal(shifted.x[:, 1], npz.x[:, 1])
+
+
+def test_pysph_kernel_density_is_pysphs():
+    """Eq. (2) with PySPH's kernel (quintic spline, support 3h = 0.25 m) on its particles gives
+    PySPH's density (summation density, taken at the step's predicted positions: 7e-5 off)."""
+    s = read_snapshot(PYSPH_DATA / "taylor_green_00027.hdf5", domain=UNIT_SQUARE)
+    f = kernel_fields(s.x, s.v, s.m, 0.25, s.box, kernel="quintic_spline")
+    np.testing.assert_allclose(f.rho, s.rho, rtol=2e-4)
+    # the same particles in a closed box lose the images across the seam (a corner's 40 %)
+    closed = read_snapshot(PYSPH_DATA / "taylor_green_00027.hdf5", domain=UNIT_SQUARE,
+                           periodic=False)
+    g = kernel_fields(closed.x, closed.v, closed.m, 0.25, closed.box, kernel="quintic_spline")
+    assert np.min(g.rho / s.rho) < 0.7
+
+
+class _Runs:
+    """An object whose pickle calls a function: what an unpickler must refuse."""
+
+    def __reduce__(self):
+        import os
+
+        return (os.getpid, ())
+
+
+@pytest.mark.nojit
+def test_bad_pysph_files(tmp_path):
+    npz = PYSPH_DATA / "taylor_green_00027.npz"
+    with pytest.raises(ValueError, match="does not record its domain"):
+        read_snapshot(npz)
+    with pytest.raises(ValueError, match="did you mean 'fluid'"):
+        read_snapshot(npz, domain=UNIT_SQUARE, array="fluids")
+    with pytest.raises(ValueError, match="y is not 0 everywhere, but the domain has 1 axes"):
+        read_snapshot(npz, domain=[(0.0, 1.0)])
+    with pytest.raises(ValueError, match="finite min < max"):
+        read_snapshot(npz, domain=[(0.0, 1.0), (1.0, 0.0)])
+    with pytest.raises(ValueError, match="lies outside the non-periodic box"):
+        read_snapshot(npz, domain=[(0.0, 0.5), (0.0, 1.0)], periodic=False)
+    with pytest.raises(ValueError, match="records its own box"):
+        read_snapshot(gizmo_snapshot("snapshot_000.hdf5"), domain=UNIT_SQUARE)
+    # a pickle that would run code is refused, not run
+    evil = tmp_path / "evil.npz"
+    np.savez(evil, version=2, solver_data=np.array({"t": 0.0}, dtype=object),
+             particles=np.array({"fluid": {"arrays": {"x": _Runs()}}}, dtype=object))
+    with pytest.raises(ValueError, match="holds more than arrays .*getpid"):
+        read_snapshot(evil, domain=UNIT_SQUARE)
+    other = tmp_path / "other.npz"
+    np.savez(other, data=np.zeros(3))
+    with pytest.raises(ValueError, match="a zip file, but not PySPH output"):
+        read_snapshot(other, domain=UNIT_SQUARE)
+    # an HDF5 file with PySPH's groups but without the time
+    h5 = tmp_path / "no_time.hdf5"
+    with h5py.File(h5, "w") as f:
+        f.create_group("solver_data")
+        f.create_group("particles/fluid/arrays")["x"] = np.zeros(3)
+    with pytest.raises(ValueError, match="without the time t"):
+        read_snapshot(h5, domain=UNIT_SQUARE)

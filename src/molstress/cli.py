@@ -22,8 +22,15 @@ def _parser() -> argparse.ArgumentParser:
                 "fluid elements (Okraschevski et al., PRE 103, 033304, 2021).")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    a = sub.add_parser("analyze", help="kernel-element analysis of a GIZMO-format snapshot")
+    a = sub.add_parser("analyze", help="kernel-element analysis of a GIZMO-format snapshot "
+                       "or of PySPH's output")
     a.add_argument("snapshot")
+    a.add_argument("--domain", type=float, nargs="+", default=None,
+                   metavar="BOUND", help="PySPH output only (it does not record it): its domain "
+                   "as XMIN XMAX [YMIN YMAX [ZMIN ZMAX]], periodic unless --open")
+    a.add_argument("--open", action="store_true", help="with --domain: not periodic")
+    a.add_argument("--array", default=None,
+                   help="PySPH output only: the particle array (default: the only one, or fluid)")
     a.add_argument("--out", default=None, help="output directory (default: SNAPSHOT stem + _analysis)")
     g = a.add_mutually_exclusive_group()
     g.add_argument("--n-ngb", type=float, default=None,
@@ -77,8 +84,16 @@ def _run(args) -> None:
 
     if args.command == "analyze":
         out = args.out or str(Path(args.snapshot).with_suffix("")) + "_analysis"
+        if args.domain is not None and len(args.domain) not in (2, 4, 6):
+            raise ValueError(f"--domain takes 2, 4 or 6 numbers (min max per axis), got "
+                             f"{len(args.domain)}")
+        if args.open and args.domain is None:
+            raise ValueError("--open goes with --domain (PySPH output)")
+        domain = None if args.domain is None else list(zip(args.domain[::2],
+                                                          args.domain[1::2]))
         res = commands.analyze(args.snapshot, out, n_ngb=args.n_ngb, H=args.H,
-                               kernel=args.kernel, figures=not args.no_figures)
+                               kernel=args.kernel, figures=not args.no_figures, domain=domain,
+                               array=args.array, periodic=False if args.open else None)
         for line in res.summary:
             print(line)
         print(f"fields: {res.fields_path}")

@@ -59,11 +59,13 @@ def resolve_H(snap, n_ngb: float | None, H: float | str | None) -> tuple[np.ndar
 
 def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
             H: float | str | None = None, kernel: str = "wendland_c4",
-            figures: bool = True) -> AnalysisOutput:
+            figures: bool = True, domain=None, array: str | None = None,
+            periodic: bool | None = None) -> AnalysisOutput:
     """Kernel-element analysis of a snapshot: ``fields.hdf5`` at the particles and, in 2D, the
-    Fig. 5 maps evaluated on a regular grid of kernel centres."""
+    Fig. 5 maps evaluated on a regular grid of kernel centres. domain, array and periodic are
+    ``read_snapshot``'s (for PySPH output)."""
     kernels.get(kernel)  # unknown names fail before any work
-    snap = read_snapshot(snapshot)
+    snap = read_snapshot(snapshot, periodic=periodic, domain=domain, array=array)
     h, how = resolve_H(snap, n_ngb, H)
     out = Path(out)
     f = kernel_fields(snap.x, snap.v, snap.m, h, snap.box, kernel=kernel, a=snap.a)

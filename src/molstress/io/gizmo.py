@@ -161,8 +161,14 @@ def _detect_dim(coords: np.ndarray) -> int:
     return 3
 
 
-def read_snapshot(path: str | os.PathLike, periodic: bool | None = None) -> Snapshot:
-    """Read a GIZMO-format snapshot (ours or GIZMO's) into SI units.
+def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=None,
+                  array: str | None = None) -> Snapshot:
+    """Read a GIZMO-format snapshot (ours or GIZMO's) into SI units, or PySPH's output.
+
+    PySPH's files (``.hdf5`` or ``.npz``, told apart from GIZMO's by their layout) are read by
+    ``io.pysph.read_pysph``, which needs ``domain`` = ((xmin, xmax), ...), since they do not
+    record it, and takes ``array`` (the particle array's name) and ``periodic`` (default
+    True); GIZMO's record their box, and ``domain`` and ``array`` are then refused.
 
     ``path`` is a single-file snapshot, any one file of a snapshot that GIZMO wrote in several
     (``NumFilesPerSnapshot`` > 1: ``snapdir_NNN/snapshot_NNN.K.hdf5``, K = 0 … count − 1, read
@@ -178,8 +184,16 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None) -> Snap
         path = _first_part(path)
     if not path.is_file():
         raise _fail(path, "no such file")
+    from . import pysph
+
+    if pysph.is_pysph(path):
+        return pysph.read_pysph(path, domain, True if periodic is None else periodic, array)
     if not h5py.is_hdf5(path):
-        raise _fail(path, "not an HDF5 file, so not a GIZMO snapshot")
+        raise _fail(path, "not an HDF5 file (nor PySPH's .npz), so not a GIZMO or PySPH "
+                          "snapshot")
+    if domain is not None or array is not None:
+        raise _fail(path, "a GIZMO snapshot records its own box and holds one gas: domain and "
+                          "array are for PySPH output")
     try:
         with h5py.File(path, "r") as f:
             count = _file_count(f, path)

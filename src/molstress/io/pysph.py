@@ -1,0 +1,218 @@
+"""PySPH output files (``pysph.solver.output``: what ``pysph run`` dumps), read as a Snapshot.
+
+PySPH writes HDF5 when h5py is installed (groups ``solver_data``, with the time ``t`` as an
+attribute, and ``particles/NAME/arrays/PROP``, one dataset per property, an empty one where its
+``stored`` attribute is false), and otherwise a NumPy ``.npz`` (format version 2: ``particles``
+and ``solver_data`` as pickled dicts of arrays; version 1 kept the arrays under ``arrays``).
+The properties read are x, y, z (m), u, v, w (m/s), m (kg), rho, p and, in a detailed output,
+au, av, aw (m/s², as ``Snapshot.a``); gid (when set) gives the IDs, and only real particles
+(tag 0) are kept. PySPH has no units: the values are taken as SI.
+
+Two things the files do not hold must come from the user:
+- the domain (PySPH's DomainManager): ``domain`` = ((xmin, xmax), ...) per axis, which also
+  gives the dimension; positions are returned relative to its lower corner, since a Box is
+  [0, L) per axis;
+- the kernel's support radius: PySPH's h is its kernel's scale (the support is 2h or 3h by
+  kernel), so no H is returned and an analysis takes its own (N_NGB and the mean spacing).
+
+The pickles of a ``.npz`` are read with an unpickler that builds NumPy arrays, dtypes and
+scalars and the builtin containers, and refuses anything else: a file cannot run code.
+"""
+
+from __future__ import annotations
+
+import pickle
+import zipfile
+from pathlib import Path
+
+import h5py
+import numpy as np
+from numpy.lib import format as npy
+
+from .._errors import did_you_mean
+from ..core.box import Box
+from .gizmo import Snapshot
+
+try:  # numpy >= 2
+    from numpy._core import multiarray as _multiarray
+except ImportError:  # pragma: no cover - numpy 1.x
+    from numpy.core import multiarray as _multiarray
+
+#: gid of a particle PySPH has not numbered (UINT_MAX: serial runs).
+UNSET_GID = 2**32 - 1
+
+#: What a PySPH pickle may build: arrays, their dtypes and scalars, under either numpy name.
+_PICKLE_GLOBALS = {
+    (mod, name): obj
+    for mod in ("numpy.core.multiarray", "numpy._core.multiarray")
+    for name, obj in (("_reconstruct", _multiarray._reconstruct),
+                      ("scalar", _multiarray.scalar))
+} | {("numpy", "ndarray"): np.ndarray, ("numpy", "dtype"): np.dtype}
+
+
+class _ArraysOnly(pickle.Unpickler):
+    def find_class(self, module, name):
+        try:
+            return _PICKLE_GLOBALS[(module, name)]
+        except KeyError:
+            raise pickle.UnpicklingError(f"{module}.{name} is not an array") from None
+
+
+def is_pysph(path: Path) -> bool:
+    """Whether ``path`` (an existing file) is laid out as PySPH output: a zip (``.npz``), or an
+    HDF5 file with the groups ``particles`` and ``solver_data``."""
+    if zipfile.is_zipfile(path):
+        return True
+    if not h5py.is_hdf5(path):
+        return False
+    with h5py.File(path, "r") as f:
+        return "particles" in f and "solver_data" in f
+
+
+def read_pysph(path: str | Path, domain, periodic=True, array: str | None = None):
+    """The particle array ``array`` of PySPH output ``path`` as a Snapshot (source "pysph").
+
+    domain: ((xmin, xmax), ...) [m], 1 to 3 axes, PySPH's DomainManager bounds; periodic: one
+    bool or one per axis; array: the particle array's name (default: the only one, else
+    "fluid"). Positions are relative to (xmin, ...). Raises ValueError for files that are not
+    PySPH output, pickles of anything but arrays, and data that does not fit the domain."""
+    path = Path(path)
+    try:
+        lo, box = _domain(domain, periodic)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    dim = box.dim
+    if zipfile.is_zipfile(path):
+        t, arrays = _read_npz(path)
+    else:
+        t, arrays = _read_hdf5(path)
+    if not arrays:
+        raise ValueError(f"{path}: PySPH output without particle arrays")
+    if array is None:
+        if len(arrays) == 1:
+            array = next(iter(arrays))
+        elif "fluid" in arrays:
+            array = "fluid"
+        else:
+            raise ValueError(f"{path}: holds the particle arrays {', '.join(sorted(arrays))}; "
+                             "say which (array=, CLI --array)")
+    if array not in arrays:
+        raise ValueError(f"{path}: no particle array {array!r}{did_you_mean(array, arrays)}; "
+                         f"it holds {', '.join(sorted(arrays))}")
+    props = arrays[array]
+
+    def prop(name: str, required: bool = True) -> np.ndarray | None:
+        a = props.get(name)
+        if a is None or a.size == 0:      # PySPH stores an empty array for a property not kept
+            if required:
+                raise ValueError(f"{path}: particle array {array!r} lacks the property {name}")
+            return None
+        return np.asarray(a)
+
+    n = prop("x").shape[0]
+    for name in ("x", "y", "z", "u", "v", "w", "m", "rho", "p", "au", "av", "aw", "gid",
+                 "tag"):
+        a = props.get(name)
+        if a is not None and a.size and np.shape(a) != (n,):
+            raise ValueError(f"{path}: property {name} of {array!r} has shape {np.shape(a)}, "
+                             f"expected ({n},)")
+    real = prop("tag", False)
+    keep = slice(None) if real is None else real == 0
+    axes, vel, acc = "xyz", "uvw", ("au", "av", "aw")
+    for a in range(dim, 3):          # the axes the domain leaves out must be empty
+        c = prop(axes[a], False)
+        if c is not None and np.any(c[keep] != 0.0):
+            raise ValueError(f"{path}: {axes[a]} is not 0 everywhere, but the domain has "
+                             f"{dim} axes")
+    x = np.column_stack([prop(axes[a]) for a in range(dim)])[keep] - lo
+    v = np.column_stack([prop(vel[a]) for a in range(dim)])[keep]
+    a3 = [prop(acc[a], False) for a in range(dim)]
+    gid = prop("gid", False)
+    ids = None
+    if gid is not None and np.all(gid[keep] != UNSET_GID):
+        ids = gid[keep]
+        if np.unique(ids).size != ids.size:
+            ids = None
+    rho, p = prop("rho", False), prop("p", False)
+    try:
+        return Snapshot(
+            x=x, v=v, m=prop("m")[keep], box=box, time=t,
+            rho=None if rho is None else rho[keep], p=None if p is None else p[keep],
+            a=None if any(c is None for c in a3) else np.column_stack(a3)[keep],
+            ids=ids, source="pysph").validated()
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def _domain(domain, periodic) -> tuple[np.ndarray, Box]:
+    if domain is None:
+        raise ValueError("PySPH output does not record its domain: give it as "
+                         "domain=((xmin, xmax), ...) (CLI: --domain XMIN XMAX [YMIN YMAX ...])")
+    d = np.asarray(domain, dtype=np.float64)
+    if d.ndim != 2 or d.shape[1] != 2 or not 1 <= d.shape[0] <= 3:
+        raise ValueError(f"domain must be 1 to 3 pairs (min, max), got {np.shape(domain)}")
+    if not np.all(np.isfinite(d)) or np.any(d[:, 1] <= d[:, 0]):
+        raise ValueError(f"domain: each axis needs finite min < max, got {d.tolist()}")
+    return d[:, 0], Box(d[:, 1] - d[:, 0], periodic)
+
+
+def _read_hdf5(path: Path) -> tuple[float, dict]:
+    with h5py.File(path, "r") as f:
+        if "particles" not in f or "solver_data" not in f:
+            raise ValueError(f"{path}: not PySPH output (needs the groups particles and "
+                             "solver_data)")
+        t = _time(dict(f["solver_data"].attrs), path)
+        arrays = {}
+        for name, grp in f["particles"].items():
+            if "arrays" not in grp:
+                raise ValueError(f"{path}: particles/{name} has no group arrays")
+            arrays[name] = {p: ds[()] for p, ds in grp["arrays"].items()
+                            if isinstance(ds, h5py.Dataset)}
+    return t, arrays
+
+
+def _read_npz(path: Path) -> tuple[float, dict]:
+    with zipfile.ZipFile(path) as z:
+        members = {m.removesuffix(".npy"): m for m in z.namelist()}
+        if "version" not in members or "solver_data" not in members:
+            raise ValueError(f"{path}: a zip file, but not PySPH output (needs version and "
+                             "solver_data)")
+        version = int(_member(z, members["version"], path))
+        solver = _member(z, members["solver_data"], path)
+        if version == 2 and "particles" in members:
+            particles = _member(z, members["particles"], path)
+            arrays = {name: dict(info.get("arrays", {})) for name, info in particles.items()}
+        elif version == 1 and "arrays" in members:
+            arrays = {name: dict(props) for name, props in
+                      _member(z, members["arrays"], path).items()}
+        else:
+            raise ValueError(f"{path}: PySPH output of unknown format version {version}")
+    return _time(solver, path), arrays
+
+
+def _member(z: zipfile.ZipFile, name: str, path: Path):
+    """One .npy of the archive: an array, or the object a 0-d object array holds (a dict)."""
+    with z.open(name) as fh:
+        try:
+            version = npy.read_magic(fh)
+            shape, fortran, dtype = (npy.read_array_header_1_0(fh) if version == (1, 0)
+                                     else npy.read_array_header_2_0(fh))
+            if not dtype.hasobject:
+                count = int(np.prod(shape))
+                a = np.frombuffer(fh.read(count * dtype.itemsize), dtype=dtype, count=count)
+                return a.reshape(shape, order="F" if fortran else "C")
+            obj = _ArraysOnly(fh).load()
+        except pickle.UnpicklingError as exc:
+            raise ValueError(f"{path}: {name} holds more than arrays ({exc}); not reading "
+                             "it") from None
+        except (ValueError, EOFError) as exc:
+            raise ValueError(f"{path}: {name} is not a NumPy array file ({exc})") from None
+    if isinstance(obj, np.ndarray) and obj.dtype.hasobject and obj.size == 1:
+        obj = obj.reshape(()).item()
+    return obj
+
+
+def _time(solver: dict, path: Path) -> float:
+    if "t" not in solver:
+        raise ValueError(f"{path}: PySPH output without the time t in its solver_data")
+    return float(solver["t"])
