@@ -276,7 +276,7 @@ UNIT_SQUARE = [(0.0, 1.0), (0.0, 1.0)]
 
 
 @pytest.mark.nojit
-def test_reads_pysph_output_in_both_its_formats():
+def test_reads_pysph_output_in_both_its_formats(tmp_path):
     """PySPH's Taylor–Green vortex (12 x 12, EDAC, t = 0.05 s) from its HDF5 and its .npz
     output: the same particles bit for bit, masses ρ Δl², and the velocity of the vortex
     (u along x1, v along x2) decayed as e^{-2νk²t} (PySPH's error there is +0.16 %)."""
@@ -295,6 +295,15 @@ def test_reads_pysph_output_in_both_its_formats():
     amp, off = taylor_green_mode(h5.x, h5.v, h5.m, h5.box)
     assert amp == pytest.approx(np.exp(-2 * 0.01 * (2 * np.pi) ** 2 * 0.05), rel=0.005)
     assert off < 0.03
+    # PySPH's older .npz layout (format version 1: the arrays' properties under "arrays")
+    with np.load(PYSPH_DATA / "taylor_green_00027.npz", allow_pickle=True) as d:
+        fluid = d["particles"].item()["fluid"]["arrays"]
+        old = tmp_path / "old.npz"
+        np.savez(old, version=1, solver_data=d["solver_data"],
+                 arrays=np.array({"fluid": fluid}, dtype=object))
+    v1 = read_snapshot(old, domain=UNIT_SQUARE)
+    for name in ("x", "v", "m", "rho", "p"):
+        np.testing.assert_array_equal(getattr(v1, name), getattr(npz, name), err_msg=name)
     # positions are relative to the domain's corner: a domain shifted by half a period moves
     # them by half a period (mod 1) on the periodic square
     shifted = read_snapshot(PYSPH_DATA / "taylor_green_00027.npz",
