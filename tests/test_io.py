@@ -312,6 +312,27 @@ def test_reads_pysph_output_in_both_its_formats(tmp_path):
     np.testing.assert_array_equal(shifted.x[:, 1], npz.x[:, 1])
 
 
+@pytest.mark.nojit
+def test_a_run_starts_from_pysph_output():
+    """initial.snapshot takes PySPH's output, read in the case's box (PySPH's own example's
+    unit square): the particles as read_snapshot gives them in that domain."""
+    npz = PYSPH_DATA / "taylor_green_00027.npz"
+    cfg = config.load("taylor-green", ["lattice.spacing=0.08333333333333333",
+                                       f'initial.snapshot="{npz}"'])
+    x, v, m, H, box = initial_state(cfg)
+    s = read_snapshot(npz, domain=UNIT_SQUARE)
+    np.testing.assert_array_equal(x, s.x)
+    np.testing.assert_array_equal(v, s.v)
+    np.testing.assert_array_equal(m, s.m)
+    np.testing.assert_allclose(H, kernels.support_radius(32, 1 / 12, 2), rtol=1e-12)
+    # the box is not in the file: one that the fluid does not fill is refused
+    big = config.load("taylor-green", ["domain.lengths=[2.0, 2.0]",
+                                       "lattice.spacing=0.08333333333333333",
+                                       f'initial.snapshot="{npz}"'])
+    with pytest.raises(ValueError, match="mass fills 25 % of the box"):
+        initial_state(big)
+
+
 def test_pysph_kernel_density_is_pysphs():
     """Eq. (2) with PySPH's kernel (quintic spline, support 3h = 0.25 m) on its particles gives
     PySPH's density (summation density, taken at the step's predicted positions: 7e-5 off)."""

@@ -3,6 +3,8 @@ an analytic solution: the Taylor–Green vortex's decay and the Kolmogorov mode'
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from .. import kernels
@@ -119,10 +121,23 @@ def domain(cfg) -> tuple[Box, float]:
 
 def _from_snapshot(cfg, box, H):
     """(x, v, m, H, ids) of the snapshot named by ``initial.snapshot`` (checked against the
-    box)."""
+    box). PySPH's output, which does not record its domain, is read in the configured box
+    [0, L_a) (a periodic domain of PySPH's elsewhere folds into it as it is)."""
+    from ..io import pysph
     from ..io.gizmo import read_snapshot
 
-    snap = read_snapshot(cfg.initial.snapshot)
+    path = Path(cfg.initial.snapshot)
+    if path.is_file() and pysph.is_pysph(path):
+        snap = read_snapshot(path, periodic=box.periodic,
+                             domain=[(0.0, L) for L in box.lengths])
+        # the box is assumed, not read: the fluid must fill it at about its reference density
+        fill = float(np.sum(snap.m)) / (cfg.fluid.rho_ref * box.volume)
+        if abs(fill - 1.0) > 0.05:
+            raise ValueError(f"{path}: its particles' mass fills {100 * fill:.3g} % of the box "
+                             f"domain.lengths = {list(box.lengths)} m at fluid.rho_ref; is that "
+                             "PySPH's domain?")
+    else:
+        snap = read_snapshot(path)
     if snap.box.dim != box.dim or not np.allclose(snap.box.lengths, box.lengths, rtol=1e-6):
         raise ValueError(f"{cfg.initial.snapshot}: its box {list(snap.box.lengths)} m "
                          f"({snap.box.dim}D) is not domain.lengths = {list(box.lengths)} m")

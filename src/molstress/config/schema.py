@@ -34,8 +34,9 @@ class Initial:
     velocity: str = F("rest", "initial velocity: rest | taylor_green | kolmogorov")
     amplitude: float = F(0.0, "amplitude U of the initial velocity field [m/s]")
     snapshot: str = F("", "GIZMO-format snapshot to start from (positions, velocities, masses, "
-                          "H): a file, or the snapdir folder of one in several files; "
-                          "replaces the lattice and velocity above")
+                          "H): a file, or the snapdir folder of one in several files, or "
+                          "PySPH's output (read in this box); replaces the lattice and "
+                          "velocity above")
 
 
 @dataclass(frozen=True)
