@@ -33,10 +33,8 @@ class Lattice:
 class Initial:
     velocity: str = F("rest", "initial velocity: rest | taylor_green | kolmogorov")
     amplitude: float = F(0.0, "amplitude U of the initial velocity field [m/s]")
-    snapshot: str = F("", "GIZMO-format snapshot to start from (positions, velocities, masses, "
-                          "H): a file, or the snapdir folder of one in several files, or "
-                          "PySPH's output (read in this box); replaces the lattice and "
-                          "velocity above")
+    snapshot: str = F("", "snapshot to start from: GIZMO-format file or snapdir folder, or PySPH "
+                          "output (read in this box); replaces the lattice and velocity above")
 
 
 @dataclass(frozen=True)
