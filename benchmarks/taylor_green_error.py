@@ -6,6 +6,7 @@
     python benchmarks/taylor_green_error.py --n 50 --set scheme.name=mfm --series 0.05
     python benchmarks/taylor_green_error.py --n 100 --set scheme.name=mfm --seeds 5
     python benchmarks/taylor_green_error.py --set scheme.name=mfm --set scheme.low_mach=0.1
+    python benchmarks/taylor_green_error.py --pysph OUT/taylor_green_*.hdf5   # PySPH's own run
 
 Prints, per lattice, the relative error of max|v| against U e^{bt}, b = -2 ν k², at t_end (the
 metric of PySPH's example), the largest such error on the way, the error of the amplitude of
@@ -34,6 +35,12 @@ displacement at round-off level moves max|v| at t_end by about a per cent (MFM 1
 -1.9 % to -3.1 %) and the projected amplitude by a few tenths (-3.9 % to -4.2 %), and the exact
 lattice, symmetric until it breaks up, can fall outside that range (-3.0 %, -4.8 %). The range
 says how many of a single run's digits mean something.
+
+``--pysph FILE ...`` measures PySPH's own output instead (``pysph run taylor_green --nx N
+--tf 2``, the same vortex: U = 1, ν = 0.01 and L = 1 as in this case; read in its domain
+[0, L]²): the same errors of each file's state, measured as ours are (the kernel velocity with
+this case's kernel and N_NGB), and the velocity off the mode. PySPH's own L∞ of max|v| is the
+first column.
 """
 
 from __future__ import annotations
@@ -61,7 +68,12 @@ def main() -> None:
     p.add_argument("--seeds", type=int, default=0, metavar="K",
                    help="also run each lattice K times displaced by 1e-6 Δl (seeds 1 … K) and "
                         "print the median and range of the errors")
+    p.add_argument("--pysph", nargs="+", default=None, metavar="FILE",
+                   help="measure these outputs of PySPH's taylor_green example instead")
     args = p.parse_args()
+    if args.pysph:
+        measure_pysph(args.pysph, args.set)
+        return
     print(f"taylor-green, Re = 100, overrides: {args.set or 'none'}")
     print(f"{'lattice':>9} {'steps':>6} {'err(t_end)':>10} {'max|err|':>9} {'err(proj)':>9} "
           f"{'err(U)':>8} {'wall s':>7} {'updates/s':>10}")
@@ -81,6 +93,25 @@ def main() -> None:
         print(f"{'median':>9} {'':6} {error_columns(med)}")
         print(f"{'range':>9} {'':6} {error_columns(hi - lo)}   (max - min over the {args.seeds} "
               f"displaced runs)")
+
+
+def measure_pysph(paths: list[str], overrides: list[str]) -> None:
+    """The errors of each PySPH output file against this case's analytic decay."""
+    cfg = config.load("taylor-green", overrides)
+    L = cfg.domain.lengths[0]
+    print(f"PySPH output against U e^(bt): U = {cfg.initial.amplitude:g} m/s, "
+          f"nu = {cfg.fluid.nu:g} m²/s, L = {L:g} m; kernel velocity with {cfg.kernel.name}, "
+          f"N_NGB = {cfg.kernel.n_ngb:g}")
+    print(f"{'file':>28} {'N':>6} {'t':>6} {'err(max|v|)':>11} {'err(proj)':>9} {'err(U)':>8} "
+          f"{'noise':>7}")
+    for path in paths:
+        snap = read_snapshot(path, domain=[(0.0, L), (0.0, L)])
+        a = taylor_green_amplitude(cfg.initial.amplitude, cfg.fluid.nu, L, snap.time,
+                                   cfg.forcing.mu)
+        e = taylor_green_errors(snap.x, snap.v, snap.m, snap.box, a, cfg.kernel.n_ngb,
+                                cfg.kernel.name)
+        print(f"{Path(path).name:>28} {snap.n:>6} {snap.time:>6.3f} {e['max_v']:>11.4f} "
+              f"{e['projected']:>9.4f} {e['kernel']:>8.4f} {e['noise']:>7.4f}")
 
 
 def error_columns(errs) -> str:
