@@ -106,12 +106,24 @@ def measure_pysph(paths: list[str], overrides: list[str]) -> None:
           f"{'noise':>7}")
     for path in paths:
         snap = read_snapshot(path, domain=[(0.0, L), (0.0, L)])
-        a = taylor_green_amplitude(cfg.initial.amplitude, cfg.fluid.nu, L, snap.time,
-                                   cfg.forcing.mu)
-        e = taylor_green_errors(snap.x, snap.v, snap.m, snap.box, a, cfg.kernel.n_ngb,
-                                cfg.kernel.name)
-        print(f"{Path(path).name:>28} {snap.n:>6} {snap.time:>6.3f} {e['max_v']:>11.4f} "
-              f"{e['projected']:>9.4f} {e['kernel']:>8.4f} {e['noise']:>7.4f}")
+        e = state_errors(cfg, snap.box, snap.x, snap.v, snap.m, snap.time)
+        print(f"{Path(path).name:>28} {snap.n:>6} {snap.time:>6.3f} {state_columns(e)}")
+
+
+def exact(cfg, t):
+    """The analytic amplitude [m/s] of the case ``cfg`` at t [s]."""
+    return taylor_green_amplitude(cfg.initial.amplitude, cfg.fluid.nu, cfg.domain.lengths[0], t,
+                                  cfg.forcing.mu)
+
+
+def state_errors(cfg, box, x, v, m, t) -> dict:
+    """taylor_green_errors of one state at time t, against the case ``cfg``'s analytic decay."""
+    return taylor_green_errors(x, v, m, box, exact(cfg, t), cfg.kernel.n_ngb, cfg.kernel.name)
+
+
+def state_columns(e: dict) -> str:
+    """One state's errors of max|v|, the projected amplitude and U, and the noise."""
+    return f"{e['max_v']:>11.4f} {e['projected']:>9.4f} {e['kernel']:>8.4f} {e['noise']:>7.4f}"
 
 
 def error_columns(errs) -> str:
@@ -139,30 +151,18 @@ def run(n: int, overrides: list[str], series: float) -> tuple[int, tuple, float]
         t0 = time.perf_counter()
         res = sim.run(progress=False)
         wall = time.perf_counter() - t0
-
-        def exact(t):
-            """The analytic amplitude [m/s] at t."""
-            return taylor_green_amplitude(cfg.initial.amplitude, cfg.fluid.nu,
-                                          cfg.domain.lengths[0], t, cfg.forcing.mu)
-
-        def errors(x, v, m, t):
-            """taylor_green_errors of one state at time t."""
-            return taylor_green_errors(x, v, m, sim.box, exact(t), cfg.kernel.n_ngb,
-                                       cfg.kernel.name)
-
         ts = read_timeseries(f"{out}/timeseries.csv")
-        err = ts["max_v"] / exact(ts["t"]) - 1
+        err = ts["max_v"] / exact(cfg, ts["t"]) - 1
         s = res.state
-        final = errors(s.x3, s.v3, s.m, s.t)
+        final = state_errors(cfg, sim.box, s.x3, s.v3, s.m, s.t)
         if series:
             print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} "
                   f"{'err(proj)':>9} {'err(U)':>8} {'noise':>7} {'err(ΣV)':>8}")
             for path in sorted(Path(out).glob("snapshot_*.hdf5")):
                 snap = read_snapshot(path)
-                e = errors(snap.x, snap.v, snap.m, snap.time)
+                e = state_errors(cfg, sim.box, snap.x, snap.v, snap.m, snap.time)
                 vol = np.sum(snap.m / snap.rho) / np.prod(sim.box.lengths) - 1
-                print(f"{'':35}{snap.time:>6.3f} {e['max_v']:>11.4f} {e['projected']:>9.4f} "
-                      f"{e['kernel']:>8.4f} {e['noise']:>7.4f} {vol:>8.4f}")
+                print(f"{'':35}{snap.time:>6.3f} {state_columns(e)} {vol:>8.4f}")
     return res.steps, (err[-1], abs(err).max(), final["projected"], final["kernel"]), wall
 
 

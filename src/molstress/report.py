@@ -110,10 +110,11 @@ def _taylor_green(states, series, cfg: dict, nu: float, mu: float, L: float):
         ts, vmax = series["t"], series["max_v"]
     else:
         ts, vmax = t, exact(t) * (1 + np.array(summary["max_v"]))
-    err = vmax / exact(ts) - 1
+    analytic = exact(ts)
+    err = vmax / analytic - 1
     i = int(np.argmax(np.abs(err)))
     summary["largest_max_v"] = {"error": float(err[i]), "t": float(ts[i])}
-    return summary, (ts, exact(ts), vmax)
+    return summary, (ts, analytic, vmax)
 
 
 def build_report(run_dir: str | Path, out: str | Path | None = None,

@@ -128,8 +128,7 @@ def _from_snapshot(cfg, box, H):
 
     path = Path(cfg.initial.snapshot)
     if path.is_file() and pysph.is_pysph(path):
-        snap = read_snapshot(path, periodic=box.periodic,
-                             domain=[(0.0, L) for L in box.lengths])
+        snap = pysph.read_pysph(path, [(0.0, L) for L in box.lengths], box.periodic)
         # the box is assumed, not read: the fluid must fill it at about its reference density
         fill = float(np.sum(snap.m)) / (cfg.fluid.rho_ref * box.volume)
         if abs(fill - 1.0) > 0.05:

@@ -272,11 +272,12 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None) -> S
     for g, q, k in zip(files, paths, counts):
         if k > 0 and "PartType0" not in g:
             raise _fail(q, "not a GIZMO snapshot (needs the groups Header and PartType0)")
+    # (gas group, path, count) of the files that hold gas
+    held = [(g["PartType0"], q, k) for g, q, k in zip(files, paths, counts) if k > 0]
 
     def dataset(name: str, cols: int | None, required: bool = True,
                 dtype=np.float64) -> np.ndarray | None:
         """PartType0/name of every file that holds gas, joined; None where none has it."""
-        held = [(g["PartType0"], q, k) for g, q, k in zip(files, paths, counts) if k > 0]
         have = [name in grp for grp, _, _ in held]
         if not any(have):
             if required:

@@ -99,46 +99,43 @@ def read_pysph(path: str | Path, domain, periodic=True, array: str | None = None
     if array not in arrays:
         raise ValueError(f"{path}: no particle array {array!r}{did_you_mean(array, arrays)}; "
                          f"it holds {', '.join(sorted(arrays))}")
-    props = arrays[array]
+    # PySPH stores an empty array for a property it did not keep
+    props = {name: np.asarray(a) for name, a in arrays[array].items() if np.size(a)}
+    if "x" not in props:
+        raise ValueError(f"{path}: particle array {array!r} lacks the property x")
+    n = props["x"].shape[0]
+    for name in ("x", "y", "z", "u", "v", "w", "m", "rho", "p", "au", "av", "aw", "gid",
+                 "tag"):
+        if name in props and props[name].shape != (n,):
+            raise ValueError(f"{path}: property {name} of {array!r} has shape "
+                             f"{props[name].shape}, expected ({n},)")
+    # real particles only (PySPH's tag 0), as its output keeps them by default
+    keep = props["tag"] == 0 if "tag" in props else slice(None)
 
     def prop(name: str, required: bool = True) -> np.ndarray | None:
-        a = props.get(name)
-        if a is None or a.size == 0:      # PySPH stores an empty array for a property not kept
+        """The real particles' values of a property; None where it is not kept."""
+        if name not in props:
             if required:
                 raise ValueError(f"{path}: particle array {array!r} lacks the property {name}")
             return None
-        return np.asarray(a)
+        return props[name][keep]
 
-    n = prop("x").shape[0]
-    for name in ("x", "y", "z", "u", "v", "w", "m", "rho", "p", "au", "av", "aw", "gid",
-                 "tag"):
-        a = props.get(name)
-        if a is not None and a.size and np.shape(a) != (n,):
-            raise ValueError(f"{path}: property {name} of {array!r} has shape {np.shape(a)}, "
-                             f"expected ({n},)")
-    real = prop("tag", False)
-    keep = slice(None) if real is None else real == 0
     axes, vel, acc = "xyz", "uvw", ("au", "av", "aw")
     for a in range(dim, 3):          # the axes the domain leaves out must be empty
         c = prop(axes[a], False)
-        if c is not None and np.any(c[keep] != 0.0):
+        if c is not None and np.any(c != 0.0):
             raise ValueError(f"{path}: {axes[a]} is not 0 everywhere, but the domain has "
                              f"{dim} axes")
-    x = np.column_stack([prop(axes[a]) for a in range(dim)])[keep] - lo
-    v = np.column_stack([prop(vel[a]) for a in range(dim)])[keep]
     a3 = [prop(acc[a], False) for a in range(dim)]
-    gid = prop("gid", False)
-    ids = None
-    if gid is not None and np.all(gid[keep] != UNSET_GID):
-        ids = gid[keep]
-        if np.unique(ids).size != ids.size:
-            ids = None
-    rho, p = prop("rho", False), prop("p", False)
+    ids = prop("gid", False)
+    if ids is not None and (np.any(ids == UNSET_GID) or np.unique(ids).size != ids.size):
+        ids = None
     try:
         return Snapshot(
-            x=x, v=v, m=prop("m")[keep], box=box, time=t,
-            rho=None if rho is None else rho[keep], p=None if p is None else p[keep],
-            a=None if any(c is None for c in a3) else np.column_stack(a3)[keep],
+            x=np.column_stack([prop(axes[a]) for a in range(dim)]) - lo,
+            v=np.column_stack([prop(vel[a]) for a in range(dim)]), m=prop("m"), box=box,
+            time=t, rho=prop("rho", False), p=prop("p", False),
+            a=None if any(c is None for c in a3) else np.column_stack(a3),
             ids=ids, source="pysph").validated()
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None
