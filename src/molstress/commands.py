@@ -11,7 +11,7 @@ import numpy as np
 from . import kernels
 from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
-from .io import read_snapshot, write_fields, write_snapshot
+from .io import read_snapshot, write_fields
 
 #: Side of the figure grid is at most this many points.
 MAX_GRID = 400

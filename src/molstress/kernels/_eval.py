@@ -173,7 +173,7 @@ def solve_support(r, k, H, hi, Cd_sigma, table, n_ngb, rtol, max_iter):
     lo = 0.0
     H = min(H, hi)
     N = 0.0
-    for it in range(max_iter):
+    for _ in range(max_iter):
         N = 0.0
         dN = 0.0
         for q in range(k):
