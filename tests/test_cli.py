@@ -85,6 +85,11 @@ def test_nozzle_command(tmp_path, capsys):
      "did you mean 'fluid'"),
     (["analyze", "SNAP", "--domain", "0", "1", "0", "1"], "records its own box"),
     (["analyze", "SNAP", "--open"], "--open goes with --domain"),
+    (["vtk", "PYSPH"], "PySPH output does not record its domain"),
+    (["vtk", "TEXT"], "not an HDF5 file"),
+    (["vtk", "EMPTY"], "neither a run directory (no snapshot_NNN.hdf5) nor a multi-file"),
+    (["vtk", "SNAP", "SNAP"], "two inputs would both be written as snapshot_000.vtu"),
+    (["vtk", "SNAP", "--open"], "--open goes with --domain"),
     (["nozzle", "--spacing", "0"], "spacing must be finite and > 0"),
     (["frobnicate"], "invalid choice"),
 ])
@@ -92,10 +97,13 @@ def test_errors_are_one_line(args, msg, tmp_path):
     snap = str(gizmo_snapshot("snapshot_000.hdf5"))
     text = tmp_path / "notes.hdf5"
     text.write_text("plain text")
-    args = [{"SNAP": snap, "TEXT": str(text), "PYSPH": str(PYSPH_DATA / "taylor_green_00027.npz")
-             }.get(a, a) for a in args]
+    (tmp_path / "empty").mkdir()
+    args = [{"SNAP": snap, "TEXT": str(text), "PYSPH": str(PYSPH_DATA / "taylor_green_00027.npz"),
+             "EMPTY": str(tmp_path / "empty")}.get(a, a) for a in args]
     if args[0] == "analyze":
         args += ["--out", str(tmp_path / "o"), "--no-figures"]
+    if args[0] == "vtk":
+        args += ["--out", str(tmp_path / "o")]
     r = run(*args)
     assert r.returncode != 0
     lines = r.stderr.strip().splitlines()

@@ -1,4 +1,4 @@
-"""Command line: ``molstress {run,check,report,analyze,nozzle,demo,kernels}`` (thin: parse,
+"""Command line: ``molstress {run,check,report,analyze,vtk,nozzle,demo,kernels}`` (thin: parse,
 call, exit code)."""
 
 from __future__ import annotations
@@ -25,12 +25,7 @@ def _parser() -> argparse.ArgumentParser:
     a = sub.add_parser("analyze", help="kernel-element analysis of a GIZMO-format snapshot "
                        "or of PySPH's output")
     a.add_argument("snapshot")
-    a.add_argument("--domain", type=float, nargs="+", default=None,
-                   metavar="BOUND", help="PySPH output only (it does not record it): its domain "
-                   "as XMIN XMAX [YMIN YMAX [ZMIN ZMAX]], periodic unless --open")
-    a.add_argument("--open", action="store_true", help="with --domain: not periodic")
-    a.add_argument("--array", default=None,
-                   help="PySPH output only: the particle array (default: the only one, or fluid)")
+    _pysph_options(a)
     a.add_argument("--out", default=None, help="output directory (default: SNAPSHOT stem + _analysis)")
     g = a.add_mutually_exclusive_group()
     g.add_argument("--n-ngb", type=float, default=None,
@@ -40,6 +35,18 @@ def _parser() -> argparse.ArgumentParser:
                         " or 'adaptive' for H per particle from N_NGB = 32 (GIZMO's rule)")
     a.add_argument("--kernel", default="wendland_c4")
     a.add_argument("--no-figures", action="store_true")
+    a.add_argument("--vtk", action="store_true",
+                   help="also write fields.vtu, the same fields for ParaView")
+
+    v = sub.add_parser("vtk", help="snapshots as VTK .vtu files and a .pvd time series for "
+                       "ParaView")
+    v.add_argument("snapshots", nargs="+", metavar="SNAPSHOT",
+                   help="snapshot files or snapdir folders (GIZMO format, or PySPH's output), "
+                        "or run directories (their snapshot_NNN.hdf5)")
+    _pysph_options(v)
+    v.add_argument("--out", default=None,
+                   help="output directory (default: vtk/ in the run directory or beside the "
+                        "first snapshot)")
 
     n = sub.add_parser("nozzle", help="the nozzle example of Sec. III (v1 = a x1^2)")
     n.add_argument("--out", default="nozzle-output")
@@ -77,6 +84,27 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _pysph_options(p: argparse.ArgumentParser) -> None:
+    """--domain, --open and --array: what reading PySPH's output needs (``read_snapshot``)."""
+    p.add_argument("--domain", type=float, nargs="+", default=None,
+                   metavar="BOUND", help="PySPH output only (it does not record it): its domain "
+                   "as XMIN XMAX [YMIN YMAX [ZMIN ZMAX]], periodic unless --open")
+    p.add_argument("--open", action="store_true", help="with --domain: not periodic")
+    p.add_argument("--array", default=None,
+                   help="PySPH output only: the particle array (default: the only one, or fluid)")
+
+
+def _pysph_reading(args) -> dict:
+    """``read_snapshot``'s domain, array and periodic from _pysph_options' arguments."""
+    if args.domain is not None and len(args.domain) not in (2, 4, 6):
+        raise ValueError(f"--domain takes 2, 4 or 6 numbers (min max per axis), got "
+                         f"{len(args.domain)}")
+    if args.open and args.domain is None:
+        raise ValueError("--open goes with --domain (PySPH output)")
+    domain = None if args.domain is None else list(zip(args.domain[::2], args.domain[1::2]))
+    return {"domain": domain, "array": args.array, "periodic": False if args.open else None}
+
+
 def _run(args) -> None:
     from pathlib import Path
 
@@ -84,21 +112,20 @@ def _run(args) -> None:
 
     if args.command == "analyze":
         out = args.out or str(Path(args.snapshot).with_suffix("")) + "_analysis"
-        if args.domain is not None and len(args.domain) not in (2, 4, 6):
-            raise ValueError(f"--domain takes 2, 4 or 6 numbers (min max per axis), got "
-                             f"{len(args.domain)}")
-        if args.open and args.domain is None:
-            raise ValueError("--open goes with --domain (PySPH output)")
-        domain = None if args.domain is None else list(zip(args.domain[::2],
-                                                          args.domain[1::2]))
         res = commands.analyze(args.snapshot, out, n_ngb=args.n_ngb, H=args.H,
-                               kernel=args.kernel, figures=not args.no_figures, domain=domain,
-                               array=args.array, periodic=False if args.open else None)
+                               kernel=args.kernel, figures=not args.no_figures, vtk=args.vtk,
+                               **_pysph_reading(args))
         for line in res.summary:
             print(line)
         print(f"fields: {res.fields_path}")
+        if args.vtk:
+            print(f"fields: {res.fields_path.with_suffix('.vtu')}")
         for p in res.figure_paths:
             print(f"figure: {p}")
+    elif args.command == "vtk":
+        written = commands.to_vtk(args.snapshots, args.out, **_pysph_reading(args))
+        print(f"{len(written) - 1} snapshot(s) as .vtu in {written[-1].parent}; "
+              f"time series: {written[-1]}")
     elif args.command == "nozzle":
         res, fig = commands.nozzle(args.out, a=args.a, spacing=args.spacing, n_ngb=args.n_ngb,
                                    kernel=args.kernel)

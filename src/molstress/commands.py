@@ -11,7 +11,8 @@ import numpy as np
 from . import kernels
 from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
-from .io import read_snapshot, write_fields
+from .io import read_snapshot, write_fields, write_fields_vtu, write_pvd, write_vtu
+from .io.vtk import snapshot_point_data
 
 #: Side of the figure grid is at most this many points.
 MAX_GRID = 400
@@ -60,10 +61,11 @@ def resolve_H(snap, n_ngb: float | None, H: float | str | None) -> tuple[np.ndar
 def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
             H: float | str | None = None, kernel: str = "wendland_c4",
             figures: bool = True, domain=None, array: str | None = None,
-            periodic: bool | None = None) -> AnalysisOutput:
-    """Kernel-element analysis of a snapshot: ``fields.hdf5`` at the particles and, in 2D, the
-    Fig. 5 maps evaluated on a regular grid of kernel centres. domain, array and periodic are
-    ``read_snapshot``'s (for PySPH output)."""
+            periodic: bool | None = None, vtk: bool = False) -> AnalysisOutput:
+    """Kernel-element analysis of a snapshot: ``fields.hdf5`` at the particles (with ``vtk``
+    also ``fields.vtu``, the same for ParaView) and, in 2D, the Fig. 5 maps evaluated on a
+    regular grid of kernel centres. domain, array and periodic are ``read_snapshot``'s (for
+    PySPH output)."""
     kernels.get(kernel)  # unknown names fail before any work
     snap = read_snapshot(snapshot, periodic=periodic, domain=domain, array=array)
     h, how = resolve_H(snap, n_ngb, H)
@@ -72,6 +74,8 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
     pr = principal_stresses(f.tau)
     fields_path = write_fields(out / "fields.hdf5", f, pr,
                                meta={"snapshot": str(snapshot), "time": snap.time, "H": how})
+    if vtk:
+        write_fields_vtu(out / "fields.vtu", f, pr, time=snap.time)
     summary = [
         f"{snap.n} particles, dim {snap.dim}, t = {snap.time:g} s, kernel {kernel}, {how}",
         f"kernel density: mean {f.rho.mean():.6g}, range [{f.rho.min():.6g}, {f.rho.max():.6g}]",
@@ -96,6 +100,48 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
     elif figures:
         summary.append(f"figures are drawn for 2D snapshots only (this one is {snap.dim}D)")
     return AnalysisOutput(fields_path, figs, how, summary)
+
+
+def _vtk_inputs(paths) -> list[Path]:
+    """Snapshots in the order given, a run directory standing for its snapshot_NNN.hdf5."""
+    out = []
+    for p in map(Path, paths):
+        run = sorted(q for q in p.glob("snapshot_*.hdf5") if q.stem[9:].isdigit()) \
+            if p.is_dir() else []
+        if p.is_dir() and not run and not any(p.glob("*.0.hdf5")):
+            raise ValueError(f"{p}: a folder, but neither a run directory (no snapshot_NNN.hdf5)"
+                             f" nor a multi-file snapshot (no *.0.hdf5)")
+        out += run or [p]
+    return out
+
+
+def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None = None,
+           periodic: bool | None = None) -> list[Path]:
+    """Each snapshot (GIZMO format, ours or GIZMO's, a snapdir folder, or PySPH's output with
+    ``read_snapshot``'s domain, array and periodic) as ``OUT/NAME.vtu`` with its particles' v,
+    m, rho, p, H, a and IDs where it has them, and all of them in ``OUT/snapshots.pvd`` with
+    their times, which ParaView opens as one time series. A run directory stands for its
+    snapshots. out defaults to ``vtk/`` beside the (first) input. Returns the paths written, the
+    collection last."""
+    inputs = _vtk_inputs(paths)
+    if not inputs:
+        raise ValueError("no snapshot to convert")
+    names = [p.stem + ".vtu" for p in inputs]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"two inputs would both be written as {twice[0]}: convert them to "
+                         f"different --out folders")
+    first = Path(paths[0])
+    out = Path(out) if out is not None else (first if first.is_dir() and inputs[0] != first
+                                             else first.parent) / "vtk"
+    written, entries = [], []
+    for p, name in zip(inputs, names, strict=True):
+        snap = read_snapshot(p, periodic=periodic, domain=domain, array=array)
+        written.append(write_vtu(out / name, snap.x, snap.box, snapshot_point_data(snap),
+                                 time=snap.time))
+        entries.append((snap.time, written[-1]))
+    written.append(write_pvd(out / "snapshots.pvd", entries))
+    return written
 
 
 def nozzle(out: str | Path, a: float = 1.0, spacing: float = 0.01, n_ngb: float = 32.0,

@@ -1,7 +1,9 @@
 """Snapshots and analysis output (GIZMO-format HDF5, SI units, atomic writes); PySPH's output is
-read too (``read_snapshot`` with its domain)."""
+read too (``read_snapshot`` with its domain); VTK ``.vtu``/``.pvd`` for ParaView (``io.vtk``)."""
 
-from .fields import write_fields
+from .fields import write_fields, write_fields_vtu
 from .gizmo import YT_UNIT_BASE, Snapshot, read_snapshot, write_snapshot
+from .vtk import write_pvd, write_vtu
 
-__all__ = ["Snapshot", "YT_UNIT_BASE", "read_snapshot", "write_fields", "write_snapshot"]
+__all__ = ["Snapshot", "YT_UNIT_BASE", "read_snapshot", "write_fields", "write_fields_vtu",
+           "write_pvd", "write_snapshot", "write_vtu"]
