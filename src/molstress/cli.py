@@ -118,8 +118,8 @@ def _run(args) -> None:
         for line in res.summary:
             print(line)
         print(f"fields: {res.fields_path}")
-        if args.vtk:
-            print(f"fields: {res.fields_path.with_suffix('.vtu')}")
+        if res.vtu_path is not None:
+            print(f"fields: {res.vtu_path}")
         for p in res.figure_paths:
             print(f"figure: {p}")
     elif args.command == "vtk":

@@ -24,6 +24,7 @@ class AnalysisOutput:
     figure_paths: list[Path]
     H_description: str
     summary: list[str]
+    vtu_path: Path | None = None
 
 
 def resolve_H(snap, n_ngb: float | None, H: float | str | None) -> tuple[np.ndarray | float, str]:
@@ -74,8 +75,7 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
     pr = principal_stresses(f.tau)
     fields_path = write_fields(out / "fields.hdf5", f, pr,
                                meta={"snapshot": str(snapshot), "time": snap.time, "H": how})
-    if vtk:
-        write_fields_vtu(out / "fields.vtu", f, pr, time=snap.time)
+    vtu_path = write_fields_vtu(out / "fields.vtu", f, pr, time=snap.time) if vtk else None
     summary = [
         f"{snap.n} particles, dim {snap.dim}, t = {snap.time:g} s, kernel {kernel}, {how}",
         f"kernel density: mean {f.rho.mean():.6g}, range [{f.rho.min():.6g}, {f.rho.max():.6g}]",
@@ -99,7 +99,7 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
             title=f"{Path(snapshot).name}, t = {snap.time:g} s: molecular stress (Fig. 5 style)"))
     elif figures:
         summary.append(f"figures are drawn for 2D snapshots only (this one is {snap.dim}D)")
-    return AnalysisOutput(fields_path, figs, how, summary)
+    return AnalysisOutput(fields_path, figs, how, summary, vtu_path)
 
 
 def _vtk_inputs(paths) -> list[Path]:
