@@ -54,7 +54,7 @@ import numpy as np
 
 from molstress import config
 from molstress.cases.initial import taylor_green_amplitude, taylor_green_errors
-from molstress.io.gizmo import read_snapshot
+from molstress.io.gizmo import read_snapshot, run_snapshots
 from molstress.io.timeseries import read_timeseries
 from molstress.simulation import Simulation
 
@@ -158,7 +158,7 @@ def run(n: int, overrides: list[str], series: float) -> tuple[int, tuple, float]
         if series:
             print(f"{'':9} series of the {n} x {n} run: {'t':>6} {'err(max|v|)':>11} "
                   f"{'err(proj)':>9} {'err(U)':>8} {'noise':>7} {'err(ΣV)':>8}")
-            for path in sorted(Path(out).glob("snapshot_*.hdf5")):
+            for path in run_snapshots(out):
                 snap = read_snapshot(path)
                 e = state_errors(cfg, sim.box, snap.x, snap.v, snap.m, snap.time)
                 vol = np.sum(snap.m / snap.rho) / np.prod(sim.box.lengths) - 1

@@ -387,3 +387,18 @@ def test_bad_pysph_files(tmp_path):
         f.create_group("particles/fluid/arrays")["x"] = np.zeros(3)
     with pytest.raises(ValueError, match="without the time t"):
         read_snapshot(h5, domain=UNIT_SQUARE)
+
+
+@pytest.mark.nojit
+def test_a_run_directory_lists_its_snapshots_by_number(tmp_path):
+    """snapshot_1000 follows snapshot_999 (the names' order would put it first); a multi-file
+    snapshot's part and other names are not a run's snapshots."""
+    from molstress.io import run_snapshots
+    from molstress.io.gizmo import run_snapshot
+
+    for k in (1000, 2, 999, 0):
+        run_snapshot(tmp_path, k).touch()
+    for name in ("snapshot_002.0.hdf5", "snapshot_final.hdf5", "checkpoint.hdf5"):
+        (tmp_path / name).touch()
+    assert [p.name for p in run_snapshots(tmp_path)] == [
+        "snapshot_000.hdf5", "snapshot_002.hdf5", "snapshot_999.hdf5", "snapshot_1000.hdf5"]

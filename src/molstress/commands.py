@@ -11,7 +11,7 @@ import numpy as np
 from . import kernels
 from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
-from .io import read_snapshot, write_fields, write_fields_vtu, write_pvd, write_vtu
+from .io import read_snapshot, run_snapshots, write_fields, write_fields_vtu, write_pvd, write_vtu
 from .io.vtk import snapshot_point_data
 
 #: Side of the figure grid is at most this many points.
@@ -106,8 +106,7 @@ def _vtk_inputs(paths) -> list[Path]:
     """Snapshots in the order given, a run directory standing for its snapshot_NNN.hdf5."""
     out = []
     for p in map(Path, paths):
-        run = sorted(q for q in p.glob("snapshot_*.hdf5") if q.stem[9:].isdigit()) \
-            if p.is_dir() else []
+        run = run_snapshots(p) if p.is_dir() else []
         if p.is_dir() and not run and not any(p.glob("*.0.hdf5")):
             raise ValueError(f"{p}: a folder, but neither a run directory (no snapshot_NNN.hdf5)"
                              f" nor a multi-file snapshot (no *.0.hdf5)")

@@ -24,7 +24,7 @@ from .analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law
                        kernel_fields, mean_spectrum, principal_stresses, sample_grid,
                        time_average, u_rms, vorticity)
 from .cases.initial import taylor_green_amplitude, taylor_green_errors, taylor_green_rate
-from .io import read_snapshot
+from .io import read_snapshot, run_snapshots
 from .io.atomic import atomic_path
 from .io.timeseries import read_timeseries
 
@@ -127,9 +127,9 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise ValueError(f"{run_dir}: no such run directory")
-    paths = sorted(run_dir.glob("snapshot_*.hdf5"))
+    paths = run_snapshots(run_dir)
     if not paths:
-        raise ValueError(f"{run_dir}: no snapshot_*.hdf5 in the run directory")
+        raise ValueError(f"{run_dir}: no snapshot_NNN.hdf5 in the run directory")
     out = Path(out) if out is not None else run_dir / "report"
     states = [grid_state(read_snapshot(p)) for p in paths]
     cfg = states[0].snap.config or {}

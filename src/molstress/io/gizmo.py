@@ -98,6 +98,21 @@ class Snapshot:
         return replace(self, time=float(self.time), **out)
 
 
+def run_snapshot(run_dir: str | os.PathLike, k: int) -> Path:
+    """Where a run writes its snapshot number k: RUN_DIR/snapshot_NNN.hdf5 (three digits or
+    more)."""
+    return Path(run_dir) / f"snapshot_{k:03d}.hdf5"
+
+
+def run_snapshots(run_dir: str | os.PathLike) -> list[Path]:
+    """The snapshots of a run directory (``run_snapshot``'s names) in the order of their
+    numbers, so snapshot_1000 follows snapshot_999; a multi-file snapshot's parts
+    (snapshot_NNN.K.hdf5) are not among them."""
+    found = [(int(p.stem[9:]), p) for p in Path(run_dir).glob("snapshot_*.hdf5")
+             if p.stem[9:].isdigit()]
+    return [p for _, p in sorted(found)]
+
+
 def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
     """Write ``snap`` as a GIZMO-format HDF5 file, atomically; ``H`` and ``rho`` are required."""
     from .. import __version__

@@ -21,7 +21,7 @@ from ..core.box import Box, pad3, padded_box
 from ..integrators import kick_drift_kick
 from ..io.atomic import atomic_path
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
-from ..io.gizmo import Snapshot, write_snapshot
+from ..io.gizmo import Snapshot, run_snapshot, write_snapshot
 from ..io.timeseries import TimeSeriesWriter
 from ..neighbors import CellList, MotionBound, Staging, _cells, lists_within
 from ..physics.forcing import add_body_acceleration, forcing
@@ -257,7 +257,7 @@ class Simulation:
         snap = Snapshot(x=s.x3[:, :d], v=s.v3[:, :d], m=s.m, box=self.box, time=s.t,
                         H=s.H, rho=s.rho, p=s.p, a=s.a3[:, :d], ids=s.ids,
                         config=self.cfg.as_dict())
-        return write_snapshot(self.out / f"snapshot_{k:03d}.hdf5", snap)
+        return write_snapshot(run_snapshot(self.out, k), snap)
 
     def checkpoint(self) -> Path:
         s = self.state
