@@ -120,8 +120,8 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
     ``read_snapshot``'s domain, array and periodic) as ``OUT/NAME.vtu`` with its particles' v,
     m, rho, p, H, a and IDs where it has them, and all of them in ``OUT/snapshots.pvd`` with
     their times, which ParaView opens as one time series. A run directory stands for its
-    snapshots. out defaults to ``vtk/`` beside the (first) input. Returns the paths written, the
-    collection last."""
+    snapshots. out defaults to ``vtk/`` in that run directory or beside the first file or folder.
+    Returns the paths written, the collection last."""
     inputs = _vtk_inputs(paths)
     if not inputs:
         raise ValueError("no snapshot to convert")
@@ -130,9 +130,8 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
     if twice:
         raise ValueError(f"two inputs would both be written as {twice[0]}: convert them to "
                          f"different --out folders")
-    first = Path(paths[0])
-    out = Path(out) if out is not None else (first if first.is_dir() and inputs[0] != first
-                                             else first.parent) / "vtk"
+    # beside the first snapshot: in a run directory, or beside a file or snapdir folder
+    out = Path(out) if out is not None else inputs[0].parent / "vtk"
     written, entries = [], []
     for p, name in zip(inputs, names, strict=True):
         snap = read_snapshot(p, periodic=periodic, domain=domain, array=array)

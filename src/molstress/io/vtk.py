@@ -21,7 +21,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..core import Box
+from ..core import Box, validate
 from .atomic import atomic_path
 
 #: VTK's cell type of a single point.
@@ -90,10 +90,8 @@ def write_vtu(path: str | os.PathLike, x: np.ndarray, box: Box,
     point_data: name -> (N,), (N, dim) or (N, dim, dim) array (SI units, the names the
     molstress arrays have); time [s] goes into the field data as ``TimeValue``. Returns path.
     """
-    x = np.asarray(x, dtype=np.float64)
-    dim = box.dim
-    if x.ndim != 2 or x.shape[1] != dim or not np.all(np.isfinite(x)):
-        raise ValueError(f"VTK points: finite (N, {dim}) positions needed, got shape {x.shape}")
+    dim = validate.check_box(box).dim
+    x = validate.vectors("x", x, dim)
     n = x.shape[0]
     if not np.isfinite(time):
         raise ValueError(f"VTK time must be finite, not {time!r}")
@@ -148,13 +146,9 @@ def write_pvd(path: str | os.PathLike, entries: Sequence[tuple[float, str | os.P
 
 
 def snapshot_point_data(snap) -> dict[str, np.ndarray]:
-    """The per-particle arrays of a ``Snapshot`` that it has, by their molstress names."""
-    data = {"v": snap.v, "m": np.broadcast_to(np.asarray(snap.m, dtype=np.float64), (snap.n,))}
-    for name in ("rho", "p", "H", "a"):
-        a = getattr(snap, name)
-        if a is not None:
-            data[name] = np.broadcast_to(np.asarray(a), (snap.n, snap.dim) if name == "a"
-                                         else (snap.n,))
-    if snap.ids is not None:
-        data["id"] = np.asarray(snap.ids)
-    return data
+    """The per-particle arrays of a ``Snapshot`` that it has, by their molstress names, as
+    ``Snapshot.validated`` gives them (checked, scalars broadcast to (N,))."""
+    snap = snap.validated()
+    data = {"v": snap.v, "m": snap.m, "rho": snap.rho, "p": snap.p, "H": snap.H, "a": snap.a,
+            "id": snap.ids}
+    return {name: a for name, a in data.items() if a is not None}
