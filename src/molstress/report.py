@@ -24,9 +24,13 @@ from .analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law
                        kernel_fields, mean_spectrum, principal_stresses, sample_grid,
                        time_average, u_rms, vorticity)
 from .cases.initial import taylor_green_amplitude, taylor_green_errors, taylor_green_rate
+from .config.schema import Config
 from .io import read_snapshot, run_snapshots
 from .io.atomic import atomic_path
 from .io.timeseries import read_timeseries
+
+#: The schema's defaults, for settings a run's stored configuration lacks.
+_DEFAULTS = Config()
 
 #: The paper's MFM run at Δl = 125 µm (Sec. IV.B) and the experiment of Rivera & Wu (2000).
 PAPER = {"u_rms": 0.11, "enstrophy": 8200.0, "enstrophy_ratio": 2.7, "slope_inverse": -1.2,
@@ -84,15 +88,16 @@ def _saturation_k(spec, k2: float) -> float | None:
     return float(r.k[sel][np.argmin(r.E[sel])])
 
 
-def _taylor_green(states, series, cfg: dict, nu: float, mu: float, L: float):
+def _taylor_green(states, series, cfg: dict, nu: float, mu: float, L: float, n_ngb: float,
+                  kernel: str):
     """(summary, curves) of the decay of an unforced run (the caller checks χ = 0) that started
     as the Taylor–Green vortex on the lattice (``initial.velocity = "taylor_green"``) against
     its analytic amplitude U e^{bt},
     b = -(2νk² + μ): per snapshot the errors of ``taylor_green_errors``, and from the time
     series (every row) the largest max|v| error on the way, PySPH's L∞ metric. curves are
-    (t, analytic, max|v|) of the time series for the figure; ν [m²/s], μ [1/s] and the box
-    side L [m] are the report's. None for any other run."""
-    init, kern = cfg.get("initial", {}), cfg.get("kernel", {})
+    (t, analytic, max|v|) of the time series for the figure; ν [m²/s], μ [1/s], the box
+    side L [m], n_ngb and the kernel are the report's. None for any other run."""
+    init = cfg.get("initial", {})
     if init.get("velocity") != "taylor_green" or init.get("snapshot"):
         return None
     U = float(init["amplitude"])
@@ -100,9 +105,8 @@ def _taylor_green(states, series, cfg: dict, nu: float, mu: float, L: float):
     def exact(t):
         return taylor_green_amplitude(U, nu, L, t, mu)
 
-    errors = [taylor_green_errors(s.snap.x, s.snap.v, s.snap.m, s.snap.box, exact(s.t),
-                                  float(kern.get("n_ngb", 32)), kern.get("name", "wendland_c4"))
-              for s in states]
+    errors = [taylor_green_errors(s.snap.x, s.snap.v, s.snap.m, s.snap.box, exact(s.t), n_ngb,
+                                  kernel) for s in states]
     t = np.array([s.t for s in states])
     summary = {"U": U, "decay_rate": taylor_green_rate(nu, L, mu), "t": t.tolist(),
                "exact": exact(t).tolist(), **{k: [e[k] for e in errors] for k in errors[0]}}
@@ -115,6 +119,12 @@ def _taylor_green(states, series, cfg: dict, nu: float, mu: float, L: float):
     i = int(np.argmax(np.abs(err)))
     summary["largest_max_v"] = {"error": float(err[i]), "t": float(ts[i])}
     return summary, (ts, analytic, vmax)
+
+
+def _setting(cfg: dict, section: str, key: str):
+    """cfg[section][key] of the run's stored configuration, or the schema's default where the
+    snapshots carry none (GIZMO's own)."""
+    return cfg.get(section, {}).get(key, getattr(getattr(_DEFAULTS, section), key))
 
 
 def build_report(run_dir: str | Path, out: str | Path | None = None,
@@ -133,9 +143,9 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     out = Path(out) if out is not None else run_dir / "report"
     states = [grid_state(read_snapshot(p)) for p in paths]
     cfg = states[0].snap.config or {}
-    fluid, forcing, kern = cfg.get("fluid", {}), cfg.get("forcing", {}), cfg.get("kernel", {})
-    nu, mu = float(fluid.get("nu", 1.6e-6)), float(forcing.get("mu", 0.7))
-    k2 = float(forcing.get("k2", 1047.2))
+    nu, mu = float(_setting(cfg, "fluid", "nu")), float(_setting(cfg, "forcing", "mu"))
+    k2 = float(_setting(cfg, "forcing", "k2"))
+    n_ngb, kernel = float(_setting(cfg, "kernel", "n_ngb")), _setting(cfg, "kernel", "name")
     L = float(states[0].snap.box.lengths[0])
 
     t = np.array([s.t for s in states])
@@ -148,7 +158,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     # the saturated state, its averages and the table against the paper are the forced flow's:
     # an unforced run (a decaying Taylor–Green vortex or Kolmogorov mode) has none of them, and
     # neither cascades nor a saturation past the forcing wavenumber
-    forced = float(forcing.get("chi", 1.75)) != 0.0
+    forced = float(_setting(cfg, "forcing", "chi")) != 0.0
     u_avg = time_average(t, urms, interval) if forced else None
     o_avg = time_average(t, omega2, interval) if forced else None
     reached = u_avg is not None and o_avg is not None
@@ -176,8 +186,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     i_star = int(np.argmin(np.abs(t - t_star)))
     st = states[i_star]
     summary["t_star"] = float(st.t)
-    H = kernels.support_radius(float(kern.get("n_ngb", 32)), (st.snap.box.volume / st.snap.n)
-                               ** 0.5, 2)
+    H = kernels.support_radius(n_ngb, (st.snap.box.volume / st.snap.n) ** 0.5, 2)
     k_kernel = 2 * np.pi / (2 * H)
     shown = spec if spec is not None else spectra[i_star]
     fits = _fits(shown, k2, k_kernel) if forced else {}
@@ -205,7 +214,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     # Figs. 5–6: kernel fields at grid points (twice as fine as the particles)
     pts = np.column_stack([st.X.ravel(), st.Y.ravel()])
     f = kernel_fields(st.snap.x, st.snap.v, st.snap.m, H, st.snap.box,
-                      kernel=kern.get("name", "wendland_c4"), points=pts)
+                      kernel=kernel, points=pts)
     pr = principal_stresses(f.tau)
     shape = st.X.shape
     vals, scaled = pr.values.reshape(*shape, 2), pr.scaled.reshape(*shape, 2, 2)
@@ -219,7 +228,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
                                                np.stack([st.u, st.v], -1), st.omega, sub,
                                                out / "fig6_tII_vs_velocity.png")
     summary["tau_II_min"] = float(vals[..., 1].min())
-    tg = None if forced else _taylor_green(states, series, cfg, nu, mu, L)
+    tg = None if forced else _taylor_green(states, series, cfg, nu, mu, L, n_ngb, kernel)
     if tg is not None:
         summary["taylor_green"], (ts, analytic, vmax) = tg
         figs["taylor_green"] = plot_taylor_green(ts, analytic, vmax, summary["taylor_green"],
