@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from molstress.cli import main
+from molstress.io.checkpoint import MAGIC
 
 from .conftest import PYSPH_DATA, gizmo_snapshot
 
@@ -74,6 +75,7 @@ def test_nozzle_command(tmp_path, capsys):
 @pytest.mark.parametrize("args,msg", [
     (["analyze", "/no/such/file.hdf5"], "no such file"),
     (["analyze", "TEXT"], "not an HDF5 file"),
+    (["analyze", "CKPT"], "a molstress checkpoint, not a snapshot"),
     (["analyze", "SNAP", "--kernel", "wendland_c5"], "did you mean 'wendland_c6'"),
     (["analyze", "SNAP", "--H", "-1"], "--H must be finite and > 0"),
     (["analyze", "SNAP", "--H", "big"], "--H must be a number, 'snapshot' or 'adaptive'"),
@@ -98,8 +100,11 @@ def test_errors_are_one_line(args, msg, tmp_path):
     text = tmp_path / "notes.hdf5"
     text.write_text("plain text")
     (tmp_path / "empty").mkdir()
+    with h5py.File(tmp_path / "checkpoint.hdf5", "w") as f:
+        f.attrs["format"] = MAGIC
     args = [{"SNAP": snap, "TEXT": str(text), "PYSPH": str(PYSPH_DATA / "taylor_green_00027.npz"),
-             "EMPTY": str(tmp_path / "empty")}.get(a, a) for a in args]
+             "EMPTY": str(tmp_path / "empty"), "CKPT": str(tmp_path / "checkpoint.hdf5")}.get(
+        a, a) for a in args]
     if args[0] == "analyze":
         args += ["--out", str(tmp_path / "o"), "--no-figures"]
     if args[0] == "vtk":

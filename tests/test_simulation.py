@@ -15,7 +15,7 @@ import pytest
 from molstress import config
 from molstress.cases.initial import kolmogorov_mode, taylor_green_mode
 from molstress.core.box import Box
-from molstress.io import read_snapshot
+from molstress.io import read_snapshot, run_snapshots
 from molstress.io.checkpoint import read_checkpoint
 from molstress.io.timeseries import read_timeseries
 from molstress.neighbors import grid_shape
@@ -111,10 +111,44 @@ def test_resume_is_bit_identical(tmp_path, variant):
     ta = (tmp_path / "a" / "timeseries.csv").read_text()
     tb = (tmp_path / "b" / "timeseries.csv").read_text()
     assert ta == tb
-    for snap in sorted((tmp_path / "a").glob("snapshot_*.hdf5")):
-        sa, sb = read_snapshot(snap), read_snapshot(tmp_path / "b" / snap.name)
+    names = [p.name for p in run_snapshots(tmp_path / "a")]
+    assert names == [p.name for p in run_snapshots(tmp_path / "b")]
+    for name in names:
+        sa, sb = read_snapshot(tmp_path / "a" / name), read_snapshot(tmp_path / "b" / name)
         np.testing.assert_array_equal(sa.x, sb.x)
         np.testing.assert_array_equal(sa.a, sb.a)
+
+
+def test_a_finished_run_writes_its_final_state_once(tmp_path):
+    """As GIZMO does, a run that reaches t_end writes a snapshot there when its schedule did
+    not (t_end = 0.05 s, every 0.02 s: 0, 0.02, 0.04, then 0.05 as snapshot_003, the state of
+    the checkpoint); on the schedule (t_end = 0.04 s) it writes no second one; resuming a
+    finished run writes nothing more; snapshot_interval = 0 still writes none."""
+    def snapshots(run):
+        return [(p.name, read_snapshot(p).time) for p in run_snapshots(run)]
+
+    sets = ["output.snapshot_interval=0.02"]
+    res = Simulation(small_tgv(tmp_path, *sets, name="off"), tmp_path / "off").run()
+    got = snapshots(tmp_path / "off")
+    assert [n for n, _ in got] == [f"snapshot_00{k}.hdf5" for k in range(4)]
+    assert [t for _, t in got[:3]] == pytest.approx([0, 0.02, 0.04], abs=2e-3)  # a step late
+    assert got[3][1] == res.state.t == 0.05
+    last, ck = read_snapshot(tmp_path / "off" / "snapshot_003.hdf5"), read_checkpoint(
+        tmp_path / "off" / CHECKPOINT)
+    np.testing.assert_array_equal(last.x, ck.x3[:, :2])
+    np.testing.assert_array_equal(last.v, ck.v3[:, :2])
+    assert ck.counters["snapshot"] == 4
+    Simulation.resume(tmp_path / "off").run()
+    assert snapshots(tmp_path / "off") == got
+
+    Simulation(small_tgv(tmp_path, *sets, "time.t_end=0.04", name="on"), tmp_path / "on").run()
+    got = snapshots(tmp_path / "on")
+    assert [n for n, _ in got] == [f"snapshot_00{k}.hdf5" for k in range(3)]
+    assert got[2][1] == pytest.approx(0.04, abs=1e-12)
+
+    Simulation(small_tgv(tmp_path, "output.snapshot_interval=0", name="none"),
+               tmp_path / "none").run()
+    assert snapshots(tmp_path / "none") == []
 
 
 @pytest.mark.parametrize("scheme", VARIANTS)

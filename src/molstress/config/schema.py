@@ -105,7 +105,8 @@ class Time:
 @dataclass(frozen=True)
 class Output:
     dir: str = F("runs/kolmogorov", "output directory (relative to the working directory)")
-    snapshot_interval: float = F(0.1, "simulated time between GIZMO-format snapshots [s]; 0: none")
+    snapshot_interval: float = F(0.1, "simulated time between GIZMO-format snapshots [s], "
+                                            "and one at t_end (as GIZMO); 0: none")
     checkpoint_interval: float = F(0.5, "simulated time between checkpoints [s]")
     timeseries_interval: float = F(0.005, "simulated time between time-series rows [s]")
     progress: bool = F(True, "show a progress bar on a terminal (plain lines otherwise)")

@@ -13,7 +13,8 @@ import numpy as np
 
 from .atomic import atomic_path
 
-MAGIC = "molstress-checkpoint-2"
+PREFIX = "molstress-checkpoint-"    # the format attribute of every version's checkpoints
+MAGIC = PREFIX + "2"
 ARRAYS = ("x3", "v3", "a3", "ab3", "rho", "p", "m", "H", "ids")
 OPTIONAL = ("vsig",)      # stored only by the schemes that have them
 
@@ -54,6 +55,12 @@ def write_checkpoint(path: str | os.PathLike, ck: Checkpoint) -> Path:
     return path
 
 
+def is_checkpoint(f: h5py.File) -> bool:
+    """Whether an open HDF5 file is a molstress checkpoint (of this version or another)."""
+    fmt = f.attrs.get("format")
+    return isinstance(fmt, str) and fmt.startswith(PREFIX)
+
+
 def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
     path = Path(path)
     if not path.is_file():
@@ -63,7 +70,7 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
     with h5py.File(path, "r") as f:
         if f.attrs.get("format") != MAGIC:
             fmt = f.attrs.get("format")
-            if isinstance(fmt, str) and fmt.startswith("molstress-checkpoint-"):
+            if is_checkpoint(f):
                 raise ValueError(f"{path}: checkpoint format {fmt!r} of another molstress "
                                  f"version; this one reads {MAGIC!r}")
             raise ValueError(f"{path}: not a molstress checkpoint")

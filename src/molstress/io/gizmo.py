@@ -26,6 +26,7 @@ import numpy as np
 from ..core import validate
 from ..core.box import Box, pad3
 from .atomic import atomic_path
+from .checkpoint import is_checkpoint
 
 #: GIZMO snapshot format revision we follow (``GIZMO_version`` in the header: year of the code).
 GIZMO_FORMAT_VERSION = 2022
@@ -233,6 +234,10 @@ def _first_part(folder: Path) -> Path:
 
 def _file_count(f: h5py.File, path: Path) -> int:
     if "Header" not in f:
+        if is_checkpoint(f):
+            raise _fail(path, "a molstress checkpoint, not a snapshot: its run's snapshots "
+                              "are the snapshot_NNN.hdf5 beside it (molstress run --resume "
+                              "continues the run)")
         raise _fail(path, "not a GIZMO snapshot (needs the groups Header and PartType0)")
     count = int(np.ravel(f["Header"].attrs.get("NumFilesPerSnapshot", 1))[0])
     if count < 1:

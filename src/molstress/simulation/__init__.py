@@ -189,7 +189,8 @@ class Simulation:
         self.m = state.m
         self.H_now = state.H      # adaptive schemes update it in place
         self.state = state
-        self._series_step = None
+        self._series_step = None       # the steps of the last time-series row and snapshot
+        self._snapshot_step = None
         self._max_v = (-1, None)            # (step, max|v|) of the last blow-up check
         self.dt0 = self.time_step()
 
@@ -270,8 +271,9 @@ class Simulation:
     def _outputs(self, dt: float, series: TimeSeriesWriter, final: bool = False,
                  finished: bool = False) -> None:
         """Write what is due at the current time; at the end of a run (final) always a
-        checkpoint and, when t_end was reached, the last time-series row (a run stopped
-        early leaves the series as an uninterrupted run would have it at that step)."""
+        checkpoint and, when t_end was reached, the last time-series row and a snapshot of the
+        final state (a run stopped early leaves the series and the snapshots as an
+        uninterrupted run would have them at that step)."""
         t = self.state.t
         due = self.schedules["timeseries"].due(t)
         if due or (finished and self._series_step != self.state.step):
@@ -279,9 +281,16 @@ class Simulation:
             self._series_step = self.state.step
             if due:
                 self.schedules["timeseries"].advance(t)
-        if self.schedules["snapshot"].due(t):
+        snapshots = self.schedules["snapshot"]
+        # A run that reaches t_end also writes its state there, unless a snapshot has just been
+        # written, as GIZMO does (run.c: "make a snapshot at the final time in case none has
+        # produced at this time"); snapshot_interval = 0 still means none. Its number is the
+        # next one, and the checkpoint written after it counts it.
+        last = finished and snapshots.interval > 0 and self._snapshot_step != self.state.step
+        if snapshots.due(t) or last:
             self._snapshot()
-            self.schedules["snapshot"].advance(t)
+            self._snapshot_step = self.state.step
+            snapshots.advance(t)
         if self.schedules["checkpoint"].due(t) or final:
             if self.schedules["checkpoint"].due(t):
                 self.schedules["checkpoint"].advance(t)
@@ -334,7 +343,8 @@ class Simulation:
             self._outputs(self.dt0, series)
         else:
             series.truncate(s.step)
-            self._series_step = s.step
+            # what was due at the checkpoint's step was written before it
+            self._series_step = self._snapshot_step = s.step
         t_end = self.cfg.time.t_end
         show = self.cfg.output.progress if progress is None else progress
         prog = Progress(s.t, t_end, enabled=show)
