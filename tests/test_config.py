@@ -90,6 +90,7 @@ def test_bad_files(tmp_path):
     (["run", "/no/such/case.toml"], "no such case file"),
     (["check", "kolmogorov", "--set", "time.cfl=0"], "time.cfl must be > 0"),
     (["run", "--resume", "/no/such/run"], "no checkpoint there"),
+    (["run", "--resume", "/no/such/run", "--overwrite"], "--set/--out/--overwrite do not apply"),
     (["run", "kolmogorov", "--set", "scheme.name=mfn"], "did you mean 'mfm'"),
     (["run", "kolmogorov", "--set", "kernel.smoothing=adaptiv"], "did you mean 'adaptive'"),
     (["run", "kolmogorov", "--set", "scheme.density=continuum"], "did you mean 'continuity'"),

@@ -151,6 +151,44 @@ def test_a_finished_run_writes_its_final_state_once(tmp_path):
     assert snapshots(tmp_path / "none") == []
 
 
+def test_a_new_run_does_not_mix_with_an_old_one(tmp_path):
+    """A new run in the directory of another refuses it, before anything is computed or
+    written (it would append to the old time series and leave the old run's later snapshots
+    among its own); with overwrite it replaces the old run's files and no others."""
+    sets = ["output.snapshot_interval=0.01"]
+    Simulation(small_tgv(tmp_path, *sets), tmp_path / "run").run()
+    before = {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()}
+    (tmp_path / "run" / "notes.txt").write_text("mine")
+    short = small_tgv(tmp_path, *sets, "time.t_end=0.02")
+    with pytest.raises(ValueError, match=r"already holds a run \(config.toml, timeseries.csv, "
+                                         r"checkpoint.hdf5, 6 snapshots\): continue it with "
+                                         r"molstress run --resume .*--overwrite"):
+        Simulation(short, tmp_path / "run")
+    assert {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()
+            if p.name != "notes.txt"} == before
+
+    sim = Simulation(short, tmp_path / "run", overwrite=True)
+    assert len(run_snapshots(tmp_path / "run")) == 6     # deleted when it runs, not before
+    sim.run()
+    assert [p.name for p in run_snapshots(tmp_path / "run")] == [
+        "snapshot_000.hdf5", "snapshot_001.hdf5", "snapshot_002.hdf5"]
+    ts = read_timeseries(tmp_path / "run" / "timeseries.csv")
+    assert np.all(np.diff(ts["t"]) > 0) and ts["t"][0] == 0 and ts["t"][-1] == 0.02
+    assert (tmp_path / "run" / "notes.txt").read_text() == "mine"
+    # calling run again continues the run that the first call started: the same files
+    Simulation(small_tgv(tmp_path, *sets, name="whole"), tmp_path / "whole").run()
+    parts = Simulation(small_tgv(tmp_path, *sets, name="parts"), tmp_path / "parts")
+    assert not parts.run(max_steps=9).finished and parts.run().finished
+    assert (tmp_path / "parts" / "timeseries.csv").read_text() == (
+        tmp_path / "whole" / "timeseries.csv").read_text()
+    names = [p.name for p in run_snapshots(tmp_path / "whole")]
+    assert names == [p.name for p in run_snapshots(tmp_path / "parts")]
+    for name in names:
+        a, b = read_snapshot(tmp_path / "whole" / name), read_snapshot(tmp_path / "parts" / name)
+        np.testing.assert_array_equal(a.x, b.x)
+        np.testing.assert_array_equal(a.v, b.v)
+
+
 @pytest.mark.parametrize("scheme", VARIANTS)
 def test_results_do_not_depend_on_thread_count(tmp_path, scheme):
     import numba

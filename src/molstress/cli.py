@@ -74,6 +74,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default=None, help="output directory (default: output.dir)")
     r.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the run in DIR from its checkpoint")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace the run already in the output directory (its snapshots, "
+                        "time series, checkpoint and config)")
     r.add_argument("--quiet", action="store_true", help="no progress output")
 
     c = sub.add_parser("check", help="print the resolved configuration of a case")
@@ -172,13 +175,14 @@ def _run_case(args) -> None:
     if (args.case is None) == (args.resume is None):
         raise ValueError("give a case or --resume DIR (not both)")
     if args.resume is not None:
-        if args.set or args.out:
-            raise ValueError("--resume continues a run as configured; --set/--out do not apply")
+        if args.set or args.out or args.overwrite:
+            raise ValueError("--resume continues a run as configured; --set/--out/--overwrite "
+                             "do not apply")
         sim = Simulation.resume(args.resume)
     else:
         sets = list(args.set) + ([f"output.dir={_toml_str(args.out)}"] if args.out else [])
         cfg = config.load(args.case, sets)
-        sim = Simulation(cfg, cfg.output.dir)
+        sim = Simulation(cfg, cfg.output.dir, overwrite=args.overwrite)
     res = sim.run(progress=False if args.quiet else None)
     print(f"done: t = {res.state.t:.6g} s after {res.state.step} steps "
           f"({res.steps} in this run, {res.wall_s:.1f} s wall); output in {res.out}")

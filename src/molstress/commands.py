@@ -165,7 +165,7 @@ def demo(out: str | Path = "demo-output", progress: bool | None = None) -> list[
              f"  figure: {fig}"]
     run_dir = out / "kolmogorov-demo"
     cfg = config.load("kolmogorov-demo", [f"output.dir={json.dumps(str(run_dir))}"])
-    run = Simulation(cfg, run_dir).run(progress=progress)
+    run = Simulation(cfg, run_dir, overwrite=True).run(progress=progress)   # the demo's own
     lines.append(f"kolmogorov-demo: {len(run.state.m)} particles, {run.state.step} steps to "
                  f"t = {run.state.t:.3g} s in {run.wall_s:.0f} s")
     summary = build_report(run_dir, run_dir / "report", interval=(1.5, 3.0), t_star=2.5)

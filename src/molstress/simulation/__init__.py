@@ -21,7 +21,7 @@ from ..core.box import Box, pad3, padded_box
 from ..integrators import kick_drift_kick
 from ..io.atomic import atomic_path
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
-from ..io.gizmo import Snapshot, run_snapshot, write_snapshot
+from ..io.gizmo import Snapshot, run_snapshot, run_snapshots, write_snapshot
 from ..io.timeseries import TimeSeriesWriter
 from ..neighbors import CellList, MotionBound, Staging, _cells, lists_within
 from ..physics.forcing import add_body_acceleration, forcing
@@ -45,6 +45,15 @@ class SimulationError(RuntimeError):
 
 class Interrupted(RuntimeError):
     """SIGINT/SIGTERM: a checkpoint was written and the run stopped."""
+
+
+def run_files(out: str | Path) -> list[Path]:
+    """The files of a run in ``out`` (config, time series, checkpoint, snapshots), if any."""
+    out = Path(out)
+    if not out.is_dir():
+        return []
+    own = [out / name for name in ("config.toml", TIMESERIES, CHECKPOINT)]
+    return [p for p in own if p.is_file()] + run_snapshots(out)
 
 
 @dataclass
@@ -151,12 +160,27 @@ WARM_STEPS = 5
 
 
 class Simulation:
-    """A configured run writing into ``out``. ``Simulation.resume(out)`` continues one."""
+    """A configured run writing into ``out``. ``Simulation.resume(out)`` continues one.
+
+    A new run refuses a directory that holds another run's files (its time series would be
+    appended to, and its later snapshots mixed with the new ones) unless ``overwrite``, which
+    deletes them when the run starts (``run_files``: nothing else in the directory)."""
 
     def __init__(self, cfg: _config.Config, out: str | Path, state: State | None = None,
-                 counters: dict | None = None):
+                 counters: dict | None = None, overwrite: bool = False):
         self.cfg = cfg
         self.out = Path(out)
+        self.overwrite = overwrite
+        if state is None and not overwrite:
+            old = run_files(self.out)
+            if old:
+                snaps = sum(p.name.startswith("snapshot_") for p in old)
+                held = [p.name for p in old if not p.name.startswith("snapshot_")]
+                held += [f"{snaps} snapshot{'s' * (snaps != 1)}"] if snaps else []
+                raise ValueError(
+                    f"{self.out} already holds a run ({', '.join(held)}): continue it with "
+                    f"molstress run --resume {self.out}, or replace it with --overwrite "
+                    f"(overwrite=True in Python)")
         self.scheme = schemes.make(cfg)
         self.box, self.H = domain(cfg)
         o = cfg.output
@@ -334,6 +358,9 @@ class Simulation:
             estimate_after: int = 20) -> RunResult:
         """Advance to time.t_end (or ``max_steps`` more steps, then checkpoint and stop)."""
         self.out.mkdir(parents=True, exist_ok=True)
+        if self.fresh and self.overwrite:
+            for old in run_files(self.out):
+                old.unlink()
         cfg_path = self.out / "config.toml"
         with atomic_path(cfg_path) as tmp:
             tmp.write_text(_config.format_config(self.cfg) + "\n")
@@ -341,6 +368,7 @@ class Simulation:
         s = self.state
         if self.fresh:
             self._outputs(self.dt0, series)
+            self.fresh = False           # a later call continues this run
         else:
             series.truncate(s.step)
             # what was due at the checkpoint's step was written before it
