@@ -89,6 +89,8 @@ def test_bad_files(tmp_path):
     (["run", "kolmogorov", "--set", "kernel.n_ngb=1e7"], "larger than half"),
     (["run", "/no/such/case.toml"], "no such case file"),
     (["check", "kolmogorov", "--set", "time.cfl=0"], "time.cfl must be > 0"),
+    (["check", "kolmogorov", "--set", "output.checkpoint_wall=-1"],
+     "output.checkpoint_wall must be >= 0"),
     (["run", "--resume", "/no/such/run"], "no checkpoint there"),
     (["run", "--resume", "/no/such/run", "--overwrite"], "--set/--out/--overwrite do not apply"),
     (["run", "kolmogorov", "--set", "scheme.name=mfn"], "did you mean 'mfm'"),

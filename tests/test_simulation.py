@@ -19,8 +19,8 @@ from molstress.io import read_snapshot, run_snapshots
 from molstress.io.checkpoint import read_checkpoint
 from molstress.io.timeseries import read_timeseries
 from molstress.neighbors import grid_shape
-from molstress.simulation import (CHECKPOINT, PER_PARTICLE, Interrupted, Simulation,
-                                  SimulationError)
+from molstress.simulation import (CHECKPOINT, PER_PARTICLE, STOP_FILE, Interrupted,
+                                  Simulation, SimulationError)
 
 from .conftest import JIT_DISABLED
 
@@ -373,6 +373,57 @@ def test_a_signal_in_the_last_allowed_step_still_stops_the_run(tmp_path):
     with pytest.raises(Interrupted, match="checkpoint written"):
         sim.run(max_steps=1, progress=False)
     assert read_checkpoint(tmp_path / "run" / CHECKPOINT).step == 1
+
+
+def test_a_crash_loses_at_most_the_wall_clock_checkpoint_interval(tmp_path):
+    """output.checkpoint_wall (GIZMO's CpuTimeBetRestartFile) checkpoints by wall-clock time
+    besides the simulated-time schedule. With a clock that reads 10 s per step and an
+    interval of 25 s it checkpoints every third step; a crash in step 8 (an exception the run
+    does not catch, as a kill would give none) leaves the checkpoint of step 6, where the
+    simulated-time schedule (every 1 s) left only step 0, and the resumed run ends with the
+    same bits as an uninterrupted one."""
+    sets = ["output.checkpoint_interval=1", "output.checkpoint_wall=25", "time.t_end=0.02"]
+    whole = Simulation(small_tgv(tmp_path, *sets, name="whole"), tmp_path / "whole").run()
+    sim = Simulation(small_tgv(tmp_path, *sets), tmp_path / "run")
+    sim.checkpoint_wall.clock = lambda: 10.0 * sim.state.step
+    sim.checkpoint_wall.reset()
+    rates = sim._rates
+
+    def crash_in_step_8(*args, **kwargs):
+        if sim.state.step == 7:
+            raise RuntimeError("node lost")
+        return rates(*args, **kwargs)
+
+    sim._rates = crash_in_step_8
+    with pytest.raises(RuntimeError, match="node lost"):
+        sim.run(progress=False)
+    assert read_checkpoint(tmp_path / "run" / CHECKPOINT).step == 6
+    res = Simulation.resume(tmp_path / "run").run(progress=False)
+    assert res.finished and res.state.step == whole.state.step > 8
+    np.testing.assert_array_equal(res.state.x3, whole.state.x3)
+    np.testing.assert_array_equal(res.state.v3, whole.state.v3)
+    assert (tmp_path / "run" / "timeseries.csv").read_text() == (
+        tmp_path / "whole" / "timeseries.csv").read_text()
+
+
+def test_a_stop_file_ends_the_run_as_sigint_does(tmp_path):
+    """GIZMO's stop file: created during step 3, it ends the run after that step with a
+    checkpoint there, and is deleted, so that the resumed run goes on to t_end."""
+    cfg = small_tgv(tmp_path)
+    sim = Simulation(cfg, cfg.output.dir)
+    rates = sim._rates
+
+    def rates_then_stop(*args, **kwargs):
+        if sim.state.step == 2:
+            (tmp_path / "run" / STOP_FILE).touch()
+        return rates(*args, **kwargs)
+
+    sim._rates = rates_then_stop
+    with pytest.raises(Interrupted, match="stopped by its stop file at step 3"):
+        sim.run(progress=False)
+    assert read_checkpoint(tmp_path / "run" / CHECKPOINT).step == 3
+    assert not (tmp_path / "run" / STOP_FILE).exists()
+    assert Simulation.resume(tmp_path / "run").run(progress=False).finished
 
 
 def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):

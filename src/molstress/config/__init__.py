@@ -139,7 +139,8 @@ def check(cfg: Config) -> Config:
               ("scheme.edac_alpha", cfg.scheme.edac_alpha),
               ("scheme.sort_interval", cfg.scheme.sort_interval),
               ("fluid.p_ref", cfg.fluid.p_ref),
-              ("output.snapshot_interval", cfg.output.snapshot_interval)]
+              ("output.snapshot_interval", cfg.output.snapshot_interval),
+              ("output.checkpoint_wall", cfg.output.checkpoint_wall)]
     for name, value in nonneg:
         if value < 0:
             raise ValueError(f"{name} must be >= 0, got {value!r}")

@@ -108,6 +108,9 @@ class Output:
     snapshot_interval: float = F(0.1, "simulated time between GIZMO-format snapshots [s], "
                                             "and one at t_end (as GIZMO); 0: none")
     checkpoint_interval: float = F(0.5, "simulated time between checkpoints [s]")
+    checkpoint_wall: float = F(3600.0, "wall-clock time between checkpoints besides those [s] "
+                                       "(GIZMO's CpuTimeBetRestartFile): a run killed without "
+                                       "warning loses at most this much work; 0: none")
     timeseries_interval: float = F(0.005, "simulated time between time-series rows [s]")
     progress: bool = F(True, "show a progress bar on a terminal (plain lines otherwise)")
 

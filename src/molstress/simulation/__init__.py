@@ -27,7 +27,7 @@ from ..neighbors import CellList, MotionBound, Staging, _cells, lists_within
 from ..physics.forcing import add_body_acceleration, forcing
 from . import _checks
 from .progress import Progress, _hms
-from .schedules import TimeInterval
+from .schedules import TimeInterval, WallTimeInterval
 
 CHECKPOINT = "checkpoint.hdf5"
 #: A run has blown up when a particle moves faster than this many sound speeds ...
@@ -37,6 +37,7 @@ RUNAWAY_MACH = 5.0
 #: pressure stands for, rho_ref + (p - p_ref)/c_s² (the summation density only gives volumes).
 RUNAWAY_DENSITY = 0.5
 TIMESERIES = "timeseries.csv"
+STOP_FILE = "stop"
 
 
 class SimulationError(RuntimeError):
@@ -190,6 +191,7 @@ class Simulation:
             "checkpoint": TimeInterval(o.checkpoint_interval, counters.get("checkpoint", 0)),
             "timeseries": TimeInterval(o.timeseries_interval, counters.get("timeseries", 0)),
         }
+        self.checkpoint_wall = WallTimeInterval(o.checkpoint_wall)
         self.fresh = state is None
         if state is None:
             x, v, m, H, _, ids = initial_state(cfg, with_ids=True)
@@ -286,6 +288,7 @@ class Simulation:
 
     def checkpoint(self) -> Path:
         s = self.state
+        self.checkpoint_wall.reset()        # the wall-clock interval counts from the last one
         counters = {k: v.count for k, v in self.schedules.items()}
         ab3 = s.ab3 if s.ab3 is not None else np.zeros_like(s.a3)
         return write_checkpoint(self.out / CHECKPOINT, Checkpoint(
@@ -315,9 +318,10 @@ class Simulation:
             self._snapshot()
             self._snapshot_step = self.state.step
             snapshots.advance(t)
-        if self.schedules["checkpoint"].due(t) or final:
-            if self.schedules["checkpoint"].due(t):
-                self.schedules["checkpoint"].advance(t)
+        checkpoints = self.schedules["checkpoint"]
+        if checkpoints.due(t) or final or self.checkpoint_wall.due():
+            if checkpoints.due(t):
+                checkpoints.advance(t)
             self.checkpoint()
 
     # -- the loop ------------------------------------------------------------------------------
@@ -380,6 +384,9 @@ class Simulation:
                      f"H = {self.H:.4g} m, dt = {self.dt0:.3g} s, t = {s.t:.4g} -> {t_end:g} s, "
                      f"output in {self.out}")
         stop = {"sig": None}
+        # GIZMO's stop file: `touch RUN/stop` ends a run that cannot be signalled (under a
+        # batch system's launcher, say) as SIGINT does; it is deleted once obeyed
+        stop_file = self.out / STOP_FILE
 
         def handler(signum, frame):
             stop["sig"] = signum
@@ -394,10 +401,12 @@ class Simulation:
                     finished = True
                     break
                 # before the step budget: a signal during the last allowed step still stops
-                if stop["sig"] is not None:
+                if stop["sig"] is not None or stop_file.exists():
                     self.checkpoint()
+                    how = "interrupted" if stop["sig"] is not None else "stopped by its stop file"
+                    stop_file.unlink(missing_ok=True)
                     raise Interrupted(
-                        f"interrupted at step {s.step}, t = {s.t:.6g} s; checkpoint written: "
+                        f"{how} at step {s.step}, t = {s.t:.6g} s; checkpoint written: "
                         f"continue with molstress run --resume {self.out}")
                 if max_steps is not None and steps >= max_steps:
                     break

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 
 class TimeInterval:
@@ -25,3 +26,21 @@ class TimeInterval:
     def advance(self, t: float) -> None:
         """Mark fired at t: the next firing is the first multiple of interval beyond t."""
         self.count = max(self.count + 1, int(math.floor(t / self.interval * (1 + 1e-12))) + 1)
+
+
+class WallTimeInterval:
+    """Fires once ``interval`` seconds of wall-clock time have passed since it last fired (or was
+    made): GIZMO's CpuTimeBetRestartFile, Oceananigans' WallTimeInterval. interval = 0 never
+    fires. Not part of a run's state: at which steps it fires depends on the machine, and what
+    it writes then (a checkpoint) does not change the run."""
+
+    def __init__(self, interval: float, clock=time.perf_counter):
+        self.interval = float(interval)
+        self.clock = clock
+        self.last = clock()
+
+    def due(self) -> bool:
+        return self.interval > 0.0 and self.clock() - self.last >= self.interval
+
+    def reset(self) -> None:
+        self.last = self.clock()
