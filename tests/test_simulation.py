@@ -122,8 +122,10 @@ def test_resume_is_bit_identical(tmp_path, variant):
 def test_a_finished_run_writes_its_final_state_once(tmp_path):
     """As GIZMO does, a run that reaches t_end writes a snapshot there when its schedule did
     not (t_end = 0.05 s, every 0.02 s: 0, 0.02, 0.04, then 0.05 as snapshot_003, the state of
-    the checkpoint); on the schedule (t_end = 0.04 s) it writes no second one; resuming a
-    finished run writes nothing more; snapshot_interval = 0 still writes none."""
+    the checkpoint, whose schedule still has 003 next); on the schedule (t_end = 0.04 s) it
+    writes no second one; resuming a finished run writes nothing more; resumed to a later
+    t_end, the run writes 003 again at 0.06, where the schedule puts it; snapshot_interval = 0
+    still writes none."""
     def snapshots(run):
         return [(p.name, read_snapshot(p).time) for p in run_snapshots(run)]
 
@@ -137,9 +139,22 @@ def test_a_finished_run_writes_its_final_state_once(tmp_path):
         tmp_path / "off" / CHECKPOINT)
     np.testing.assert_array_equal(last.x, ck.x3[:, :2])
     np.testing.assert_array_equal(last.v, ck.v3[:, :2])
-    assert ck.counters["snapshot"] == 4
+    assert ck.counters["snapshot"] == 3
     Simulation.resume(tmp_path / "off").run()
     assert snapshots(tmp_path / "off") == got
+
+    on = Simulation.resume(tmp_path / "off", ["time.t_end=0.09"]).run()
+    assert on.finished and on.state.t == 0.09
+    later = snapshots(tmp_path / "off")
+    assert later[:3] == got[:3] and [n for n, _ in later[3:]] == [
+        "snapshot_003.hdf5", "snapshot_004.hdf5", "snapshot_005.hdf5"]
+    assert [t for _, t in later[3:5]] == pytest.approx([0.06, 0.08], abs=2e-3)
+    assert later[5][1] == 0.09
+    ts = read_timeseries(tmp_path / "off" / "timeseries.csv")
+    assert np.all(np.diff(ts["t"]) > 0) and ts["t"][-1] == 0.09
+    assert read_checkpoint(tmp_path / "off" / CHECKPOINT).config["time"]["t_end"] == 0.09
+    with pytest.raises(ValueError, match="time.t_end = 0.07 s is before the checkpoint's"):
+        Simulation.resume(tmp_path / "off", ["time.t_end=0.07"])
 
     Simulation(small_tgv(tmp_path, *sets, "time.t_end=0.04", name="on"), tmp_path / "on").run()
     got = snapshots(tmp_path / "on")

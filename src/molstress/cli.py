@@ -73,7 +73,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="override one configuration value (repeatable)")
     r.add_argument("--out", default=None, help="output directory (default: output.dir)")
     r.add_argument("--resume", metavar="DIR", default=None,
-                   help="continue the run in DIR from its checkpoint")
+                   help="continue the run in DIR from its checkpoint (--set may change "
+                        "time.t_end, output.checkpoint_wall and output.progress)")
     r.add_argument("--overwrite", action="store_true",
                    help="replace the run already in the output directory (its snapshots, "
                         "time series, checkpoint and config)")
@@ -175,10 +176,10 @@ def _run_case(args) -> None:
     if (args.case is None) == (args.resume is None):
         raise ValueError("give a case or --resume DIR (not both)")
     if args.resume is not None:
-        if args.set or args.out or args.overwrite:
-            raise ValueError("--resume continues a run as configured; --set/--out/--overwrite "
+        if args.out or args.overwrite:
+            raise ValueError("--resume continues the run in its directory; --out/--overwrite "
                              "do not apply")
-        sim = Simulation.resume(args.resume)
+        sim = Simulation.resume(args.resume, args.set)
     else:
         sets = list(args.set) + ([f"output.dir={_toml_str(args.out)}"] if args.out else [])
         cfg = config.load(args.case, sets)

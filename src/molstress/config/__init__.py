@@ -87,6 +87,34 @@ def _parse_set(item: str) -> dict:
     return {section: {key: value}}
 
 
+#: What ``run --resume`` may change (as GIZMO rereads TimeMax, TimeLimitCPU and
+#: CpuTimeBetRestartFile on a restart): when the run ends, how often it checkpoints by wall
+#: time, whether it shows progress. The rest would make the resumed run another run.
+RESUMABLE = ("time.t_end", "output.checkpoint_wall", "output.progress")
+
+
+def resumable(overrides: list[str] | tuple[str, ...]) -> list[tuple[str, dict]]:
+    """The parsed ``--set`` overrides of a resumed run; ValueError for any key not in
+    RESUMABLE (checked before the checkpoint is read)."""
+    trees = []
+    for item in overrides:
+        tree = _parse_set(item)
+        (section, table), = tree.items()
+        (key,) = table
+        if f"{section}.{key}" not in RESUMABLE:
+            raise ValueError(f"--set {item}: a resumed run keeps its configuration but "
+                             f"{', '.join(RESUMABLE)}")
+        trees.append((item, tree))
+    return trees
+
+
+def resumed(cfg: Config, overrides: list[str] | tuple[str, ...]) -> Config:
+    """A checkpoint's configuration with the RESUMABLE ``--set`` overrides applied."""
+    for item, tree in resumable(overrides):
+        cfg = _merge(cfg, tree, f"--set {item}")
+    return check(cfg)
+
+
 def load(case: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Config:
     """Resolve a built-in case name or a TOML file, then apply ``--set`` overrides."""
     case_s = str(case)

@@ -311,13 +311,16 @@ class Simulation:
         snapshots = self.schedules["snapshot"]
         # A run that reaches t_end also writes its state there, unless a snapshot has just been
         # written, as GIZMO does (run.c: "make a snapshot at the final time in case none has
-        # produced at this time"); snapshot_interval = 0 still means none. Its number is the
-        # next one, and the checkpoint written after it counts it.
-        last = finished and snapshots.interval > 0 and self._snapshot_step != self.state.step
-        if snapshots.due(t) or last:
+        # produced at this time"); snapshot_interval = 0 still means none. As GIZMO's, it has
+        # the next number without taking it from the schedule, so that a run resumed to a
+        # later t_end writes its next snapshot under that number, at the time it stands for.
+        if snapshots.due(t):
             self._snapshot()
             self._snapshot_step = self.state.step
             snapshots.advance(t)
+        elif finished and snapshots.interval > 0 and self._snapshot_step != self.state.step:
+            self._snapshot()
+            self._snapshot_step = self.state.step
         checkpoints = self.schedules["checkpoint"]
         if checkpoints.due(t) or final or self.checkpoint_wall.due():
             if checkpoints.due(t):
@@ -326,9 +329,17 @@ class Simulation:
 
     # -- the loop ------------------------------------------------------------------------------
     @classmethod
-    def resume(cls, out: str | Path) -> Simulation:
+    def resume(cls, out: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Simulation:
+        """The run in ``out`` from its checkpoint; ``overrides`` ('section.key=value') may
+        change what ``config.RESUMABLE`` lists, e.g. a later time.t_end to go on past the
+        run's end (from the state there: a run to the new t_end from the start would differ
+        from the step before the old t_end on, shortened to land on it)."""
+        _config.resumable(overrides)
         ck = read_checkpoint(Path(out) / CHECKPOINT)
-        cfg = _config.from_dict(ck.config, f"{out}/{CHECKPOINT}")
+        cfg = _config.resumed(_config.from_dict(ck.config, f"{out}/{CHECKPOINT}"), overrides)
+        if cfg.time.t_end < ck.t:
+            raise ValueError(f"time.t_end = {cfg.time.t_end:g} s is before the checkpoint's "
+                             f"t = {ck.t:.6g} s")
         ab3 = ck.ab3 if cfg.scheme.transport_velocity else None
         state = State(ck.x3, ck.v3, ck.a3, ab3, ck.m, ck.rho, ck.p, ck.H, ck.vsig, ck.t, ck.step,
                       ck.ids)
