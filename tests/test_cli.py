@@ -1,5 +1,6 @@
 """The command line: real runs, and one-line errors with a non-zero exit (no traceback)."""
 
+import shutil
 import subprocess
 import sys
 
@@ -76,6 +77,7 @@ def test_nozzle_command(tmp_path, capsys):
     (["analyze", "/no/such/file.hdf5"], "no such file"),
     (["analyze", "TEXT"], "not an HDF5 file"),
     (["analyze", "CKPT"], "a molstress checkpoint, not a snapshot"),
+    (["analyze", "RUN"], "a run directory, which holds 1 snapshot: give one of them, e.g."),
     (["analyze", "SNAP", "--kernel", "wendland_c5"], "did you mean 'wendland_c6'"),
     (["analyze", "SNAP", "--H", "-1"], "--H must be finite and > 0"),
     (["analyze", "SNAP", "--H", "big"], "--H must be a number, 'snapshot' or 'adaptive'"),
@@ -102,9 +104,12 @@ def test_errors_are_one_line(args, msg, tmp_path):
     (tmp_path / "empty").mkdir()
     with h5py.File(tmp_path / "checkpoint.hdf5", "w") as f:
         f.attrs["format"] = MAGIC
-    args = [{"SNAP": snap, "TEXT": str(text), "PYSPH": str(PYSPH_DATA / "taylor_green_00027.npz"),
-             "EMPTY": str(tmp_path / "empty"), "CKPT": str(tmp_path / "checkpoint.hdf5")}.get(
-        a, a) for a in args]
+    (tmp_path / "run").mkdir()
+    shutil.copy(snap, tmp_path / "run" / "snapshot_000.hdf5")
+    stand_in = {"SNAP": snap, "TEXT": str(text), "EMPTY": str(tmp_path / "empty"),
+                "PYSPH": str(PYSPH_DATA / "taylor_green_00027.npz"),
+                "CKPT": str(tmp_path / "checkpoint.hdf5"), "RUN": str(tmp_path / "run")}
+    args = [stand_in.get(a, a) for a in args]
     if args[0] == "analyze":
         args += ["--out", str(tmp_path / "o"), "--no-figures"]
     if args[0] == "vtk":

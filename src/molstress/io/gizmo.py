@@ -226,6 +226,10 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=
 def _first_part(folder: Path) -> Path:
     """File 0 of the multi-file snapshot in ``folder`` (GIZMO's snapdir_NNN)."""
     first = sorted(folder.glob("*.0.hdf5"))
+    own = run_snapshots(folder)
+    if not first and own:
+        raise _fail(folder, f"a run directory, which holds {len(own)} snapshot"
+                            f"{'s' * (len(own) != 1)}: give one of them, e.g. {own[-1]}")
     if len(first) != 1:
         raise _fail(folder, "a folder, but not of one multi-file snapshot (it must hold exactly "
                             f"one file *.0.hdf5, and holds {len(first)})")
