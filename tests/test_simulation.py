@@ -34,6 +34,18 @@ def small_tgv(tmp_path, *sets, name="run"):
                                         "output.progress=false", "time.t_end=0.05", *sets])
 
 
+def assert_same_outputs(a, b):
+    """Two run directories hold the same time series (to the letter) and snapshots (by name,
+    with the same positions, velocities and accelerations)."""
+    assert (a / "timeseries.csv").read_text() == (b / "timeseries.csv").read_text()
+    names = [p.name for p in run_snapshots(a)]
+    assert names == [p.name for p in run_snapshots(b)]
+    for name in names:
+        sa, sb = read_snapshot(a / name), read_snapshot(b / name)
+        for field in ("x", "v", "a"):
+            np.testing.assert_array_equal(getattr(sa, field), getattr(sb, field))
+
+
 SCHEMES = {"wcsph": [], "wcsph-adaptive": ["kernel.smoothing=adaptive"],
            "wcsph-delta": ["scheme.density=continuity", "scheme.delta=0.1"],
            "mfm": ["scheme.name=mfm", "kernel.smoothing=adaptive"]}
@@ -108,15 +120,7 @@ def test_resume_is_bit_identical(tmp_path, variant):
         np.testing.assert_array_equal(b.state.vsig, a.state.vsig)
     if "adaptive" in " ".join(sets):
         assert np.ptp(a.state.H) > 0
-    ta = (tmp_path / "a" / "timeseries.csv").read_text()
-    tb = (tmp_path / "b" / "timeseries.csv").read_text()
-    assert ta == tb
-    names = [p.name for p in run_snapshots(tmp_path / "a")]
-    assert names == [p.name for p in run_snapshots(tmp_path / "b")]
-    for name in names:
-        sa, sb = read_snapshot(tmp_path / "a" / name), read_snapshot(tmp_path / "b" / name)
-        np.testing.assert_array_equal(sa.x, sb.x)
-        np.testing.assert_array_equal(sa.a, sb.a)
+    assert_same_outputs(tmp_path / "a", tmp_path / "b")
 
 
 def test_a_finished_run_writes_its_final_state_once(tmp_path):
@@ -194,14 +198,7 @@ def test_a_new_run_does_not_mix_with_an_old_one(tmp_path):
     Simulation(small_tgv(tmp_path, *sets, name="whole"), tmp_path / "whole").run()
     parts = Simulation(small_tgv(tmp_path, *sets, name="parts"), tmp_path / "parts")
     assert not parts.run(max_steps=9).finished and parts.run().finished
-    assert (tmp_path / "parts" / "timeseries.csv").read_text() == (
-        tmp_path / "whole" / "timeseries.csv").read_text()
-    names = [p.name for p in run_snapshots(tmp_path / "whole")]
-    assert names == [p.name for p in run_snapshots(tmp_path / "parts")]
-    for name in names:
-        a, b = read_snapshot(tmp_path / "whole" / name), read_snapshot(tmp_path / "parts" / name)
-        np.testing.assert_array_equal(a.x, b.x)
-        np.testing.assert_array_equal(a.v, b.v)
+    assert_same_outputs(tmp_path / "whole", tmp_path / "parts")
 
 
 @pytest.mark.parametrize("scheme", VARIANTS)
@@ -417,8 +414,7 @@ def test_a_crash_loses_at_most_the_wall_clock_checkpoint_interval(tmp_path):
     assert res.finished and res.state.step == whole.state.step > 8
     np.testing.assert_array_equal(res.state.x3, whole.state.x3)
     np.testing.assert_array_equal(res.state.v3, whole.state.v3)
-    assert (tmp_path / "run" / "timeseries.csv").read_text() == (
-        tmp_path / "whole" / "timeseries.csv").read_text()
+    assert_same_outputs(tmp_path / "whole", tmp_path / "run")
 
 
 def test_a_stop_file_ends_the_run_as_sigint_does(tmp_path):
