@@ -435,6 +435,10 @@ def test_a_stop_file_ends_the_run_as_sigint_does(tmp_path):
     assert read_checkpoint(tmp_path / "run" / CHECKPOINT).step == 3
     assert not (tmp_path / "run" / STOP_FILE).exists()
     assert Simulation.resume(tmp_path / "run").run(progress=False).finished
+    # one left in a directory before a new run starts there is not for it
+    (tmp_path / "new").mkdir()
+    (tmp_path / "new" / STOP_FILE).touch()
+    assert Simulation(small_tgv(tmp_path, name="new"), tmp_path / "new").run().finished
 
 
 def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):

@@ -373,9 +373,13 @@ class Simulation:
             estimate_after: int = 20) -> RunResult:
         """Advance to time.t_end (or ``max_steps`` more steps, then checkpoint and stop)."""
         self.out.mkdir(parents=True, exist_ok=True)
-        if self.fresh and self.overwrite:
-            for old in run_files(self.out):
-                old.unlink()
+        if self.fresh:
+            # a stop file older than the run is not meant for it (one left by a run that
+            # reached t_end before it looked, say)
+            (self.out / STOP_FILE).unlink(missing_ok=True)
+            if self.overwrite:
+                for old in run_files(self.out):
+                    old.unlink()
         cfg_path = self.out / "config.toml"
         with atomic_path(cfg_path) as tmp:
             tmp.write_text(_config.format_config(self.cfg) + "\n")
