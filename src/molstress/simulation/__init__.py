@@ -45,7 +45,7 @@ class SimulationError(RuntimeError):
 
 
 class Interrupted(RuntimeError):
-    """SIGINT/SIGTERM: a checkpoint was written and the run stopped."""
+    """SIGINT/SIGTERM or the stop file: a checkpoint was written and the run stopped."""
 
 
 def run_files(out: str | Path) -> list[Path]:
