@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from molstress.cli import main
+from molstress.io import read_snapshot
 from molstress.io.checkpoint import MAGIC
 
 from .conftest import PYSPH_DATA, gizmo_snapshot
@@ -64,6 +65,22 @@ def test_analyze_pysph_output(tmp_path, capsys):
     assert (out / "molecular_stress.png").read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.nojit
+def test_info_on_gizmo_data(capsys):
+    """GIZMO's folder reads as a run's snapshots (their number and times, from the files),
+    its snapshot_002 as what it holds: GIZMO's, at t = 0.01 s, without accelerations."""
+    folder = gizmo_snapshot("snapshot_002.hdf5").parent
+    assert main(["info", str(folder), str(folder / "snapshot_002.hdf5")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].endswith("the snapshots of a run (no checkpoint or config.toml)")
+    assert out[1] == "  snapshots: 2, snapshot_000.hdf5 … snapshot_002.hdf5, t = 0 … 0.01 s"
+    s = read_snapshot(folder / "snapshot_002.hdf5")
+    assert out[2].endswith(f"gizmo snapshot, t = 0.01 s, {s.n} particles, dim 2, box 0.042 x "
+                           "0.042 m (periodic)")
+    assert out[3] == "  fields: x, v, m, H, rho, p, ids"
+    assert f"m {s.m.min():.4g} … {s.m.max():.4g} kg" in out[4]
+
+
 def test_nozzle_command(tmp_path, capsys):
     assert main(["nozzle", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
@@ -94,6 +111,8 @@ def test_nozzle_command(tmp_path, capsys):
     (["vtk", "EMPTY"], "neither a run directory (no snapshot_NNN.hdf5) nor a multi-file"),
     (["vtk", "SNAP", "SNAP"], "two inputs would both be written as snapshot_000.vtu"),
     (["vtk", "SNAP", "--open"], "--open goes with --domain"),
+    (["info", "TEXT"], "not an HDF5 file"),
+    (["info", "PYSPH"], "PySPH output does not record its domain"),
     (["nozzle", "--spacing", "0"], "spacing must be finite and > 0"),
     (["frobnicate"], "invalid choice"),
 ])

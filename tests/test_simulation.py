@@ -170,6 +170,30 @@ def test_a_finished_run_writes_its_final_state_once(tmp_path):
     assert snapshots(tmp_path / "none") == []
 
 
+def test_info_tells_how_far_a_run_is(tmp_path, capsys):
+    """molstress info on a run directory, from its files: stopped after 5 steps it is not
+    finished and names the command that continues it, with the checkpoint's t and step, the
+    time series' rows and the snapshots; finished, it says so."""
+    from molstress.cli import main
+
+    sim = Simulation(small_tgv(tmp_path, "output.snapshot_interval=0.02"), tmp_path / "run")
+    sim.run(max_steps=5)
+    assert main(["info", str(tmp_path / "run")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    ck = read_checkpoint(tmp_path / "run" / CHECKPOINT)
+    rows = read_timeseries(tmp_path / "run" / "timeseries.csv")["t"].size
+    assert out[0].endswith("run: a run, case taylor-green, scheme wcsph, dim 2, t_end 0.05 s")
+    assert out[1].startswith(f"  checkpoint: t = {ck.t:.6g} s, step 5, 400 particles, written ")
+    assert out[1].endswith(f"not finished: molstress run --resume {tmp_path / 'run'} continues it")
+    assert out[2].startswith(f"  time series: {rows} rows, t = 0 … ")
+    assert out[3] == "  snapshots: 1, snapshot_000.hdf5, t = 0 s"
+    sim.run()
+    assert main(["info", str(tmp_path / "run")]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[1].endswith("; finished")
+    assert out[3] == "  snapshots: 4, snapshot_000.hdf5 … snapshot_003.hdf5, t = 0 … 0.05 s"
+
+
 def test_a_new_run_does_not_mix_with_an_old_one(tmp_path):
     """A new run in the directory of another refuses it, before anything is computed or
     written (it would append to the old time series and leave the old run's later snapshots

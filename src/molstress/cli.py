@@ -84,6 +84,11 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("case")
     c.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
 
+    i = sub.add_parser("info", help="how far a run is (a run directory), or what a snapshot "
+                       "holds")
+    i.add_argument("paths", nargs="+", metavar="RUN_DIR|SNAPSHOT")
+    _pysph_options(i)
+
     sub.add_parser("kernels", help="list the registered kernels")
     return p
 
@@ -130,6 +135,11 @@ def _run(args) -> None:
         written = commands.to_vtk(args.snapshots, args.out, **_pysph_reading(args))
         print(f"{len(written) - 1} snapshot(s) as .vtu in {written[-1].parent}; "
               f"time series: {written[-1]}")
+    elif args.command == "info":
+        reading = _pysph_reading(args)
+        for path in args.paths:
+            for line in commands.info(path, **reading):
+                print(line)
     elif args.command == "nozzle":
         res, fig = commands.nozzle(args.out, a=args.a, spacing=args.spacing, n_ngb=args.n_ngb,
                                    kernel=args.kernel)

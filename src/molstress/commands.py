@@ -142,6 +142,99 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
     return written
 
 
+def info(path: str | Path, domain=None, array: str | None = None,
+         periodic: bool | None = None) -> list[str]:
+    """What ``molstress info`` prints: for a run directory (or any folder of snapshot_NNN.hdf5,
+    GIZMO's output too) how far the run is (its configuration, checkpoint, time series and
+    snapshots, read from the files alone, so while it runs too); for a snapshot (anything
+    ``read_snapshot`` reads) what it holds."""
+    from .simulation import CHECKPOINT, TIMESERIES
+
+    path = Path(path)
+    if path.is_dir() and ((path / CHECKPOINT).is_file() or (path / TIMESERIES).is_file()
+                          or run_snapshots(path)):
+        return _run_info(path)
+    snap = read_snapshot(path, periodic, domain, array)
+    return _snapshot_info(path, snap)
+
+
+def _ranges(name: str, a, unit: str) -> str:
+    return f"{name} {np.min(a):.4g} … {np.max(a):.4g} {unit}"
+
+
+def _snapshot_info(path: Path, snap) -> list[str]:
+    box = snap.box
+    axes = "periodic" if all(box.periodic) else "open" if not any(box.periodic) else \
+        f"periodic {list(box.periodic)}"
+    lines = [f"{path}: {snap.source} snapshot, t = {snap.time:.6g} s, {snap.n} particles, dim "
+             f"{snap.dim}, box {' x '.join(f'{L:g}' for L in box.lengths)} m ({axes})"]
+    have = [name for name in ("H", "rho", "p", "a", "ids") if getattr(snap, name) is not None]
+    lines.append(f"  fields: x, v, m{''.join(', ' + n for n in have)}")
+    speed = np.sqrt(np.einsum("ij,ij->i", snap.v, snap.v))
+    shown = [_ranges("m", snap.m, "kg"), _ranges("|v|", speed, "m/s")]
+    for name, unit in (("rho", f"kg/m^{snap.dim}"), ("p", "Pa"), ("H", "m")):
+        if getattr(snap, name) is not None:
+            shown.append(_ranges(name, getattr(snap, name), unit))
+    lines.append("  " + "; ".join(shown))
+    cfg = snap.config
+    if cfg:
+        lines.append(f"  written by a run: case {cfg.get('case')}, scheme "
+                     f"{cfg.get('scheme', {}).get('name')}, kernel "
+                     f"{cfg.get('kernel', {}).get('name')}, N_NGB "
+                     f"{cfg.get('kernel', {}).get('n_ngb')}")
+    return lines
+
+
+def _run_info(run: Path) -> list[str]:
+    import time
+
+    import h5py
+
+    from . import config
+    from .io.checkpoint import read_checkpoint
+    from .io.timeseries import read_timeseries
+    from .simulation import CHECKPOINT, TIMESERIES
+
+    lines = []
+    ck = read_checkpoint(run / CHECKPOINT) if (run / CHECKPOINT).is_file() else None
+    cfg = config.from_dict(ck.config, str(run / CHECKPOINT)) if ck is not None else \
+        config.load(run / "config.toml") if (run / "config.toml").is_file() else None
+    head = f"{run}: a run" if cfg is not None else \
+        f"{run}: the snapshots of a run (no checkpoint or config.toml)"
+    if cfg is not None:
+        head += (f", case {cfg.case}, scheme {cfg.scheme.name}, dim {cfg.domain.dim}, "
+                 f"t_end {cfg.time.t_end:g} s")
+    lines.append(head)
+    if ck is not None:
+        done = cfg.time.t_end <= ck.t * (1 + 1e-12)
+        age = time.time() - (run / CHECKPOINT).stat().st_mtime
+        lines.append(f"  checkpoint: t = {ck.t:.6g} s, step {ck.step}, {len(ck.m)} particles, "
+                     f"written {age / 60:.3g} min ago; "
+                     + ("finished" if done else f"not finished: molstress run --resume {run} "
+                                                "continues it"))
+    if (run / TIMESERIES).is_file():
+        ts = read_timeseries(run / TIMESERIES)
+        if ts["t"].size:
+            lines.append(f"  time series: {ts['t'].size} rows, t = {ts['t'][0]:.6g} … "
+                         f"{ts['t'][-1]:.6g} s (step {ts['step'][-1]}); there u_rms "
+                         f"{ts['u_rms'][-1]:.4g} m/s, max|v| {ts['max_v'][-1]:.4g} m/s, "
+                         f"max|rho/rho_ref - 1| {ts['max_drho'][-1]:.3g}")
+        else:
+            lines.append("  time series: no rows yet")
+    snaps = run_snapshots(run)
+    if snaps:
+        times = []
+        for q in (snaps[0], snaps[-1]):
+            with h5py.File(q, "r") as f:
+                times.append(float(np.ravel(f["Header"].attrs["Time"])[0]))
+        names = snaps[0].name + (f" … {snaps[-1].name}" if len(snaps) > 1 else "")
+        when = f"{times[0]:.6g}" + (f" … {times[1]:.6g}" if len(snaps) > 1 else "")
+        lines.append(f"  snapshots: {len(snaps)}, {names}, t = {when} s")
+    else:
+        lines.append("  snapshots: none")
+    return lines
+
+
 def nozzle(out: str | Path, a: float = 1.0, spacing: float = 0.01, n_ngb: float = 32.0,
            kernel: str = "wendland_c4") -> tuple[NozzleResult, Path]:
     """The nozzle example of Sec. III with its figure ``nozzle.png`` in ``out``."""
