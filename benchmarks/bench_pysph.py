@@ -70,7 +70,7 @@ def molstress_rate(variant: str, n: int, steps: int, threads: int,
     walls = []
     try:
         for k in range(repeat + 1):
-            sim = Simulation(cfg, out)
+            sim = Simulation(cfg, out, overwrite=True)     # each run replaces the last
             t0 = time.perf_counter()
             sim.run(max_steps=steps, progress=False)
             if k:                                   # the first run compiles
