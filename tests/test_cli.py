@@ -113,6 +113,7 @@ def test_nozzle_command(tmp_path, capsys):
     (["vtk", "SNAP", "--open"], "--open goes with --domain"),
     (["info", "TEXT"], "not an HDF5 file"),
     (["info", "PYSPH"], "PySPH output does not record its domain"),
+    (["info", "BADRUN"], "snapshot_000.hdf5: unreadable HDF5 file"),
     (["nozzle", "--spacing", "0"], "spacing must be finite and > 0"),
     (["frobnicate"], "invalid choice"),
 ])
@@ -125,9 +126,12 @@ def test_errors_are_one_line(args, msg, tmp_path):
         f.attrs["format"] = MAGIC
     (tmp_path / "run").mkdir()
     shutil.copy(snap, tmp_path / "run" / "snapshot_000.hdf5")
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "snapshot_000.hdf5").write_text("plain text")
     stand_in = {"SNAP": snap, "TEXT": str(text), "EMPTY": str(tmp_path / "empty"),
                 "PYSPH": str(PYSPH_DATA / "taylor_green_00027.npz"),
-                "CKPT": str(tmp_path / "checkpoint.hdf5"), "RUN": str(tmp_path / "run")}
+                "CKPT": str(tmp_path / "checkpoint.hdf5"), "RUN": str(tmp_path / "run"),
+                "BADRUN": str(tmp_path / "bad")}
     args = [stand_in.get(a, a) for a in args]
     if args[0] == "analyze":
         args += ["--out", str(tmp_path / "o"), "--no-figures"]

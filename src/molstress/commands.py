@@ -188,10 +188,9 @@ def _snapshot_info(path: Path, snap) -> list[str]:
 def _run_info(run: Path) -> list[str]:
     import time
 
-    import h5py
-
     from . import config
     from .io.checkpoint import read_checkpoint
+    from .io.gizmo import snapshot_time
     from .io.timeseries import read_timeseries
     from .simulation import CHECKPOINT, TIMESERIES
 
@@ -223,10 +222,7 @@ def _run_info(run: Path) -> list[str]:
             lines.append("  time series: no rows yet")
     snaps = run_snapshots(run)
     if snaps:
-        times = []
-        for q in (snaps[0], snaps[-1]):
-            with h5py.File(q, "r") as f:
-                times.append(float(np.ravel(f["Header"].attrs["Time"])[0]))
+        times = [snapshot_time(q) for q in (snaps[0], snaps[-1])]
         names = snaps[0].name + (f" … {snaps[-1].name}" if len(snaps) > 1 else "")
         when = f"{times[0]:.6g}" + (f" … {times[1]:.6g}" if len(snaps) > 1 else "")
         lines.append(f"  snapshots: {len(snaps)}, {names}, t = {when} s")

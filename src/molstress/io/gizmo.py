@@ -114,6 +114,19 @@ def run_snapshots(run_dir: str | os.PathLike) -> list[Path]:
     return [p for _, p in sorted(found)]
 
 
+def snapshot_time(path: str | os.PathLike) -> float:
+    """The time [s] in a GIZMO-format snapshot's header, without reading its particles
+    (ValueError for a file that is not one)."""
+    path = Path(path)
+    try:
+        with h5py.File(path, "r") as f:
+            if "Header" not in f or "Time" not in f["Header"].attrs:
+                raise _fail(path, "not a GIZMO snapshot (no Header with a Time)")
+            return float(np.ravel(f["Header"].attrs["Time"])[0])
+    except OSError as exc:
+        raise _fail(path, f"unreadable HDF5 file ({exc})") from None
+
+
 def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
     """Write ``snap`` as a GIZMO-format HDF5 file, atomically; ``H`` and ``rho`` are required."""
     from .. import __version__
