@@ -203,7 +203,7 @@ def test_a_new_run_does_not_mix_with_an_old_one(tmp_path):
     before = {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()}
     (tmp_path / "run" / "notes.txt").write_text("mine")
     short = small_tgv(tmp_path, *sets, "time.t_end=0.02")
-    with pytest.raises(ValueError, match=r"already holds a run \(config.toml, timeseries.csv, "
+    with pytest.raises(ValueError, match=r"already holds a run \(timeseries.csv, "
                                          r"checkpoint.hdf5, 6 snapshots\): continue it with "
                                          r"molstress run --resume .*--overwrite"):
         Simulation(short, tmp_path / "run")
@@ -218,6 +218,11 @@ def test_a_new_run_does_not_mix_with_an_old_one(tmp_path):
     ts = read_timeseries(tmp_path / "run" / "timeseries.csv")
     assert np.all(np.diff(ts["t"]) > 0) and ts["t"][0] == 0 and ts["t"][-1] == 0.02
     assert (tmp_path / "run" / "notes.txt").read_text() == "mine"
+    # a case file kept as config.toml in the output directory is no earlier run
+    (tmp_path / "case").mkdir()
+    (tmp_path / "case" / "config.toml").write_text((tmp_path / "run" / "config.toml").read_text())
+    case = config.load(tmp_path / "case" / "config.toml")
+    assert Simulation(case, tmp_path / "case").run().finished
     # calling run again continues the run that the first call started: the same files
     Simulation(small_tgv(tmp_path, *sets, name="whole"), tmp_path / "whole").run()
     parts = Simulation(small_tgv(tmp_path, *sets, name="parts"), tmp_path / "parts")

@@ -77,7 +77,7 @@ def _parser() -> argparse.ArgumentParser:
                         "time.t_end, output.checkpoint_wall and output.progress)")
     r.add_argument("--overwrite", action="store_true",
                    help="replace the run already in the output directory (its snapshots, "
-                        "time series, checkpoint and config)")
+                        "time series and checkpoint)")
     r.add_argument("--quiet", action="store_true", help="no progress output")
 
     c = sub.add_parser("check", help="print the resolved configuration of a case")

@@ -49,11 +49,13 @@ class Interrupted(RuntimeError):
 
 
 def run_files(out: str | Path) -> list[Path]:
-    """The files of a run in ``out`` (config, time series, checkpoint, snapshots), if any."""
+    """The results of a run in ``out`` (time series, checkpoint, snapshots), if any. Not its
+    config.toml, which every run writes anew: a case file kept there (``molstress run
+    DIR/config.toml --out DIR``) is no earlier run."""
     out = Path(out)
     if not out.is_dir():
         return []
-    own = [out / name for name in ("config.toml", TIMESERIES, CHECKPOINT)]
+    own = [out / name for name in (TIMESERIES, CHECKPOINT)]
     return [p for p in own if p.is_file()] + run_snapshots(out)
 
 
