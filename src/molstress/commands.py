@@ -148,11 +148,10 @@ def info(path: str | Path, domain=None, array: str | None = None,
     GIZMO's output too) how far the run is (its configuration, checkpoint, time series and
     snapshots, read from the files alone, so while it runs too); for a snapshot (anything
     ``read_snapshot`` reads) what it holds."""
-    from .simulation import CHECKPOINT, TIMESERIES
+    from .simulation import run_files
 
     path = Path(path)
-    if path.is_dir() and ((path / CHECKPOINT).is_file() or (path / TIMESERIES).is_file()
-                          or run_snapshots(path)):
+    if path.is_dir() and run_files(path):
         return _run_info(path)
     snap = read_snapshot(path, periodic, domain, array)
     return _snapshot_info(path, snap)
@@ -192,7 +191,7 @@ def _run_info(run: Path) -> list[str]:
     from .io.checkpoint import read_checkpoint
     from .io.gizmo import snapshot_time
     from .io.timeseries import read_timeseries
-    from .simulation import CHECKPOINT, TIMESERIES
+    from .simulation import CHECKPOINT, TIMESERIES, reached
 
     lines = []
     ck = read_checkpoint(run / CHECKPOINT) if (run / CHECKPOINT).is_file() else None
@@ -205,7 +204,7 @@ def _run_info(run: Path) -> list[str]:
                  f"t_end {cfg.time.t_end:g} s")
     lines.append(head)
     if ck is not None:
-        done = cfg.time.t_end <= ck.t * (1 + 1e-12)
+        done = reached(ck.t, cfg.time.t_end)
         age = time.time() - (run / CHECKPOINT).stat().st_mtime
         lines.append(f"  checkpoint: t = {ck.t:.6g} s, step {ck.step}, {len(ck.m)} particles, "
                      f"written {age / 60:.3g} min ago; "

@@ -48,6 +48,12 @@ class Interrupted(RuntimeError):
     """SIGINT/SIGTERM or the stop file: a checkpoint was written and the run stopped."""
 
 
+def reached(t: float, t_end: float) -> bool:
+    """Whether a run at time t [s] has reached t_end (accumulated steps may fall a few ulps
+    short of it)."""
+    return t >= t_end * (1 - 1e-12)
+
+
 def run_files(out: str | Path) -> list[Path]:
     """The results of a run in ``out`` (time series, checkpoint, snapshots), if any. Not its
     config.toml, which every run writes anew: a case file kept there (``molstress run
@@ -286,6 +292,7 @@ class Simulation:
         snap = Snapshot(x=s.x3[:, :d], v=s.v3[:, :d], m=s.m, box=self.box, time=s.t,
                         H=s.H, rho=s.rho, p=s.p, a=s.a3[:, :d], ids=s.ids,
                         config=self.cfg.as_dict())
+        self._snapshot_step = s.step
         return write_snapshot(run_snapshot(self.out, k), snap)
 
     def checkpoint(self) -> Path:
@@ -318,11 +325,9 @@ class Simulation:
         # later t_end writes its next snapshot under that number, at the time it stands for.
         if snapshots.due(t):
             self._snapshot()
-            self._snapshot_step = self.state.step
             snapshots.advance(t)
         elif finished and snapshots.interval > 0 and self._snapshot_step != self.state.step:
             self._snapshot()
-            self._snapshot_step = self.state.step
         checkpoints = self.schedules["checkpoint"]
         if checkpoints.due(t) or final or self.checkpoint_wall.due():
             if checkpoints.due(t):
@@ -414,7 +419,7 @@ class Simulation:
         finished = False
         try:
             while True:
-                if s.t >= t_end * (1 - 1e-12):
+                if reached(s.t, t_end):
                     finished = True
                     break
                 # before the step budget: a signal during the last allowed step still stops
