@@ -3,6 +3,7 @@
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -114,6 +115,9 @@ def test_nozzle_command(tmp_path, capsys):
     (["info", "TEXT"], "not an HDF5 file"),
     (["info", "PYSPH"], "PySPH output does not record its domain"),
     (["info", "BADRUN"], "snapshot_000.hdf5: unreadable HDF5 file"),
+    (["analyze", "TRUNC"], "half.hdf5: unreadable HDF5 file (Unable to"),
+    (["vtk", "TRUNC"], "half.hdf5: unreadable HDF5 file (Unable to"),
+    (["analyze", "NEGM"], "negative.hdf5: m must be > 0 (index 3 is -1)"),
     (["nozzle", "--spacing", "0"], "spacing must be finite and > 0"),
     (["frobnicate"], "invalid choice"),
 ])
@@ -128,10 +132,16 @@ def test_errors_are_one_line(args, msg, tmp_path):
     shutil.copy(snap, tmp_path / "run" / "snapshot_000.hdf5")
     (tmp_path / "bad").mkdir()
     (tmp_path / "bad" / "snapshot_000.hdf5").write_text("plain text")
+    data = Path(snap).read_bytes()
+    (tmp_path / "half.hdf5").write_bytes(data[:len(data) // 2])  # an interrupted copy
+    shutil.copy(snap, tmp_path / "negative.hdf5")
+    with h5py.File(tmp_path / "negative.hdf5", "r+") as f:
+        f["PartType0/Masses"][3] = -1.0
     stand_in = {"SNAP": snap, "TEXT": str(text), "EMPTY": str(tmp_path / "empty"),
                 "PYSPH": str(PYSPH_DATA / "taylor_green_00027.npz"),
                 "CKPT": str(tmp_path / "checkpoint.hdf5"), "RUN": str(tmp_path / "run"),
-                "BADRUN": str(tmp_path / "bad")}
+                "BADRUN": str(tmp_path / "bad"), "TRUNC": str(tmp_path / "half.hdf5"),
+                "NEGM": str(tmp_path / "negative.hdf5")}
     args = [stand_in.get(a, a) for a in args]
     if args[0] == "analyze":
         args += ["--out", str(tmp_path / "o"), "--no-figures"]

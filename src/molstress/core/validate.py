@@ -39,7 +39,7 @@ def positive(name: str, a, n: int) -> np.ndarray:
         raise ValueError(f"{name} contains NaN or inf (first at index {int(np.argmax(~np.isfinite(arr)))})")
     if not np.all(arr > 0):
         i = int(np.argmax(~(arr > 0)))
-        raise ValueError(f"{name} must be > 0 (index {i} is {arr[i]!r})")
+        raise ValueError(f"{name} must be > 0 (index {i} is {arr[i]:g})")
     return arr
 
 

@@ -60,13 +60,17 @@ class _ArraysOnly(pickle.Unpickler):
 
 def is_pysph(path: Path) -> bool:
     """Whether ``path`` (an existing file) is laid out as PySPH output: a zip (``.npz``), or an
-    HDF5 file with the groups ``particles`` and ``solver_data``."""
+    HDF5 file with the groups ``particles`` and ``solver_data``. A file that HDF5 cannot open
+    (truncated, say) is not, and is left to the snapshot reader to report with its name."""
     if zipfile.is_zipfile(path):
         return True
     if not h5py.is_hdf5(path):
         return False
-    with h5py.File(path, "r") as f:
-        return "particles" in f and "solver_data" in f
+    try:
+        with h5py.File(path, "r") as f:
+            return "particles" in f and "solver_data" in f
+    except OSError:
+        return False
 
 
 def read_pysph(path: str | Path, domain, periodic=True, array: str | None = None):
