@@ -10,6 +10,8 @@ from molstress.analysis import kernel_fields, principal_stresses
 from molstress.cases import synthetic_flow
 from molstress.cases.initial import initial_state, taylor_green_mode
 from molstress.io import YT_UNIT_BASE, Snapshot, read_snapshot, write_snapshot
+from molstress.io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
+from molstress.io.timeseries import TimeSeriesWriter, columns, read_timeseries
 
 from .conftest import PYSPH_DATA, gizmo_snapshot
 
@@ -402,3 +404,55 @@ def test_a_run_directory_lists_its_snapshots_by_number(tmp_path):
         (tmp_path / name).touch()
     assert [p.name for p in run_snapshots(tmp_path)] == [
         "snapshot_000.hdf5", "snapshot_002.hdf5", "snapshot_999.hdf5", "snapshot_1000.hdf5"]
+
+
+@pytest.mark.nojit
+def test_a_time_series_is_read_as_written_and_a_broken_one_is_named(tmp_path):
+    """Rows come back as written; a last line without its newline (a row being written, or
+    cut off by a crash) is neither read nor kept when a resumed run truncates the file; a
+    file that is not our time series is a ValueError that names it and the line."""
+    path = tmp_path / "timeseries.csv"
+    series = TimeSeriesWriter(path, dim=2)
+    rows = [{c: (k if c == "step" else 0.1 * k + j) for j, c in enumerate(columns(2))}
+            for k in range(4)]
+    for r in rows:
+        series.write(r)
+    ts = read_timeseries(path)
+    assert ts["step"].tolist() == [0, 1, 2, 3]
+    np.testing.assert_array_equal(ts["momentum_y"], [r["momentum_y"] for r in rows])
+    with open(path, "a") as f:
+        f.write("12")                      # the start of step 12's row: no newline yet
+    assert read_timeseries(path)["step"].tolist() == [0, 1, 2, 3]
+    series.truncate(20)                    # 12 <= 20, but the row is incomplete: dropped
+    series.write(rows[3] | {"step": 4})
+    assert read_timeseries(path)["step"].tolist() == [0, 1, 2, 3, 4]
+    series.truncate(2)
+    assert read_timeseries(path)["step"].tolist() == [0, 1, 2]
+    good = path.read_text().splitlines(keepends=True)
+    for lines, msg in (([], "empty time-series file"),
+                       (["garbage\n", "1,2\n"], "not a molstress time series .*'garbage'"),
+                       ([good[0], "1,2,3\n"], "line 2 has 3 fields, the header 12"),
+                       ([good[0], good[1].replace("0", "x", 1)], "line 2 is not all numbers")):
+        bad = tmp_path / "bad.csv"
+        bad.write_text("".join(lines))
+        with pytest.raises(ValueError, match=f"bad.csv: {msg}"):
+            read_timeseries(bad)
+    with pytest.raises(ValueError, match="timeseries.csv: the time series of a 2D run"):
+        TimeSeriesWriter(path, dim=3).truncate(2)
+    assert read_timeseries(path)["step"].tolist() == [0, 1, 2]   # and left as it was
+
+
+@pytest.mark.nojit
+def test_a_truncated_checkpoint_is_named(tmp_path):
+    n = 4
+    ck = Checkpoint(x3=np.zeros((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)),
+                    ab3=np.zeros((n, 3)), rho=np.ones(n), p=np.ones(n), m=np.ones(n),
+                    H=np.ones(n), vsig=None, ids=np.arange(n), t=0.5, step=7, counters={},
+                    config={"case": "x"})
+    path = write_checkpoint(tmp_path / "checkpoint.hdf5", ck)
+    back = read_checkpoint(path)
+    assert (back.t, back.step, back.config) == (0.5, 7, {"case": "x"})
+    data = path.read_bytes()
+    path.write_bytes(data[:len(data) // 2])       # a copy or a disk that ran out
+    with pytest.raises(ValueError, match="checkpoint.hdf5: unreadable HDF5 file"):
+        read_checkpoint(path)

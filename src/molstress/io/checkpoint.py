@@ -67,6 +67,13 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
         raise ValueError(f"{path}: no checkpoint there")
     if not h5py.is_hdf5(path):
         raise ValueError(f"{path}: not an HDF5 file, so not a checkpoint")
+    try:
+        return _read(path)
+    except OSError as exc:  # truncated, or a dataset HDF5 cannot read
+        raise ValueError(f"{path}: unreadable HDF5 file ({exc})") from None
+
+
+def _read(path: Path) -> Checkpoint:
     with h5py.File(path, "r") as f:
         if f.attrs.get("format") != MAGIC:
             fmt = f.attrs.get("format")

@@ -33,9 +33,11 @@ class TimeSeriesWriter:
             f.write(",".join(_fmt(row[c]) for c in self.cols) + "\n")
 
     def truncate(self, step: int) -> None:
-        with open(self.path, newline="") as f:
-            rows = list(csv.reader(f))
-        keep = [rows[0]] + [r for r in rows[1:] if r and int(r[0]) <= step]
+        read_timeseries(self.path)  # a file that is not a time series is an error, not lost
+        rows = _rows(self.path)
+        if rows[0] != self.cols:
+            raise ValueError(f"{self.path}: the time series of a {len(rows[0]) - 10}D run")
+        keep = [rows[0]] + [r for r in rows[1:] if int(r[0]) <= step]
         with atomic_path(self.path) as tmp:
             tmp.write_text("".join(",".join(r) + "\n" for r in keep))
 
@@ -45,12 +47,47 @@ def _fmt(v) -> str:
 
 
 def read_timeseries(path: str | os.PathLike) -> dict[str, np.ndarray]:
-    """Columns of a time-series file as float arrays (``step`` as int)."""
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
+    """Columns of a time-series file as float arrays (``step`` as int).
+
+    A last line without its newline is a row still being written (the run is going) or cut off
+    by a crash, and is left out. ValueError, naming the file, for one that is not a time series
+    of ours: no header of ``columns``' names, a row of another length, a field not a number.
+    """
+    path = Path(path)
+    rows = _rows(path)
     if not rows:
         raise ValueError(f"{path}: empty time-series file")
-    head, data = rows[0], np.array(rows[1:], dtype=np.float64).reshape(-1, len(rows[0]))
+    head = rows[0]
+    if head[:len(_HEAD)] != _HEAD or head not in (columns(d) for d in (1, 2, 3)):
+        raise ValueError(f"{path}: not a molstress time series (its header is "
+                         f"{','.join(head)[:60]!r})")
+    for k, r in enumerate(rows[1:], start=2):
+        if len(r) != len(head):
+            raise ValueError(f"{path}: line {k} has {len(r)} fields, the header {len(head)}")
+    try:
+        data = np.array(rows[1:], dtype=np.float64).reshape(-1, len(head))
+    except ValueError:
+        k = next(k for k, r in enumerate(rows[1:], start=2) if not _numbers(r))
+        raise ValueError(f"{path}: line {k} is not all numbers") from None
     out = {c: data[:, k] for k, c in enumerate(head)}
     out["step"] = out["step"].astype(np.int64)
     return out
+
+
+def _rows(path: Path) -> list[list[str]]:
+    """The file's lines split at commas, without a last line that lacks its newline (a row
+    being written, or one a crash cut off: it is neither read nor kept on resume)."""
+    with open(path, newline="") as f:
+        text = f.read()
+    return list(csv.reader(text[:text.rfind("\n") + 1].splitlines()))
+
+
+_HEAD = columns(1)[:8]  # the columns every dimension has, before the momentum's
+
+
+def _numbers(row: list[str]) -> bool:
+    try:
+        [float(v) for v in row]
+    except ValueError:
+        return False
+    return True
