@@ -9,8 +9,10 @@ import h5py
 import numpy as np
 import pytest
 
+from molstress import Box
+from molstress.cases import lattice
 from molstress.cli import main
-from molstress.io import read_snapshot
+from molstress.io import Snapshot, read_snapshot, write_snapshot
 from molstress.io.checkpoint import MAGIC
 
 from .conftest import PYSPH_DATA, gizmo_snapshot
@@ -32,6 +34,21 @@ def test_analyze_a_gizmo_snapshot(tmp_path):
         assert f.attrs["kernel"] == "wendland_c4"
     png = (out / "molecular_stress.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
+
+
+@pytest.mark.nojit
+def test_analyze_refuses_a_figure_of_empty_kernel_elements(tmp_path):
+    """With N_NGB = 1 (H = 0.56 Δl) the figure's grid points, set half a spacing off the
+    particles' lattice, hold no particle within H: one line that says so, not
+    principal_stresses' 'tau contains NaN'."""
+    box = Box([1.0, 1.0])
+    x = lattice(16, box) + 0.5 / 16
+    path = write_snapshot(tmp_path / "snap.hdf5", Snapshot(
+        x=box.wrap(x), v=np.zeros_like(x), m=np.full(len(x), 1 / 256), box=box,
+        H=np.full(len(x), 0.1), rho=np.ones(len(x))))
+    r = run("analyze", str(path), "--n-ngb", "1", "--out", str(tmp_path / "a"))
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert r.stderr.count("\n") == 1 and "grid points have no particle within H" in r.stderr
 
 
 def test_analyze_with_the_snapshot_H(tmp_path, capsys):

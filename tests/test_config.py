@@ -8,6 +8,8 @@ import pytest
 from molstress import config
 from molstress.config.schema import Config
 
+from .conftest import GIZMO_DATA
+
 
 @pytest.mark.nojit
 def test_builtin_kolmogorov_is_table_1():
@@ -113,6 +115,8 @@ def test_bad_files(tmp_path):
      "scheme.low_mach must be in (0, 1]"),
     (["run", "kolmogorov", "--set", "scheme.low_mach=0.1"], "is an MFM option"),
     (["run", "kolmogorov", "--set", 'initial.snapshot="/no/such.hdf5"'], "no such file"),
+    (["run", "taylor-green", "--set", f'initial.snapshot="{GIZMO_DATA / "snapshot_000.hdf5"}"'],
+     "its box [0.042, 0.042] m (2D) is not domain.lengths = [1.0, 1.0] m"),
     (["run", "kolmogorov", "--set", "scheme.pressure=edca"], "did you mean 'edac'"),
     (["run", "kolmogorov", "--set", "scheme.pressure=edac"], "with the transport velocity"),
     (["run", "kolmogorov", "--set", "scheme.transport_velocity=true", "--set",

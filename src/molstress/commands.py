@@ -92,6 +92,10 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
         X, Y = np.meshgrid(*axes, indexing="ij")
         hg = float(np.median(h)) if np.ndim(h) else h
         g = kernel_fields(snap.x, snap.v, snap.m, hg, snap.box, kernel=kernel, points=pts)
+        if not np.all(g.rho > 0):
+            raise ValueError(f"{how}: {np.count_nonzero(g.rho <= 0)} of the figure's {len(pts)} "
+                             "grid points have no particle within H, so no kernel element "
+                             "(Eq. 4 is undefined there); give a larger N_NGB or H")
         gp = principal_stresses(g.tau)
         figs.append(plot_stress_maps(
             X, Y, gp.values.reshape(*shape, 2), gp.scaled.reshape(*shape, 2, 2),
@@ -164,7 +168,7 @@ def _ranges(name: str, a, unit: str) -> str:
 def _snapshot_info(path: Path, snap) -> list[str]:
     box = snap.box
     axes = "periodic" if all(box.periodic) else "open" if not any(box.periodic) else \
-        f"periodic {list(box.periodic)}"
+        f"periodic {box.periodic.tolist()}"
     lines = [f"{path}: {snap.source} snapshot, t = {snap.time:.6g} s, {snap.n} particles, dim "
              f"{snap.dim}, box {' x '.join(f'{L:g}' for L in box.lengths)} m ({axes})"]
     have = [name for name in ("H", "rho", "p", "a", "ids") if getattr(snap, name) is not None]

@@ -75,6 +75,8 @@ def kernel_fields(x, v, m, H, box: Box, kernel: str = "wendland_c4", points=None
     Implements Eqs. (2)–(5), (9), (10) and (27) of Okraschevski et al., PRE 103, 033304 (2021),
     with per-particle masses: rho = Σ m_j W, U = Σ m_j v_j W / rho, w_j = v_j - U,
     tau = -Σ m_j w_j w_j^T W. Results do not depend on the thread count (gather loops).
+    A point with no particle within H holds an empty kernel element: rho = 0, momentum 0, and
+    U, grad_U, tau, div_tau NaN (Eq. 4 divides by rho).
     """
     validate.check_box(box)
     dim = box.dim

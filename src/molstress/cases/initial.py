@@ -133,13 +133,13 @@ def _from_snapshot(cfg, box, H):
         fill = float(np.sum(snap.m)) / (cfg.fluid.rho_ref * box.volume)
         if abs(fill - 1.0) > 0.05:
             raise ValueError(f"{path}: its particles' mass fills {100 * fill:.3g} % of the box "
-                             f"domain.lengths = {list(box.lengths)} m at fluid.rho_ref; is that "
+                             f"domain.lengths = {box.lengths.tolist()} m at fluid.rho_ref; is that "
                              "PySPH's domain?")
     else:
         snap = read_snapshot(path)
     if snap.box.dim != box.dim or not np.allclose(snap.box.lengths, box.lengths, rtol=1e-6):
-        raise ValueError(f"{cfg.initial.snapshot}: its box {list(snap.box.lengths)} m "
-                         f"({snap.box.dim}D) is not domain.lengths = {list(box.lengths)} m")
+        raise ValueError(f"{cfg.initial.snapshot}: its box {snap.box.lengths.tolist()} m "
+                         f"({snap.box.dim}D) is not domain.lengths = {box.lengths.tolist()} m")
     # the snapshot's H is a starting guess for adaptive H; constant H is the lattice's
     adaptive = cfg.kernel.smoothing == "adaptive" and snap.H is not None
     Hs = snap.H.astype(float) if adaptive else np.full(len(snap.m), H)
