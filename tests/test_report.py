@@ -136,3 +136,12 @@ def test_report_errors(tmp_path):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 1 and "no snapshot_" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+    # the averaging interval and t* are checked before any snapshot is read
+    for args, msg in ((["--interval", "8.4", "3"], "0 <= T0 < T1 [s], got 8.4 3"),
+                      (["--interval", "nan", "3"], "0 <= T0 < T1 [s], got nan 3"),
+                      (["--t-star", "-1"], "t* must be a finite time >= 0 [s], got -1")):
+        r = subprocess.run([sys.executable, "-m", "molstress", "report", str(tmp_path), *args],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode == 1 and r.stderr.strip().splitlines() == [
+            f"molstress: error: the averaging interval must be {msg}" if "T0" in msg
+            else f"molstress: error: {msg}"], r.stderr

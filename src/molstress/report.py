@@ -134,6 +134,11 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     from .plots.turbulence import (plot_fields, plot_juxtaposition, plot_spectrum,
                                    plot_taylor_green, plot_timeseries)
 
+    t0, t1 = (float(v) for v in interval)
+    if not (np.isfinite(t0) and np.isfinite(t1) and 0 <= t0 < t1):
+        raise ValueError(f"the averaging interval must be 0 <= T0 < T1 [s], got {t0:g} {t1:g}")
+    if not (np.isfinite(t_star) and t_star >= 0):
+        raise ValueError(f"t* must be a finite time >= 0 [s], got {t_star:g}")
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise ValueError(f"{run_dir}: no such run directory")
