@@ -37,6 +37,36 @@ def test_builtin_cases_resolve_and_round_trip(name, tmp_path):
 
 
 @pytest.mark.nojit
+def test_a_case_file_is_named_by_its_file_and_has_its_own_output_directory(tmp_path):
+    """A case file that does not name itself takes its file's stem as its name, and output.dir
+    defaults to runs/NAME: two case files no longer share runs/kolmogorov under the name
+    'default'. A name or an output.dir given is kept."""
+    wide = tmp_path / "wide-box.toml"
+    wide.write_text("[time]\nt_end = 1.0\n")
+    cfg = config.load(wide)
+    assert (cfg.case, cfg.output.dir) == ("wide-box", "runs/wide-box")
+    named = tmp_path / "x.toml"
+    named.write_text('case = "mine"\n')
+    assert config.load(named).output.dir == "runs/mine"
+    assert config.load(named, ['output.dir="elsewhere"']).output.dir == "elsewhere"
+    assert {n: config.load(n).output.dir for n in config.BUILTIN} == {
+        "kolmogorov": "runs/kolmogorov", "kolmogorov-laminar": "runs/kolmogorov-laminar",
+        "kolmogorov-demo": "demo-output/kolmogorov-demo", "taylor-green": "runs/taylor-green"}
+
+
+@pytest.mark.nojit
+def test_check_quotes_strings_as_toml(tmp_path):
+    """A directory with a backslash, a quote or a newline in its name is written by check as a
+    TOML string that reads back to the same configuration."""
+    odd = 'C:\\runs\\"first"\nsecond'
+    cfg = config.load("taylor-green", [f"output.dir={config.toml_string(odd)}"])
+    assert cfg.output.dir == odd
+    path = tmp_path / "case.toml"
+    path.write_text(config.format_config(cfg))
+    assert config.load(path) == cfg
+
+
+@pytest.mark.nojit
 def test_overrides():
     cfg = config.load("kolmogorov", ["time.t_end=1.5", "scheme.viscosity=mcg",
                                       "domain.lengths=[0.021, 0.021]", "output.progress=false"])

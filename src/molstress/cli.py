@@ -191,16 +191,13 @@ def _run_case(args) -> None:
                              "do not apply")
         sim = Simulation.resume(args.resume, args.set)
     else:
-        sets = list(args.set) + ([f"output.dir={_toml_str(args.out)}"] if args.out else [])
+        out = [f"output.dir={config.toml_string(args.out)}"] if args.out else []
+        sets = list(args.set) + out
         cfg = config.load(args.case, sets)
         sim = Simulation(cfg, cfg.output.dir, overwrite=args.overwrite)
     res = sim.run(progress=False if args.quiet else None)
     print(f"done: t = {res.state.t:.6g} s after {res.state.step} steps "
           f"({res.steps} in this run, {res.wall_s:.1f} s wall); output in {res.out}")
-
-
-def _toml_str(text: str) -> str:
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def main(argv: list[str] | None = None) -> int:

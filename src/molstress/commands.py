@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -256,7 +255,7 @@ def demo(out: str | Path = "demo-output", progress: bool | None = None) -> list[
     lines = ["nozzle example (Sec. III):", *("  " + c for c in res.conclusions()),
              f"  figure: {fig}"]
     run_dir = out / "kolmogorov-demo"
-    cfg = config.load("kolmogorov-demo", [f"output.dir={json.dumps(str(run_dir))}"])
+    cfg = config.load("kolmogorov-demo", [f"output.dir={config.toml_string(str(run_dir))}"])
     run = Simulation(cfg, run_dir, overwrite=True).run(progress=progress)   # the demo's own
     lines.append(f"kolmogorov-demo: {len(run.state.m)} particles, {run.state.step} steps to "
                  f"t = {run.state.t:.3g} s in {run.wall_s:.0f} s")

@@ -6,6 +6,7 @@ did-you-mean, before anything is compiled.
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from dataclasses import fields, replace
@@ -132,9 +133,13 @@ def load(case: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Confi
         tree = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{origin}: not valid TOML ({exc})") from None
-    cfg = _merge(Config(), tree, origin)
+    # a case file that does not name itself is named by its file, so that two of them do not
+    # share a name or, through it, an output directory
+    cfg = _merge(Config(case=case_s if case_s in BUILTIN else Path(case_s).stem), tree, origin)
     for item in overrides:
         cfg = _merge(cfg, _parse_set(item), f"--set {item}")
+    if not cfg.output.dir:
+        cfg = replace(cfg, output=replace(cfg.output, dir=f"runs/{cfg.case}"))
     return check(cfg)
 
 
@@ -222,9 +227,15 @@ def check(cfg: Config) -> Config:
     return cfg
 
 
+def toml_string(text: str) -> str:
+    """``text`` as a TOML basic string: quoted, with backslashes, quotes and control characters
+    escaped (JSON's escapes are TOML's), so that a path such as ``C:\\runs`` survives."""
+    return json.dumps(text, ensure_ascii=False)
+
+
 def format_config(cfg: Config) -> str:
     """The resolved configuration as commented TOML (what ``molstress check`` prints)."""
-    lines = [f'case = "{cfg.case}"']
+    lines = [f"case = {toml_string(cfg.case)}"]
     for name in SECTIONS:
         sec = getattr(cfg, name)
         lines += ["", f"[{name}]"]
@@ -233,7 +244,7 @@ def format_config(cfg: Config) -> str:
             if isinstance(v, bool):
                 text = "true" if v else "false"
             elif isinstance(v, str):
-                text = f'"{v}"'
+                text = toml_string(v)
             elif isinstance(v, list):
                 text = "[" + ", ".join(repr(x) for x in v) + "]"
             else:
@@ -242,4 +253,4 @@ def format_config(cfg: Config) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["BUILTIN", "Config", "check", "format_config", "from_dict", "load"]
+__all__ = ["BUILTIN", "Config", "check", "format_config", "from_dict", "load", "toml_string"]

@@ -104,7 +104,8 @@ class Time:
 
 @dataclass(frozen=True)
 class Output:
-    dir: str = F("runs/kolmogorov", "output directory (relative to the working directory)")
+    dir: str = F("", "output directory (relative to the working directory); empty: runs/CASE, "
+                     "CASE the case's name")
     snapshot_interval: float = F(0.1, "simulated time between GIZMO-format snapshots [s], "
                                             "and one at t_end (as GIZMO); 0: none")
     checkpoint_interval: float = F(0.5, "simulated time between checkpoints [s]")
@@ -131,7 +132,7 @@ class Config:
     scheme: Scheme = field(default_factory=Scheme)
     time: Time = field(default_factory=Time)
     output: Output = field(default_factory=Output)
-    case: str = "default"
+    case: str = "default"   # the case's name: a built-in case's, or a case file's (its stem)
 
     def as_dict(self) -> dict:
         out = {"case": self.case}
