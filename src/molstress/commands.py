@@ -259,7 +259,8 @@ def demo(out: str | Path = "demo-output", progress: bool | None = None) -> list[
     run = Simulation(cfg, run_dir, overwrite=True).run(progress=progress)   # the demo's own
     lines.append(f"kolmogorov-demo: {len(run.state.m)} particles, {run.state.step} steps to "
                  f"t = {run.state.t:.3g} s in {run.wall_s:.0f} s")
-    summary = build_report(run_dir, run_dir / "report", interval=(1.5, 3.0), t_star=2.5)
+    summary = build_report(run_dir, run_dir / "report", interval=(1.5, 3.0), t_star=2.5,
+                           progress=progress is not False)
     if summary["reached_interval"]:
         lines.append(f"  u_rms = {summary['u_rms']:.3g} m/s, Omega = {summary['enstrophy']:.4g} "
                      f"1/s^2 over [{summary['interval'][0]:.3g}, {summary['interval'][1]:.3g}] s")

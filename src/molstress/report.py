@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from . import kernels
 from .analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law, grid_points,
@@ -88,27 +89,26 @@ def _saturation_k(spec, k2: float) -> float | None:
     return float(r.k[sel][np.argmin(r.E[sel])])
 
 
-def _taylor_green(states, series, cfg: dict, nu: float, mu: float, L: float, n_ngb: float,
-                  kernel: str):
-    """(summary, curves) of the decay of an unforced run (the caller checks χ = 0) that started
-    as the Taylor–Green vortex on the lattice (``initial.velocity = "taylor_green"``) against
-    its analytic amplitude U e^{bt},
-    b = -(2νk² + μ): per snapshot the errors of ``taylor_green_errors``, and from the time
-    series (every row) the largest max|v| error on the way, PySPH's L∞ metric. curves are
-    (t, analytic, max|v|) of the time series for the figure; ν [m²/s], μ [1/s], the box
-    side L [m], n_ngb and the kernel are the report's. None for any other run."""
+def _taylor_green_exact(cfg: dict, nu: float, mu: float, L: float):
+    """The analytic amplitude U e^{bt}, b = -(2νk² + μ), as a function of t [s], for an unforced
+    run (the caller checks χ = 0) that started as the Taylor–Green vortex on the lattice
+    (``initial.velocity = "taylor_green"``); None for any other run. ν [m²/s], μ [1/s], the box
+    side L [m]."""
     init = cfg.get("initial", {})
     if init.get("velocity") != "taylor_green" or init.get("snapshot"):
         return None
     U = float(init["amplitude"])
+    return lambda t: taylor_green_amplitude(U, nu, L, t, mu)
 
-    def exact(t):
-        return taylor_green_amplitude(U, nu, L, t, mu)
 
-    errors = [taylor_green_errors(s.snap.x, s.snap.v, s.snap.m, s.snap.box, exact(s.t), n_ngb,
-                                  kernel) for s in states]
-    t = np.array([s.t for s in states])
-    summary = {"U": U, "decay_rate": taylor_green_rate(nu, L, mu), "t": t.tolist(),
+def _taylor_green(t, errors: list[dict], exact, series, cfg: dict, nu: float, mu: float,
+                  L: float):
+    """(summary, curves) of a Taylor–Green run's decay against ``exact`` (U e^{bt}): per
+    snapshot (times t [s]) the errors of ``taylor_green_errors``, and from the time series
+    (every row) the largest max|v| error on the way, PySPH's L∞ metric. curves are (t,
+    analytic, max|v|) of the time series for the figure."""
+    summary = {"U": float(cfg["initial"]["amplitude"]),
+               "decay_rate": taylor_green_rate(nu, L, mu), "t": t.tolist(),
                "exact": exact(t).tolist(), **{k: [e[k] for e in errors] for k in errors[0]}}
     if series is not None:
         ts, vmax = series["t"], series["max_v"]
@@ -128,8 +128,13 @@ def _setting(cfg: dict, section: str, key: str):
 
 
 def build_report(run_dir: str | Path, out: str | Path | None = None,
-                 interval=(3.0, 8.4), t_star: float = 4.1) -> dict:
-    """Build the report of ``run_dir`` in ``out`` (default RUN_DIR/report); returns the summary."""
+                 interval=(3.0, 8.4), t_star: float = 4.1, progress: bool = True) -> dict:
+    """Build the report of ``run_dir`` in ``out`` (default RUN_DIR/report); returns the summary.
+
+    The snapshots are read one at a time, each reduced to its u_rms, Ω, spectrum (and
+    Taylor–Green errors) before the next, so memory does not grow with their number; the one
+    nearest t* is read again for the maps. ``progress``: a bar over the snapshots on a
+    terminal."""
     from .plots import plot_stress_maps
     from .plots.turbulence import (plot_fields, plot_juxtaposition, plot_spectrum,
                                    plot_taylor_green, plot_timeseries)
@@ -146,28 +151,39 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     if not paths:
         raise ValueError(f"{run_dir}: no snapshot_NNN.hdf5 in the run directory")
     out = Path(out) if out is not None else run_dir / "report"
-    states = [grid_state(read_snapshot(p)) for p in paths]
-    cfg = states[0].snap.config or {}
+    first = read_snapshot(paths[0])
+    cfg = first.config or {}
     nu, mu = float(_setting(cfg, "fluid", "nu")), float(_setting(cfg, "forcing", "mu"))
     k2 = float(_setting(cfg, "forcing", "k2"))
     n_ngb, kernel = float(_setting(cfg, "kernel", "n_ngb")), _setting(cfg, "kernel", "name")
-    L = float(states[0].snap.box.lengths[0])
-
-    t = np.array([s.t for s in states])
-    urms = np.array([u_rms(s.u, s.v) for s in states])
-    omega2 = np.array([enstrophy(s.omega) for s in states])
-    spectra = [energy_spectrum(s.u, s.v, L) for s in states]
-    series = read_timeseries(run_dir / "timeseries.csv") \
-        if (run_dir / "timeseries.csv").exists() else None
-
+    L = float(first.box.lengths[0])
     # the saturated state, its averages and the table against the paper are the forced flow's:
     # an unforced run (a decaying Taylor–Green vortex or Kolmogorov mode) has none of them, and
     # neither cascades nor a saturation past the forcing wavenumber
     forced = float(_setting(cfg, "forcing", "chi")) != 0.0
+    exact = None if forced else _taylor_green_exact(cfg, nu, mu, L)
+
+    t, urms, omega2, spectra, errors = [], [], [], [], []
+    for k, path in enumerate(tqdm(paths, desc="report", unit="snapshot", leave=False,
+                                  disable=None if progress else True)):
+        snap = first if k == 0 else read_snapshot(path)
+        s = grid_state(snap)
+        t.append(s.t)
+        urms.append(u_rms(s.u, s.v))
+        omega2.append(enstrophy(s.omega))
+        spectra.append(energy_spectrum(s.u, s.v, L))
+        if exact is not None:
+            errors.append(taylor_green_errors(snap.x, snap.v, snap.m, snap.box, exact(s.t),
+                                              n_ngb, kernel))
+    del first, snap, s
+    t, urms, omega2 = np.array(t), np.array(urms), np.array(omega2)
+    series = read_timeseries(run_dir / "timeseries.csv") \
+        if (run_dir / "timeseries.csv").exists() else None
+
     u_avg = time_average(t, urms, interval) if forced else None
     o_avg = time_average(t, omega2, interval) if forced else None
     reached = u_avg is not None and o_avg is not None
-    summary: dict = {"run": str(run_dir), "snapshots": len(states), "t_last": float(t[-1]),
+    summary: dict = {"run": str(run_dir), "snapshots": len(paths), "t_last": float(t[-1]),
                      "forced": forced, "interval_requested": list(interval),
                      "reached_interval": reached,
                      "per_snapshot": {"t": t.tolist(), "u_rms": urms.tolist(),
@@ -189,7 +205,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
 
     # t*: the snapshot nearest to it
     i_star = int(np.argmin(np.abs(t - t_star)))
-    st = states[i_star]
+    st = grid_state(read_snapshot(paths[i_star]))
     summary["t_star"] = float(st.t)
     H = kernels.support_radius(n_ngb, (st.snap.box.volume / st.snap.n) ** 0.5, 2)
     k_kernel = 2 * np.pi / (2 * H)
@@ -233,7 +249,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
                                                np.stack([st.u, st.v], -1), st.omega, sub,
                                                out / "fig6_tII_vs_velocity.png")
     summary["tau_II_min"] = float(vals[..., 1].min())
-    tg = None if forced else _taylor_green(states, series, cfg, nu, mu, L, n_ngb, kernel)
+    tg = None if exact is None else _taylor_green(t, errors, exact, series, cfg, nu, mu, L)
     if tg is not None:
         summary["taylor_green"], (ts, analytic, vmax) = tg
         figs["taylor_green"] = plot_taylor_green(ts, analytic, vmax, summary["taylor_green"],
