@@ -90,6 +90,10 @@ def test_overrides():
     (["initial.velocity=taylorgreen"], "unknown initial.velocity 'taylorgreen' (did you mean "
      "'taylor_green'?); choose from kolmogorov, rest, taylor_green"),
     (["lattice.spacing=1.1e-4"], "not a whole number of lattice.spacing"),
+    (["domain.lengths=[0.042, inf]"], "domain.lengths must be finite, not [0.042, inf]"),
+    (["domain.lengths=[0.042, nan]"], "domain.lengths must be finite, not [0.042, nan]"),
+    (["lattice.seed=-1"], "lattice.seed must be >= 0, got -1"),
+    (["lattice.jitter=0.6"], "lattice.jitter must be <= 0.5 (of Δl), got 0.6"),
     (["time.t_end"], "--set expects section.key=value"),
 ])
 def test_bad_values(sets, msg):

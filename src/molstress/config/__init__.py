@@ -47,6 +47,8 @@ def _coerce(section: str, key: str, value, default):
         if not isinstance(value, list) or not all(
                 isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
             raise ValueError(f"{where} must be a list of numbers, not {value!r}")
+        if not all(math.isfinite(v) for v in value):
+            raise ValueError(f"{where} must be finite, not {value!r}")
         return [float(v) for v in value]
     raise TypeError(where)  # pragma: no cover - schema types are the ones above
 
@@ -171,12 +173,16 @@ def check(cfg: Config) -> Config:
               ("scheme.skin", cfg.scheme.skin), ("scheme.delta", cfg.scheme.delta),
               ("scheme.edac_alpha", cfg.scheme.edac_alpha),
               ("scheme.sort_interval", cfg.scheme.sort_interval),
+              ("lattice.seed", cfg.lattice.seed),
               ("fluid.p_ref", cfg.fluid.p_ref),
               ("output.snapshot_interval", cfg.output.snapshot_interval),
               ("output.checkpoint_wall", cfg.output.checkpoint_wall)]
     for name, value in nonneg:
         if value < 0:
             raise ValueError(f"{name} must be >= 0, got {value!r}")
+    if cfg.lattice.jitter > 0.5:
+        # beyond half a spacing a particle leaves its lattice cell and may land on another
+        raise ValueError(f"lattice.jitter must be <= 0.5 (of Δl), got {cfg.lattice.jitter!r}")
     kernels.get(cfg.kernel.name)
     from ..cases.initial import VELOCITY_FIELDS
     from ..schemes import DENSITIES, LIMITERS, PRESSURES, SCHEMES, SMOOTHINGS, VISCOSITIES

@@ -25,7 +25,8 @@ class Domain:
 @dataclass(frozen=True)
 class Lattice:
     spacing: float = F(125e-6, "initial Cartesian lattice spacing Δl [m] (Table I: 125 µm)")
-    jitter: float = F(0.0, "random displacement of each particle, in units of Δl per axis")
+    jitter: float = F(0.0, "random displacement of each particle, in units of Δl per axis "
+                           "(at most 0.5)")
     seed: int = F(0, "seed of the jitter")
 
 
