@@ -218,3 +218,9 @@ def test_bad_grids():
         vorticity(np.zeros((4, 4)), np.zeros((4, 5)), (1, 1))
     with pytest.raises(ValueError, match="unknown sampling method"):
         sample_grid(np.zeros((3, 2)) + 0.5, np.zeros((3, 2)), Box([1, 1]), 4, method="cubic")
+    with pytest.raises(ValueError, match=r"L must be a finite box side > 0 \[m\], got -1.0"):
+        energy_spectrum(np.zeros((4, 4)), np.zeros((4, 4)), -1.0)
+    with pytest.raises(ValueError, match=r"u and v must have one shape, got \(4, 4\) and \(4, 5\)"):
+        u_rms(np.zeros((4, 4)), np.zeros((4, 5)))
+    with pytest.raises(ValueError, match="t and values must be finite"):
+        time_average([0.0, 1.0, 2.0], [1.0, np.nan, 2.0], (0.0, 2.0))

@@ -78,7 +78,10 @@ def vorticity(u: np.ndarray, v: np.ndarray, lengths) -> np.ndarray:
 
 def u_rms(u: np.ndarray, v: np.ndarray) -> float:
     """sqrt of the area mean of |v|² on a uniform grid (Eq. 18, before the time average)  [m/s]."""
-    return float(np.sqrt(np.mean(np.asarray(u) ** 2 + np.asarray(v) ** 2)))
+    u, v = np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64)
+    if u.shape != v.shape:
+        raise ValueError(f"u and v must have one shape, got {u.shape} and {v.shape}")
+    return float(np.sqrt(np.mean(u**2 + v**2)))
 
 
 def enstrophy(omega: np.ndarray) -> float:
@@ -96,6 +99,8 @@ def time_average(t, values, interval=(3.0, 8.4)) -> tuple[float, tuple[float, fl
     y = np.asarray(values, dtype=np.float64)
     if t.shape != y.shape or t.ndim != 1:
         raise ValueError("t and values must be 1D arrays of one length")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y))):
+        raise ValueError("t and values must be finite")
     lo, hi = float(interval[0]), float(interval[1])
     inside = (t >= lo) & (t <= hi)
     if np.count_nonzero(inside) < 2:

@@ -38,6 +38,8 @@ def energy_spectrum(u, v, L: float) -> Spectrum:
         raise ValueError(f"u and v must be square 2D arrays of one shape, got {u.shape}, {v.shape}")
     if not (np.all(np.isfinite(u)) and np.all(np.isfinite(v))):
         raise ValueError("u and v must be finite")
+    if not (np.isfinite(L) and L > 0):
+        raise ValueError(f"L must be a finite box side > 0 [m], got {L!r}")
     n = u.shape[0]
     uh = np.fft.fft2(u - u.mean())
     vh = np.fft.fft2(v - v.mean())
