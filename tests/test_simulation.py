@@ -170,6 +170,47 @@ def test_a_finished_run_writes_its_final_state_once(tmp_path):
     assert snapshots(tmp_path / "none") == []
 
 
+def test_a_run_from_a_snapshot_starts_at_its_time(tmp_path):
+    """As GIZMO starts from a snapshot at its header's time: a run from snapshot_002 of
+    another (t = 0.04 s and a step, every 0.02 s) starts there, writes it again as
+    snapshot_002 with its first time-series row, goes on to snapshot_003 at the step on or
+    after 0.06 s and ends at t_end with the state of the run it came from (not bit for bit:
+    see below). A t_end not after the
+    snapshot's time is refused before anything compiles or is written."""
+    sets = ["output.snapshot_interval=0.02", "time.t_end=0.09"]
+    whole = Simulation(small_tgv(tmp_path, *sets, name="whole"), tmp_path / "whole").run()
+    first = tmp_path / "whole" / "snapshot_002.hdf5"
+    start = read_snapshot(first)
+    assert 0.04 < start.time < 0.045
+    sets.append(f"initial.snapshot={config.toml_string(str(first))}")
+    part = Simulation(small_tgv(tmp_path, *sets, name="part"), tmp_path / "part").run()
+    assert part.finished and part.state.t == 0.09 and part.state.step < whole.state.step
+    names = [p.name for p in run_snapshots(tmp_path / "part")]
+    assert names == ["snapshot_002.hdf5", "snapshot_003.hdf5", "snapshot_004.hdf5",
+                     "snapshot_005.hdf5"]
+    again = read_snapshot(tmp_path / "part" / "snapshot_002.hdf5")
+    assert again.time == start.time
+    np.testing.assert_array_equal(again.x, start.x)
+    ts = read_timeseries(tmp_path / "part" / "timeseries.csv")
+    assert ts["step"][0] == 0 and ts["t"][0] == start.time and ts["t"][-1] == 0.09
+    assert read_snapshot(tmp_path / "part" / "snapshot_003.hdf5").time == pytest.approx(
+        0.06, abs=2e-3)
+    a, b = read_snapshot(tmp_path / "whole" / "snapshot_005.hdf5"), read_snapshot(
+        tmp_path / "part" / "snapshot_005.hdf5")
+    assert a.time == b.time == 0.09
+    ia, ib = np.argsort(a.ids), np.argsort(b.ids)
+    np.testing.assert_array_equal(a.ids[ia], b.ids[ib])
+    # 2e-4 apart (|v| up to 1.5 m/s): the run from the snapshot computes its first
+    # accelerations from x and v, as GIZMO does, where the other had them from its last step's
+    # predicted velocities; a run from t = 0 would have decayed 0.04 s more, by 0.047 m/s
+    np.testing.assert_allclose(b.v[ib], a.v[ia], rtol=0, atol=1e-3)
+    late = small_tgv(tmp_path, *sets, "time.t_end=0.04", name="late")
+    with pytest.raises(ValueError, match=r"time.t_end = 0.04 s is not after the time of "
+                                         r"initial.snapshot, 0.04\d+ s"):
+        Simulation(late, tmp_path / "late")
+    assert not (tmp_path / "late").exists()
+
+
 def test_info_tells_how_far_a_run_is(tmp_path, capsys):
     """molstress info on a run directory, from its files: stopped after 5 steps it is not
     finished and names the command that continues it, with the checkpoint's t and step, the

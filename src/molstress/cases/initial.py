@@ -120,7 +120,7 @@ def domain(cfg) -> tuple[Box, float]:
 
 
 def _from_snapshot(cfg, box, H):
-    """(x, v, m, H, ids) of the snapshot named by ``initial.snapshot`` (checked against the
+    """(x, v, m, H, ids, t) of the snapshot named by ``initial.snapshot`` (checked against the
     box). PySPH's output, which does not record its domain, is read in the configured box
     [0, L_a) (a periodic domain of PySPH's elsewhere folds into it as it is)."""
     from ..io import pysph
@@ -144,20 +144,21 @@ def _from_snapshot(cfg, box, H):
     adaptive = cfg.kernel.smoothing == "adaptive" and snap.H is not None
     Hs = snap.H.astype(float) if adaptive else np.full(len(snap.m), H)
     return (box.wrap(snap.x.astype(float)), snap.v.astype(float), snap.m.astype(float), Hs,
-            snap.ids)
+            snap.ids, float(snap.time))
 
 
-def initial_state(cfg, with_ids: bool = False):
+def initial_state(cfg, start: bool = False):
     """(x, v, m, H, box) for ``cfg``: a cell-centred lattice (optionally jittered), masses
     ρ Δl^dim (ρ = ρ_ref, or for the Taylor–Green vortex the density of its analytic pressure
     through the Cole EOS), H from N_NGB and Δl, and the configured initial velocity; or the particles of
-    ``initial.snapshot`` (then H is (N,): the snapshot's with adaptive smoothing). ``with_ids`` appends the
-    particle IDs (the snapshot's, or None for the lattice)."""
+    ``initial.snapshot`` (then H is (N,): the snapshot's with adaptive smoothing). ``start``
+    appends what a run starts from besides: the particle IDs (the snapshot's, or None for the
+    lattice) and the time t0 [s] (the snapshot's, as GIZMO starts from one, or 0)."""
     d = cfg.domain
     box, H = domain(cfg)
     if cfg.initial.snapshot:
-        x, v, m, Hs, ids = _from_snapshot(cfg, box, H)
-        return (x, v, m, Hs, box, ids) if with_ids else (x, v, m, Hs, box)
+        x, v, m, Hs, ids, t0 = _from_snapshot(cfg, box, H)
+        return (x, v, m, Hs, box, ids, t0) if start else (x, v, m, Hs, box)
     dl = cfg.lattice.spacing
     counts = [int(round(L / dl)) for L in d.lengths]
     x = lattice(counts, box, jitter=cfg.lattice.jitter, seed=cfg.lattice.seed)
@@ -178,4 +179,4 @@ def initial_state(cfg, with_ids: bool = False):
         dp = -0.25 * cfg.fluid.rho_ref * U**2 * (np.cos(2 * k * x[:, 0]) + np.cos(2 * k * x[:, 1]))
         rho += dp / cfg.fluid.c_s**2
     m = rho * dl**d.dim
-    return (x, v, m, H, box, None) if with_ids else (x, v, m, H, box)
+    return (x, v, m, H, box, None, 0.0) if start else (x, v, m, H, box)

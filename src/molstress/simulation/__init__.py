@@ -192,17 +192,20 @@ class Simulation:
                     f"(overwrite=True in Python)")
         self.scheme = schemes.make(cfg)
         self.box, self.H = domain(cfg)
-        o = cfg.output
-        counters = counters or {}
-        self.schedules = {
-            "snapshot": TimeInterval(o.snapshot_interval, counters.get("snapshot", 0)),
-            "checkpoint": TimeInterval(o.checkpoint_interval, counters.get("checkpoint", 0)),
-            "timeseries": TimeInterval(o.timeseries_interval, counters.get("timeseries", 0)),
-        }
-        self.checkpoint_wall = WallTimeInterval(o.checkpoint_wall)
         self.fresh = state is None
+        t0 = 0.0 if state is None else state.t
         if state is None:
-            x, v, m, H, _, ids = initial_state(cfg, with_ids=True)
+            x, v, m, H, _, ids, t0 = initial_state(cfg, start=True)
+            if reached(t0, cfg.time.t_end):
+                raise ValueError(f"time.t_end = {cfg.time.t_end:g} s is not after the time of "
+                                 f"initial.snapshot, {t0:g} s, where a run from it starts")
+        o = cfg.output
+        intervals = {"snapshot": o.snapshot_interval, "checkpoint": o.checkpoint_interval,
+                     "timeseries": o.timeseries_interval}
+        # a run goes on with its own counters; a new one from a snapshot starts at its time
+        self.schedules = {k: TimeInterval(dt, counters.get(k, 0)) if counters is not None else
+                          TimeInterval.starting_at(dt, t0) for k, dt in intervals.items()}
+        self.checkpoint_wall = WallTimeInterval(o.checkpoint_wall)
         # Cells of the mean spacing, a hair under it so that a lattice of that spacing has one
         # point per cell: its numbering (axis by axis, the last fastest) is then already in
         # cell order and stays as it is, with the regular pattern of pairs along each row that
@@ -219,7 +222,8 @@ class Simulation:
             self.H_now = np.array(np.broadcast_to(H, m.shape), dtype=float)
             r = self._rates(x3, v3)
             ids = np.arange(1, len(m) + 1, dtype=np.uint64) if ids is None else ids
-            state = State(x3, v3, r.a3, r.ab3, m, r.rho, r.p, self.H_now, r.vsig, ids=ids)
+            state = State(x3, v3, r.a3, r.ab3, m, r.rho, r.p, self.H_now, r.vsig, t=t0,
+                          ids=ids)
         self.m = state.m
         self.H_now = state.H      # adaptive schemes update it in place
         self.state = state

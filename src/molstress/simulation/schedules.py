@@ -17,6 +17,15 @@ class TimeInterval:
         self.interval = float(interval)
         self.count = int(count)
 
+    @classmethod
+    def starting_at(cls, interval: float, t0: float) -> TimeInterval:
+        """The schedule of a run that starts at t0 [s] (from a snapshot): it fires at once, as
+        the first step on or after the last multiple k interval <= t0 (what it writes is
+        numbered k: a snapshot of ours at t0 keeps its number), then at (k + 1) interval, …"""
+        if interval <= 0.0 or t0 <= 0.0:
+            return cls(interval)
+        return cls(interval, math.floor(t0 / interval * (1 + 1e-12)))
+
     def due(self, t: float) -> bool:
         if self.interval <= 0.0:
             return False
