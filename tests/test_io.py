@@ -226,7 +226,7 @@ def test_reads_a_snapshot_gizmo_wrote_in_several_files(tmp_path):
     starts = [initial_state(config.load("kolmogorov", [
         "lattice.spacing=420e-6", "kernel.smoothing=adaptive", f'initial.snapshot="{path}"']))
         for path in (src, tmp_path / "snapdir_000")]
-    for a, b in zip(*starts):
+    for a, b in zip(*starts, strict=True):
         np.testing.assert_array_equal(a.lengths if isinstance(a, Box) else a,
                                       b.lengths if isinstance(b, Box) else b)
 

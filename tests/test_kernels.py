@@ -16,7 +16,7 @@ def radial_integral(k, dim, H, weight):
     """S_d ∫_0^H weight(r) r^(d-1) dr by adaptive quadrature (independent of the tables)."""
     breaks = [0.0] + list(k.breaks[dim] * H)
     total = 0.0
-    for lo, hi in zip(breaks[:-1], breaks[1:]):
+    for lo, hi in zip(breaks[:-1], breaks[1:], strict=True):
         val, _ = integrate.quad(lambda r: weight(r) * r ** (dim - 1), lo, hi, epsabs=0,
                                 epsrel=1e-12, limit=200)
         total += val

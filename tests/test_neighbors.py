@@ -289,7 +289,7 @@ def _pairs_within(x, R, box):
     """Set of pairs (i < j) closer than R (brute force, minimum image)."""
     d = box.minimum_image(x[:, None, :] - x[None, :, :])
     i, j = np.nonzero(np.triu(np.sum(d * d, axis=-1) < R * R, 1))
-    return set(zip(i.tolist(), j.tolist()))
+    return set(zip(i.tolist(), j.tolist(), strict=True))
 
 
 @pytest.mark.nojit

@@ -110,7 +110,8 @@ def _pysph_reading(args) -> dict:
                          f"{len(args.domain)}")
     if args.open and args.domain is None:
         raise ValueError("--open goes with --domain (PySPH output)")
-    domain = None if args.domain is None else list(zip(args.domain[::2], args.domain[1::2]))
+    domain = None if args.domain is None else list(zip(args.domain[::2], args.domain[1::2],
+                                                          strict=True))
     return {"domain": domain, "array": args.array, "periodic": False if args.open else None}
 
 

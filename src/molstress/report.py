@@ -192,7 +192,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     if reached:
         span = u_avg[1]
         inside = (t >= span[0]) & (t <= span[1])
-        spec = mean_spectrum([s for s, keep in zip(spectra, inside) if keep])
+        spec = mean_spectrum([s for s, keep in zip(spectra, inside, strict=True) if keep])
         summary.update({"interval": list(span), "u_rms": u_avg[0], "enstrophy": o_avg[0],
                         "enstrophy_ratio": o_avg[0] / EXPERIMENT["enstrophy"]})
         if series is not None:
@@ -277,7 +277,7 @@ def _taylor_green_html(tg: dict) -> str:
         f"<tr><td>{t:.4g}</td><td>{a:.4g}</td><td>{100 * mv:+.2f} %</td>"
         f"<td>{100 * pr:+.2f} %</td><td>{100 * ke:+.2f} %</td><td>{100 * no:.2f} %</td></tr>"
         for t, a, mv, pr, ke, no in zip(tg["t"], tg["exact"], tg["max_v"], tg["projected"],
-                                        tg["kernel"], tg["noise"]))
+                                        tg["kernel"], tg["noise"], strict=True))
     big = tg["largest_max_v"]
     return ("<h2>Taylor–Green decay</h2>"
             f"<p>Against the analytic amplitude U e<sup>bt</sup>, U = {tg['U']:.4g} m/s, "

@@ -14,7 +14,7 @@ def grid_points(box: Box, shape) -> tuple[list[np.ndarray], np.ndarray]:
     shape = tuple(int(n) for n in np.broadcast_to(np.asarray(shape), (box.dim,)))
     if any(n < 2 for n in shape):
         raise ValueError(f"grid shape must have at least 2 cells per axis, got {shape}")
-    axes = [(np.arange(n) + 0.5) * (L / n) for n, L in zip(shape, box.lengths)]
+    axes = [(np.arange(n) + 0.5) * (L / n) for n, L in zip(shape, box.lengths, strict=True)]
     pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, box.dim)
     return axes, pts
 

@@ -15,7 +15,7 @@ def lattice(n: int | tuple[int, ...], box: Box, jitter: float = 0.0,
     displaced uniformly by up to ``jitter`` lattice spacings per axis (folded back into the box)."""
     dim = box.dim
     counts = np.broadcast_to(np.asarray(n, dtype=np.int64), (dim,))
-    axes = [(np.arange(c) + 0.5) * (L / c) for c, L in zip(counts, box.lengths)]
+    axes = [(np.arange(c) + 0.5) * (L / c) for c, L in zip(counts, box.lengths, strict=True)]
     x = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
     if jitter:
         rng = np.random.default_rng(seed)

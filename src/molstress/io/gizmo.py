@@ -290,7 +290,7 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None) -> S
             raise _fail(path, f"Header lacks the attribute {key}")
     if int(np.ravel(hdr.get("ComovingIntegrationOn", 0))[0]) != 0:
         raise _fail(path, "cosmological (comoving) snapshots are not supported")
-    for h, q in zip(hdrs[1:], paths[1:]):
+    for h, q in zip(hdrs[1:], paths[1:], strict=True):
         if h is None or "NumPart_ThisFile" not in h:
             raise _fail(q, "not a GIZMO snapshot file (its Header or NumPart_ThisFile is missing)")
         for key in SHARED:
@@ -306,11 +306,12 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None) -> S
         if total != n:
             raise _fail(path, f"its {len(files)} files hold {n} gas particles, the header's "
                               f"NumPart_Total {total}")
-    for g, q, k in zip(files, paths, counts):
+    for g, q, k in zip(files, paths, counts, strict=True):
         if k > 0 and "PartType0" not in g:
             raise _fail(q, "not a GIZMO snapshot (needs the groups Header and PartType0)")
     # (gas group, path, count) of the files that hold gas
-    held = [(g["PartType0"], q, k) for g, q, k in zip(files, paths, counts) if k > 0]
+    held = [(g["PartType0"], q, k) for g, q, k in zip(files, paths, counts, strict=True)
+            if k > 0]
 
     def dataset(name: str, cols: int | None, required: bool = True,
                 dtype=np.float64) -> np.ndarray | None:

@@ -268,7 +268,7 @@ class MotionBound:
         spread = _cells.displacement_boxes(x3, self.x_ref3, self.cell, self.lengths3,
                                            self.periodic3, lo, hi)
         cover, gap, last = np.inf, 0.0, 1
-        for span, beyond in zip(self.SPANS, self.gaps):
+        for span, beyond in zip(self.SPANS, self.gaps, strict=True):
             for axis in range(3):
                 n = int(self.ncell3[axis])
                 if n > 1:

@@ -36,7 +36,7 @@ def plot_stress_maps(X, Y, tau_principal, scaled, vorticity, path: str | Path,
         i = np.unravel_index(np.argmin(tau_principal[..., 1]), X.shape)
         zoom_center = (X[i], Y[i])
     # at least three grid steps, so that a coarse grid's zoom has an extent on both axes
-    steps = [L / max(1, n - 1) for L, n in zip((Lx, Ly), X.shape)]
+    steps = [L / max(1, n - 1) for L, n in zip((Lx, Ly), X.shape, strict=True)]
     size = max(zoom_size or min(Lx, Ly) / 6, 3 * max(steps))
     x0 = min(max(zoom_center[0] - size / 2, extent[0]), extent[1] - size)
     y0 = min(max(zoom_center[1] - size / 2, extent[2]), extent[3] - size)
