@@ -214,7 +214,7 @@ def test_a_run_from_a_snapshot_starts_at_its_time(tmp_path):
 def test_info_tells_how_far_a_run_is(tmp_path, capsys):
     """molstress info on a run directory, from its files: stopped after 5 steps it is not
     finished and names the command that continues it, with the checkpoint's t and step, the
-    time series' rows and the snapshots; finished, it says so."""
+    time series' rows and the snapshots; finished, it says so, also given the checkpoint."""
     from molstress.cli import main
 
     sim = Simulation(small_tgv(tmp_path, "output.snapshot_interval=0.02"), tmp_path / "run")
@@ -233,6 +233,8 @@ def test_info_tells_how_far_a_run_is(tmp_path, capsys):
     out = capsys.readouterr().out.splitlines()
     assert out[1].endswith("; finished")
     assert out[3] == "  snapshots: 4, snapshot_000.hdf5 … snapshot_003.hdf5, t = 0 … 0.05 s"
+    assert main(["info", str(tmp_path / "run" / CHECKPOINT)]) == 0   # the checkpoint: its run
+    assert capsys.readouterr().out.splitlines() == out
 
 
 def test_a_new_run_does_not_mix_with_an_old_one(tmp_path):

@@ -150,12 +150,14 @@ def info(path: str | Path, domain=None, array: str | None = None,
     """What ``molstress info`` prints: for a run directory (or any folder of snapshot_NNN.hdf5,
     GIZMO's output too) how far the run is (its configuration, checkpoint, time series and
     snapshots, read from the files alone, so while it runs too); for a snapshot (anything
-    ``read_snapshot`` reads) what it holds."""
-    from .simulation import run_files
+    ``read_snapshot`` reads) what it holds; for a run's checkpoint.hdf5 its run's."""
+    from .simulation import CHECKPOINT, run_files
 
     path = Path(path)
     if path.is_dir() and run_files(path):
         return _run_info(path)
+    if path.name == CHECKPOINT and path.is_file() and run_files(path.parent):
+        return _run_info(path.parent)
     snap = read_snapshot(path, periodic, domain, array)
     return _snapshot_info(path, snap)
 
