@@ -234,7 +234,11 @@ def test_info_tells_how_far_a_run_is(tmp_path, capsys):
     assert out[1].endswith("; finished")
     assert out[3] == "  snapshots: 4, snapshot_000.hdf5 … snapshot_003.hdf5, t = 0 … 0.05 s"
     assert main(["info", str(tmp_path / "run" / CHECKPOINT)]) == 0   # the checkpoint: its run
-    assert capsys.readouterr().out.splitlines() == out
+    again = capsys.readouterr().out.splitlines()
+    assert again[0] == out[0] and again[2:] == out[2:]       # line 1 says how long ago
+    step = read_checkpoint(tmp_path / "run" / CHECKPOINT).step
+    assert again[1].startswith(f"  checkpoint: t = 0.05 s, step {step}, ")
+    assert again[1].endswith("; finished")
 
 
 def test_a_new_run_does_not_mix_with_an_old_one(tmp_path):
