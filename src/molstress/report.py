@@ -192,7 +192,8 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     if reached:
         span = u_avg[1]
         inside = (t >= span[0]) & (t <= span[1])
-        spec = mean_spectrum([s for s, keep in zip(spectra, inside, strict=True) if keep])
+        spec = mean_spectrum([s for s, keep in zip(spectra, inside, strict=True) if keep],
+                             t[inside])
         summary.update({"interval": list(span), "u_rms": u_avg[0], "enstrophy": o_avg[0],
                         "enstrophy_ratio": o_avg[0] / EXPERIMENT["enstrophy"]})
         if series is not None:

@@ -5,7 +5,7 @@ import pytest
 
 from molstress import Box, kernels
 from molstress.analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law,
-                                sample_grid, time_average, u_rms, vorticity)
+                                mean_spectrum, sample_grid, time_average, u_rms, vorticity)
 from molstress.cases import lattice
 from molstress.cases.initial import (kolmogorov_mode, taylor_green_kernel_error,
                                      taylor_green_mode, taylor_green_velocity)
@@ -180,6 +180,28 @@ def test_parseval(rng):
     assert np.sum(s.E) * s.dk == pytest.approx(ke, rel=1e-12)
     r = s.resolved()
     assert r.k.max() <= s.nyquist and r.k.min() == s.dk
+
+
+@pytest.mark.nojit
+def test_the_mean_spectrum_is_the_time_average_of_the_energy(rng):
+    """Snapshots at uneven times (a run's last one off the schedule): the mean spectrum with
+    their times holds the trapezoidal time average of ½⟨|u|²⟩ that time_average gives, and
+    for an energy linear in t exactly the energy at the middle of the span; the plain mean,
+    which weighs the close pair twice, does not."""
+    n, L = 32, 1.0
+    t = np.array([0.0, 1.0, 2.0, 2.1])
+    base = rng.normal(size=(2, n, n))
+    amp = np.sqrt(1.0 + t)                           # energy ∝ 1 + t
+    spectra = [energy_spectrum(a * base[0], a * base[1], L) for a in amp]
+    energy = np.array([np.sum(s.E) * s.dk for s in spectra])
+    avg, _ = time_average(t, energy, (0.0, 2.1))
+    mean = mean_spectrum(spectra, t)
+    assert np.sum(mean.E) * mean.dk == pytest.approx(avg, rel=1e-12)
+    assert avg == pytest.approx(energy[0] * (1 + 1.05), rel=1e-12)
+    plain = mean_spectrum(spectra)
+    assert np.sum(plain.E) * plain.dk == pytest.approx(energy[0] * (1 + 5.1 / 4), rel=1e-12)
+    with pytest.raises(ValueError, match="t must be 4 increasing times"):
+        mean_spectrum(spectra, t[::-1])
 
 
 def isotropic_field(rng, n, L, slope):

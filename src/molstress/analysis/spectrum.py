@@ -52,12 +52,25 @@ def energy_spectrum(u, v, L: float) -> Spectrum:
     return Spectrum(np.arange(E.size) * dk, E, dk, np.pi * n / L)
 
 
-def mean_spectrum(spectra: list[Spectrum]) -> Spectrum:
-    """Average of spectra of one grid (a time average over snapshots)."""
+def mean_spectrum(spectra: list[Spectrum], t=None) -> Spectrum:
+    """Average of spectra of one grid: with their times t [s] (increasing, two or more) the
+    trapezoidal time average over [t_0, t_n], as ``time_average`` takes u_rms and Ω, so that
+    unevenly spaced snapshots (a run's off-schedule last one) weigh by the time they stand
+    for; without, the plain mean."""
     if not spectra:
         raise ValueError("no spectra to average")
-    E = np.mean([s.E for s in spectra], axis=0)
-    return Spectrum(spectra[0].k, E, spectra[0].dk, spectra[0].nyquist)
+    E = np.array([s.E for s in spectra])
+    if t is None:
+        w = np.full(len(spectra), 1.0 / len(spectra))
+    else:
+        t = np.asarray(t, dtype=np.float64)
+        if t.shape != (len(spectra),) or t.size < 2 or not np.all(np.diff(t) > 0):
+            raise ValueError(f"t must be {len(spectra)} increasing times, two or more")
+        w = np.zeros(t.size)
+        w[1:] += 0.5 * np.diff(t)
+        w[:-1] += 0.5 * np.diff(t)
+        w /= t[-1] - t[0]
+    return Spectrum(spectra[0].k, w @ E, spectra[0].dk, spectra[0].nyquist)
 
 
 def fit_power_law(k, E, kmin: float, kmax: float) -> tuple[float, float]:
