@@ -67,6 +67,39 @@ def test_check_quotes_strings_as_toml(tmp_path):
 
 
 @pytest.mark.nojit
+@pytest.mark.parametrize("sets,key,why", [
+    (["scheme.name=mfm", "scheme.viscosity=mcg"], "scheme.viscosity = 'mcg'", "MFM takes"),
+    (["scheme.slope_limiter=aggressive"], "scheme.slope_limiter = 'aggressive'",
+     "scheme wcsph has no slope limiter"),
+    (["scheme.edac_alpha=1"], "scheme.edac_alpha = 1.0", "scheme.pressure is not \"edac\""),
+    (["initial.amplitude=0.5"], "initial.amplitude = 0.5", "initial.velocity is \"rest\""),
+    (["lattice.seed=3"], "lattice.seed = 3", "lattice.jitter is 0"),
+    (["time.dt=1e-6", "time.cfl=0.2"], "time.cfl = 0.2", "time.dt fixes the step"),
+    ([f'initial.snapshot="{GIZMO_DATA / "snapshot_000.hdf5"}"', "lattice.spacing=420e-6",
+      "lattice.jitter=0.1"], "lattice.jitter = 0.1", "come from initial.snapshot"),
+])
+def test_settings_that_are_not_read_are_named(sets, key, why):
+    """A value given that the configuration does not read is reported with why (it is more
+    likely a mistake than a wish); the same key at its default, or read, is not."""
+    found = config.unread(config.load("kolmogorov", sets))
+    assert len(found) == 1 and found[0].startswith(f"{key} is not read: ") and why in found[0]
+
+
+@pytest.mark.nojit
+def test_the_builtin_cases_and_read_settings_are_not_reported():
+    assert [config.unread(config.load(n)) for n in config.BUILTIN] == [[]] * len(config.BUILTIN)
+    used = ["scheme.name=mfm", "scheme.slope_limiter=aggressive", "initial.velocity=kolmogorov",
+            "initial.amplitude=0.5", "lattice.jitter=0.1", "lattice.seed=3", "time.cfl=0.2"]
+    assert config.unread(config.load("kolmogorov", used)) == []
+    r = subprocess.run([sys.executable, "-m", "molstress", "check", "kolmogorov", "--set",
+                        "scheme.name=mfm", "--set", "scheme.viscosity=mcg"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.startswith('case = "kolmogorov"')
+    assert r.stderr.splitlines() == ["molstress: warning: scheme.viscosity = 'mcg' is not "
+                                     "read: MFM takes the viscous stress at its faces"]
+
+
+@pytest.mark.nojit
 def test_overrides():
     cfg = config.load("kolmogorov", ["time.t_end=1.5", "scheme.viscosity=mcg",
                                       "domain.lengths=[0.021, 0.021]", "output.progress=false"])

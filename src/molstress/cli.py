@@ -172,12 +172,22 @@ def _run(args) -> None:
     elif args.command == "check":
         from . import config
 
-        print(config.format_config(config.load(args.case, args.set)))
+        cfg = config.load(args.case, args.set)
+        print(config.format_config(cfg))
+        _warn_unread(cfg)
     elif args.command == "run":
         _run_case(args)
     elif args.command == "kernels":
         for name in kernels.names():
             print(f"{name:16s} {kernels.get(name).reference}")
+
+
+def _warn_unread(cfg) -> None:
+    """A line on stderr for each setting the configuration does not read (config.unread)."""
+    from . import config
+
+    for line in config.unread(cfg):
+        print(f"molstress: warning: {line}", file=sys.stderr)
 
 
 def _run_case(args) -> None:
@@ -195,6 +205,7 @@ def _run_case(args) -> None:
         out = [f"output.dir={config.toml_string(args.out)}"] if args.out else []
         sets = list(args.set) + out
         cfg = config.load(args.case, sets)
+        _warn_unread(cfg)
         sim = Simulation(cfg, cfg.output.dir, overwrite=args.overwrite)
     res = sim.run(progress=False if args.quiet else None)
     print(f"done: t = {res.state.t:.6g} s after {res.state.step} steps "

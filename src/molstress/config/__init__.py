@@ -233,6 +233,38 @@ def check(cfg: Config) -> Config:
     return cfg
 
 
+def unread(cfg: Config) -> list[str]:
+    """The settings given away from their defaults that this configuration does not read, each
+    with why (pyro2 and SWIFT report such keys): a value that does nothing is more likely a
+    mistake than a wish. Combinations that contradict each other are errors in ``check``."""
+    d = Config()
+    why: dict[str, str] = {}
+    sc = cfg.scheme
+    if sc.name == "mfm":
+        why["scheme.viscosity"] = "MFM takes the viscous stress at its faces"
+    else:
+        why["scheme.slope_limiter"] = f"scheme {sc.name} has no slope limiter (MFM's)"
+    if sc.pressure != "edac":
+        why["scheme.edac_alpha"] = "it is EDAC's, and scheme.pressure is not \"edac\""
+    if cfg.initial.snapshot:
+        for key in ("lattice.jitter", "lattice.seed", "initial.velocity", "initial.amplitude"):
+            why[key] = "the particles and velocities come from initial.snapshot"
+    elif cfg.initial.velocity == "rest":
+        why["initial.amplitude"] = "initial.velocity is \"rest\""
+    if cfg.lattice.jitter == 0:
+        why.setdefault("lattice.seed", "lattice.jitter is 0")
+    if cfg.time.dt > 0:
+        for key in ("time.cfl", "time.cfl_visc"):
+            why[key] = "time.dt fixes the step"
+    found = []
+    for key, reason in why.items():
+        section, name = key.split(".")
+        value = getattr(getattr(cfg, section), name)
+        if value != getattr(getattr(d, section), name):
+            found.append(f"{key} = {value!r} is not read: {reason}")
+    return found
+
+
 def toml_string(text: str) -> str:
     """``text`` as a TOML basic string: quoted, with backslashes, quotes and control characters
     escaped (JSON's escapes are TOML's), so that a path such as ``C:\\runs`` survives."""
@@ -259,4 +291,5 @@ def format_config(cfg: Config) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["BUILTIN", "Config", "check", "format_config", "from_dict", "load", "toml_string"]
+__all__ = ["BUILTIN", "Config", "check", "format_config", "from_dict", "load", "toml_string",
+           "unread"]
