@@ -58,7 +58,7 @@ def read_timeseries(path: str | os.PathLike) -> dict[str, np.ndarray]:
     if not rows:
         raise ValueError(f"{path}: empty time-series file")
     head = rows[0]
-    if head[:len(_HEAD)] != _HEAD or head not in (columns(d) for d in (1, 2, 3)):
+    if head not in [columns(dim) for dim in (1, 2, 3)]:
         raise ValueError(f"{path}: not a molstress time series (its header is "
                          f"{','.join(head)[:60]!r})")
     for k, r in enumerate(rows[1:], start=2):
@@ -80,9 +80,6 @@ def _rows(path: Path) -> list[list[str]]:
     with open(path, newline="") as f:
         text = f.read()
     return list(csv.reader(text[:text.rfind("\n") + 1].splitlines()))
-
-
-_HEAD = columns(1)[:8]  # the columns every dimension has, before the momentum's
 
 
 def _numbers(row: list[str]) -> bool:
