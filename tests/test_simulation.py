@@ -170,6 +170,32 @@ def test_a_finished_run_writes_its_final_state_once(tmp_path):
     assert snapshots(tmp_path / "none") == []
 
 
+def test_a_lattice_the_kernel_sees_badly_is_warned_of_and_goes_unstable(tmp_path):
+    """N_NGB = 32, the paper's 2D choice, is few for Wendland C4 in 3D: the kernel density of
+    the lattice is 7.7 % off (kernels' own lattice sum) and the run says so. It is not a
+    cosmetic error: the laminar Kolmogorov flow started at rest (12³, 12 particles a
+    wavelength, Table I fluid, weak forcing) sets itself in motion off the forced mode, ten
+    times the mode's velocity after 0.03 s, where N_NGB = 128 (0.19 % off, not warned of)
+    keeps the flow in the mode, its amplitude 21 % above the analytic one at this coarse
+    resolution."""
+    sets = ["domain.dim=3", "domain.lengths=[0.006, 0.006, 0.006]", "lattice.spacing=0.0005",
+            "output.progress=false", "time.t_end=0.03", "output.snapshot_interval=0"]
+    runs = {}
+    for n_ngb in (32, 128):
+        cfg = config.load("kolmogorov-laminar", [*sets, f"kernel.n_ngb={n_ngb}"])
+        runs[n_ngb] = sim = Simulation(cfg, tmp_path / f"n{n_ngb}")
+        sim.run()
+    assert len(runs[32].warnings) == 1 and runs[128].warnings == []
+    assert runs[32].warnings[0].startswith("the kernel density of the initial lattice is 7.7 % "
+                                           "off its mass per volume: N_NGB = 32 is few "
+                                           "neighbours for wendland_c4 in 3D")
+    k, lam = cfg.forcing.k2, cfg.fluid.nu * cfg.forcing.k2**2 + cfg.forcing.mu
+    exact = cfg.forcing.chi / lam * (1 - math.exp(-lam * 0.03))
+    modes = {n: kolmogorov_mode(r.state.x3, r.state.v3, r.state.m, k) for n, r in runs.items()}
+    assert modes[32][1] > 1 and modes[128][1] < 1e-3          # the velocity off the mode
+    assert modes[128][0] == pytest.approx(exact, rel=0.25)
+
+
 def test_a_run_from_a_snapshot_starts_at_its_time(tmp_path):
     """As GIZMO starts from a snapshot at its header's time: a run from snapshot_002 of
     another (t = 0.04 s and a step, every 0.02 s) starts there, writes it again as

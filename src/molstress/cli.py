@@ -174,7 +174,7 @@ def _run(args) -> None:
 
         cfg = config.load(args.case, args.set)
         print(config.format_config(cfg))
-        _warn_unread(cfg)
+        _warn(config.unread(cfg))
     elif args.command == "run":
         _run_case(args)
     elif args.command == "kernels":
@@ -182,11 +182,10 @@ def _run(args) -> None:
             print(f"{name:16s} {kernels.get(name).reference}")
 
 
-def _warn_unread(cfg) -> None:
-    """A line on stderr for each setting the configuration does not read (config.unread)."""
-    from . import config
-
-    for line in config.unread(cfg):
+def _warn(lines) -> None:
+    """Warnings, a line each on stderr: settings the configuration does not read
+    (config.unread), advice a run found as it was set up (Simulation.warnings)."""
+    for line in lines:
         print(f"molstress: warning: {line}", file=sys.stderr)
 
 
@@ -205,8 +204,9 @@ def _run_case(args) -> None:
         out = [f"output.dir={config.toml_string(args.out)}"] if args.out else []
         sets = list(args.set) + out
         cfg = config.load(args.case, sets)
-        _warn_unread(cfg)
+        _warn(config.unread(cfg))
         sim = Simulation(cfg, cfg.output.dir, overwrite=args.overwrite)
+        _warn(sim.warnings)
     res = sim.run(progress=False if args.quiet else None)
     print(f"done: t = {res.state.t:.6g} s after {res.state.step} steps "
           f"({res.steps} in this run, {res.wall_s:.1f} s wall); output in {res.out}")

@@ -164,6 +164,28 @@ class _Lists:
         return self._mirror
 
 
+#: how far the kernel density of an unjittered initial lattice may lie off its mass per volume
+#: before the run warns that the kernel has too few neighbours (the built-in cases: <= 0.2 %)
+LATTICE_DENSITY_TOLERANCE = 0.01
+
+
+def _lattice_warnings(cfg: _config.Config, m: np.ndarray, rho: np.ndarray) -> list[str]:
+    """A warning when the kernel density (Eq. 2) of the initial lattice, unjittered, lies more
+    than LATTICE_DENSITY_TOLERANCE off m / Δl^dim: then N_NGB is few for the kernel in this
+    dimension (Wendland C4 with N_NGB = 32, the paper's 2D choice, is 7.7 % off in 3D, and a
+    3D lattice at rest then sets itself in motion)."""
+    if cfg.initial.snapshot or cfg.lattice.jitter:
+        return []
+    dev = float(np.max(np.abs(rho * cfg.lattice.spacing**cfg.domain.dim / m - 1)))
+    if dev <= LATTICE_DENSITY_TOLERANCE:
+        return []
+    k = cfg.kernel
+    return [f"the kernel density of the initial lattice is {100 * dev:.2g} % off its mass per "
+            f"volume: N_NGB = {k.n_ngb:g} is few neighbours for {k.name} in "
+            f"{cfg.domain.dim}D; raise kernel.n_ngb until this is under "
+            f"{100 * LATTICE_DENSITY_TOLERANCE:g} %"]
+
+
 #: steps a run takes before it times itself for the estimate of its wall time
 WARM_STEPS = 5
 
@@ -216,11 +238,15 @@ class Simulation:
         self.sort_cell = (1 - 1e-9) * (float(np.prod(self.box.lengths)) / n) ** (
             1.0 / self.box.dim)
         self.lists = _Lists(cfg.scheme.skin, self.box, self.sort_cell)
+        #: lines of advice on the configuration, found as the run was set up (the CLI prints
+        #: them): what works but is likely not what was meant
+        self.warnings: list[str] = []
         if state is None:
             self.m = m
             x3, v3 = pad3(x), pad3(v)
             self.H_now = np.array(np.broadcast_to(H, m.shape), dtype=float)
             r = self._rates(x3, v3)
+            self.warnings += _lattice_warnings(cfg, m, r.rho)
             ids = np.arange(1, len(m) + 1, dtype=np.uint64) if ids is None else ids
             state = State(x3, v3, r.a3, r.ab3, m, r.rho, r.p, self.H_now, r.vsig, t=t0,
                           ids=ids)
