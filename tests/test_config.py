@@ -86,6 +86,22 @@ def test_settings_that_are_not_read_are_named(sets, key, why):
 
 
 @pytest.mark.nojit
+def test_what_a_builtin_case_sets_is_not_reported_as_unread():
+    """taylor-green sets initial.velocity and amplitude; a run of it from a snapshot does not
+    read them, but the user did not give them: against the case itself only the --set
+    overrides count."""
+    snap = f'initial.snapshot="{GIZMO_DATA / "snapshot_000.hdf5"}"'
+    sets = [snap, "domain.lengths=[0.042, 0.042]", "lattice.spacing=420e-6"]
+    cfg = config.load("taylor-green", sets)
+    assert len(config.unread(cfg)) == 2                        # against the schema's defaults
+    assert config.unread(cfg, config.load("taylor-green")) == []
+    cfg = config.load("taylor-green", [*sets, "initial.amplitude=2"])
+    assert config.unread(cfg, config.load("taylor-green")) == [
+        "initial.amplitude = 2.0 is not read: the particles and velocities come from "
+        "initial.snapshot"]
+
+
+@pytest.mark.nojit
 def test_the_builtin_cases_and_read_settings_are_not_reported():
     assert [config.unread(config.load(n)) for n in config.BUILTIN] == [[]] * len(config.BUILTIN)
     used = ["scheme.name=mfm", "scheme.slope_limiter=aggressive", "initial.velocity=kolmogorov",

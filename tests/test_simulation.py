@@ -170,6 +170,28 @@ def test_a_finished_run_writes_its_final_state_once(tmp_path):
     assert snapshots(tmp_path / "none") == []
 
 
+def test_a_run_from_a_snapshot_does_not_need_it_again(tmp_path, monkeypatch):
+    """initial.snapshot, given relative to the working directory, is recorded as an absolute
+    path; the run is resumed and described (info) after the snapshot has gone, and from
+    another working directory, where both stopped with 'initial.snapshot: no such file'."""
+    from molstress.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    Simulation(small_tgv(tmp_path, name="src"), tmp_path / "src").run()
+    source = tmp_path / "src" / "snapshot_001.hdf5"
+    source.rename(tmp_path / "start.hdf5")
+    cfg = small_tgv(tmp_path, 'initial.snapshot="start.hdf5"', "time.t_end=0.08", name="run")
+    assert cfg.initial.snapshot == str(tmp_path / "start.hdf5")
+    Simulation(cfg, tmp_path / "run").run(max_steps=3)
+    (tmp_path / "start.hdf5").unlink()
+    (tmp_path / "elsewhere").mkdir()
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    assert main(["info", "../run"]) == 0
+    assert Simulation.resume("../run").run().finished
+    with pytest.raises(ValueError, match="initial.snapshot: no such file"):
+        config.load("taylor-green", [f'initial.snapshot="{tmp_path / "start.hdf5"}"'])
+
+
 def test_a_lattice_the_kernel_sees_badly_is_warned_of_and_goes_unstable(tmp_path):
     """N_NGB = 32, the paper's 2D choice, is few for Wendland C4 in 3D: the kernel density of
     the lattice is 7.7 % off (kernels' own lattice sum) and the run says so. It is not a

@@ -174,12 +174,19 @@ def _run(args) -> None:
 
         cfg = config.load(args.case, args.set)
         print(config.format_config(cfg))
-        _warn(config.unread(cfg))
+        _warn(_unread(args.case, cfg))
     elif args.command == "run":
         _run_case(args)
     elif args.command == "kernels":
         for name in kernels.names():
             print(f"{name:16s} {kernels.get(name).reference}")
+
+
+def _unread(case: str, cfg) -> list[str]:
+    """config.unread of what the --set overrides give a built-in case, or of a case file."""
+    from . import config
+
+    return config.unread(cfg, config.load(case) if case in config.BUILTIN else None)
 
 
 def _warn(lines) -> None:
@@ -204,7 +211,7 @@ def _run_case(args) -> None:
         out = [f"output.dir={config.toml_string(args.out)}"] if args.out else []
         sets = list(args.set) + out
         cfg = config.load(args.case, sets)
-        _warn(config.unread(cfg))
+        _warn(_unread(args.case, cfg))
         sim = Simulation(cfg, cfg.output.dir, overwrite=args.overwrite)
         _warn(sim.warnings)
     res = sim.run(progress=False if args.quiet else None)

@@ -201,7 +201,7 @@ def _run_info(run: Path) -> list[str]:
     lines = []
     ck = read_checkpoint(run / CHECKPOINT) if (run / CHECKPOINT).is_file() else None
     cfg = config.from_dict(ck.config, str(run / CHECKPOINT)) if ck is not None else \
-        config.load(run / "config.toml") if (run / "config.toml").is_file() else None
+        config.load(run / "config.toml", new=False) if (run / "config.toml").is_file() else None
     head = f"{run}: a run" if cfg is not None else \
         f"{run}: the snapshots of a run (no checkpoint or config.toml)"
     if cfg is not None:

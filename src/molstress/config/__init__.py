@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import tomllib
 from dataclasses import fields, replace
 from importlib import resources
@@ -115,11 +116,14 @@ def resumed(cfg: Config, overrides: list[str] | tuple[str, ...]) -> Config:
     """A checkpoint's configuration with the RESUMABLE ``--set`` overrides applied."""
     for item, tree in resumable(overrides):
         cfg = _merge(cfg, tree, f"--set {item}")
-    return check(cfg)
+    return check(cfg, new=False)
 
 
-def load(case: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Config:
-    """Resolve a built-in case name or a TOML file, then apply ``--set`` overrides."""
+def load(case: str | Path, overrides: list[str] | tuple[str, ...] = (),
+         new: bool = True) -> Config:
+    """Resolve a built-in case name or a TOML file, then apply ``--set`` overrides. new: the
+    configuration of a run to start, whose initial.snapshot must exist (``check``); a run's
+    own config.toml, read to describe it, need not find it any more."""
     case_s = str(case)
     if case_s in BUILTIN:
         text, origin = _builtin_text(case_s), f"built-in case {case_s}"
@@ -142,16 +146,22 @@ def load(case: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Confi
         cfg = _merge(cfg, _parse_set(item), f"--set {item}")
     if not cfg.output.dir:
         cfg = replace(cfg, output=replace(cfg.output, dir=f"runs/{cfg.case}"))
-    return check(cfg)
+    if cfg.initial.snapshot:
+        # the run records where its particles came from wherever it is resumed or read from
+        cfg = replace(cfg, initial=replace(
+            cfg.initial, snapshot=os.path.abspath(cfg.initial.snapshot)))
+    return check(cfg, new)
 
 
 def from_dict(tree: dict, origin: str = "configuration") -> Config:
-    """A Config from ``Config.as_dict()`` output (e.g. stored in a checkpoint)."""
-    return check(_merge(Config(), tree, origin))
+    """A Config from ``Config.as_dict()`` output (e.g. stored in a checkpoint): a run's own,
+    whose initial.snapshot, read when it started, need not exist now."""
+    return check(_merge(Config(), tree, origin), new=False)
 
 
-def check(cfg: Config) -> Config:
-    """Physical and numerical sanity of a resolved configuration (raises ValueError)."""
+def check(cfg: Config, new: bool = True) -> Config:
+    """Physical and numerical sanity of a resolved configuration (raises ValueError); new: of
+    a run to start, so that its initial.snapshot must exist."""
     from .. import kernels
 
     d = cfg.domain
@@ -217,7 +227,7 @@ def check(cfg: Config) -> Config:
     if cfg.scheme.transport_velocity and cfg.kernel.smoothing != "constant":
         raise ValueError("scheme.transport_velocity needs kernel.smoothing = \"constant\"")
     # a file, or the snapdir folder of a snapshot in several files
-    if cfg.initial.snapshot and not Path(cfg.initial.snapshot).exists():
+    if new and cfg.initial.snapshot and not Path(cfg.initial.snapshot).exists():
         raise ValueError(f"initial.snapshot: no such file {cfg.initial.snapshot!r}")
     for a, L in enumerate(d.lengths):
         n = L / cfg.lattice.spacing
@@ -233,11 +243,13 @@ def check(cfg: Config) -> Config:
     return cfg
 
 
-def unread(cfg: Config) -> list[str]:
-    """The settings given away from their defaults that this configuration does not read, each
-    with why (pyro2 and SWIFT report such keys): a value that does nothing is more likely a
-    mistake than a wish. Combinations that contradict each other are errors in ``check``."""
-    d = Config()
+def unread(cfg: Config, base: Config | None = None) -> list[str]:
+    """The settings given away from ``base`` that this configuration does not read, each with
+    why (pyro2 and SWIFT report such keys): a value that does nothing is more likely a mistake
+    than a wish. base: what the case gives before its ``--set`` overrides (a built-in case
+    itself), by default the schema's defaults. Combinations that contradict each other are
+    errors in ``check``."""
+    d = Config() if base is None else base
     why: dict[str, str] = {}
     sc = cfg.scheme
     if sc.name == "mfm":
@@ -287,7 +299,7 @@ def format_config(cfg: Config) -> str:
                 text = "[" + ", ".join(repr(x) for x in v) + "]"
             else:
                 text = repr(v)
-            lines.append(f"{f.name} = {text}".ljust(40) + f"# {f.metadata['doc']}")
+            lines.append(f"{f.name} = {text} ".ljust(40) + f"# {f.metadata['doc']}")
     return "\n".join(lines)
 
 
