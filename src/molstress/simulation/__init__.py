@@ -215,12 +215,13 @@ class Simulation:
         self.scheme = schemes.make(cfg)
         self.box, self.H = domain(cfg)
         self.fresh = state is None
-        t0 = 0.0 if state is None else state.t
         if state is None:
             x, v, m, H, _, ids, t0 = initial_state(cfg, start=True)
             if reached(t0, cfg.time.t_end):
                 raise ValueError(f"time.t_end = {cfg.time.t_end:g} s is not after the time of "
                                  f"initial.snapshot, {t0:g} s, where a run from it starts")
+        else:
+            t0 = state.t
         o = cfg.output
         intervals = {"snapshot": o.snapshot_interval, "checkpoint": o.checkpoint_interval,
                      "timeseries": o.timeseries_interval}

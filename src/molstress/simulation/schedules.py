@@ -22,9 +22,14 @@ class TimeInterval:
         """The schedule of a run that starts at t0 [s] (from a snapshot): it fires at once, as
         the first step on or after the last multiple k interval <= t0 (what it writes is
         numbered k: a snapshot of ours at t0 keeps its number), then at (k + 1) interval, …"""
-        if interval <= 0.0 or t0 <= 0.0:
-            return cls(interval)
-        return cls(interval, math.floor(t0 / interval * (1 + 1e-12)))
+        schedule = cls(interval)
+        if interval > 0.0 and t0 > 0.0:
+            schedule.count = schedule._last_multiple(t0)
+        return schedule
+
+    def _last_multiple(self, t: float) -> int:
+        """The k of the last multiple k interval <= t (to a few ulps of t)."""
+        return int(math.floor(t / self.interval * (1 + 1e-12)))
 
     def due(self, t: float) -> bool:
         if self.interval <= 0.0:
@@ -34,7 +39,7 @@ class TimeInterval:
 
     def advance(self, t: float) -> None:
         """Mark fired at t: the next firing is the first multiple of interval beyond t."""
-        self.count = max(self.count + 1, int(math.floor(t / self.interval * (1 + 1e-12))) + 1)
+        self.count = max(self.count + 1, self._last_multiple(t) + 1)
 
 
 class WallTimeInterval:
