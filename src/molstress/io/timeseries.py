@@ -33,10 +33,10 @@ class TimeSeriesWriter:
             f.write(",".join(_fmt(row[c]) for c in self.cols) + "\n")
 
     def truncate(self, step: int) -> None:
-        read_timeseries(self.path)  # a file that is not a time series is an error, not lost
-        rows = _rows(self.path)
+        # a file that is not a time series of this run is an error, not lost
+        rows, dim, _ = _checked(self.path)
         if rows[0] != self.cols:
-            raise ValueError(f"{self.path}: the time series of a {len(rows[0]) - 10}D run")
+            raise ValueError(f"{self.path}: the time series of a {dim}D run")
         keep = [rows[0]] + [r for r in rows[1:] if int(r[0]) <= step]
         with atomic_path(self.path) as tmp:
             tmp.write_text("".join(",".join(r) + "\n" for r in keep))
@@ -53,12 +53,21 @@ def read_timeseries(path: str | os.PathLike) -> dict[str, np.ndarray]:
     by a crash, and is left out. ValueError, naming the file, for one that is not a time series
     of ours: no header of ``columns``' names, a row of another length, a field not a number.
     """
-    path = Path(path)
+    rows, _, data = _checked(Path(path))
+    out = {c: data[:, k] for k, c in enumerate(rows[0])}
+    out["step"] = out["step"].astype(np.int64)
+    return out
+
+
+def _checked(path: Path) -> tuple[list[list[str]], int, np.ndarray]:
+    """(rows as read, dim, the data rows as an (n, columns) float array) of a time-series file,
+    or the ValueError of ``read_timeseries``."""
     rows = _rows(path)
     if not rows:
         raise ValueError(f"{path}: empty time-series file")
     head = rows[0]
-    if head not in [columns(dim) for dim in (1, 2, 3)]:
+    dims = [dim for dim in (1, 2, 3) if head == columns(dim)]
+    if not dims:
         raise ValueError(f"{path}: not a molstress time series (its header is "
                          f"{','.join(head)[:60]!r})")
     for k, r in enumerate(rows[1:], start=2):
@@ -69,9 +78,7 @@ def read_timeseries(path: str | os.PathLike) -> dict[str, np.ndarray]:
     except ValueError:
         k = next(k for k, r in enumerate(rows[1:], start=2) if not _numbers(r))
         raise ValueError(f"{path}: line {k} is not all numbers") from None
-    out = {c: data[:, k] for k, c in enumerate(head)}
-    out["step"] = out["step"].astype(np.int64)
-    return out
+    return rows, dims[0], data
 
 
 def _rows(path: Path) -> list[list[str]]:
