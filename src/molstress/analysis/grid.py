@@ -105,9 +105,17 @@ def time_average(t, values, interval=(3.0, 8.4)) -> tuple[float, tuple[float, fl
     inside = (t >= lo) & (t <= hi)
     if np.count_nonzero(inside) < 2:
         return None
-    ts, ys = t[inside], y[inside]
-    area = float(np.sum(0.5 * (ys[1:] + ys[:-1]) * np.diff(ts)))
-    return area / (ts[-1] - ts[0]), (float(ts[0]), float(ts[-1]))
+    ts = t[inside]
+    return float(trapezoid_weights(ts) @ y[inside]), (float(ts[0]), float(ts[-1]))
+
+
+def trapezoid_weights(t: np.ndarray) -> np.ndarray:
+    """Weights w (n,) of the trapezoidal time average over [t_0, t_n] of samples at the
+    increasing times t (n,) [s], n >= 2: Σ w_i y_i, Σ w_i = 1."""
+    w = np.zeros(t.size)
+    w[1:] += 0.5 * np.diff(t)
+    w[:-1] += 0.5 * np.diff(t)
+    return w / (t[-1] - t[0])
 
 
 def energy_balance(eps_inj: float, nu: float, Omega: float, mu: float, urms: float) -> dict:

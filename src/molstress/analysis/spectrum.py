@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .grid import trapezoid_weights
+
 
 @dataclass(frozen=True)
 class Spectrum:
@@ -66,10 +68,7 @@ def mean_spectrum(spectra: list[Spectrum], t=None) -> Spectrum:
         t = np.asarray(t, dtype=np.float64)
         if t.shape != (len(spectra),) or t.size < 2 or not np.all(np.diff(t) > 0):
             raise ValueError(f"t must be {len(spectra)} increasing times, two or more")
-        w = np.zeros(t.size)
-        w[1:] += 0.5 * np.diff(t)
-        w[:-1] += 0.5 * np.diff(t)
-        w /= t[-1] - t[0]
+        w = trapezoid_weights(t)
     return Spectrum(spectra[0].k, w @ E, spectra[0].dk, spectra[0].nyquist)
 
 
