@@ -133,8 +133,8 @@ def _from_snapshot(cfg, box, H):
         fill = float(np.sum(snap.m)) / (cfg.fluid.rho_ref * box.volume)
         if abs(fill - 1.0) > 0.05:
             raise ValueError(f"{path}: its particles' mass fills {100 * fill:.3g} % of the box "
-                             f"domain.lengths = {box.lengths.tolist()} m at fluid.rho_ref; is that "
-                             "PySPH's domain?")
+                             f"domain.lengths = {box.lengths.tolist()} m at fluid.rho_ref; is "
+                             "that PySPH's domain?")
     else:
         snap = read_snapshot(path)
     if snap.box.dim != box.dim or not np.allclose(snap.box.lengths, box.lengths, rtol=1e-6):
