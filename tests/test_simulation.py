@@ -325,6 +325,45 @@ def test_a_new_run_does_not_mix_with_an_old_one(tmp_path):
     assert_same_outputs(tmp_path / "whole", tmp_path / "parts")
 
 
+def test_one_process_at_a_time_runs_a_run(tmp_path, capsys):
+    """While a process runs a run (holds its directory's lock), a resume of it and an
+    overwrite of it are refused before they write or delete anything, and info says it is
+    running, with the pid; a holder killed with SIGKILL leaves no stale lock."""
+    from molstress.cli import main
+    from molstress.simulation.lock import RunLock, holder
+
+    run = tmp_path / "run"
+    Simulation(small_tgv(tmp_path), run).run(max_steps=5)
+    def files():                                    # the run's, not the lock's pid
+        return {p.name: p.read_bytes() for p in run.iterdir() if p.name != ".lock"}
+
+    before = files()
+    holding = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from molstress.simulation.lock import "
+         "RunLock\nwith RunLock(sys.argv[1]):\n    print('held', flush=True)\n    time.sleep(60)",
+         str(run)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holding.stdout.readline() == "held\n"
+        assert holder(run) == holding.pid
+        busy = rf"{run}: another process \(pid {holding.pid}\) is running this run"
+        with pytest.raises(ValueError, match=busy):
+            Simulation.resume(run).run()
+        with pytest.raises(ValueError, match=busy):
+            Simulation(small_tgv(tmp_path), run, overwrite=True).run()
+        assert files() == before
+        assert main(["info", str(run)]) == 0
+        assert capsys.readouterr().out.splitlines()[1].endswith(
+            f"; running now (pid {holding.pid})")
+    finally:
+        holding.kill()
+        holding.wait()
+    assert holder(run) is None
+    assert Simulation.resume(run).run().finished
+    assert holder(run) is None                      # released when the run returns
+    with RunLock(run), pytest.raises(ValueError, match=rf"pid {os.getpid()}\) is running"):
+        Simulation.resume(run).run()                # within one process too
+
+
 @pytest.mark.parametrize("scheme", VARIANTS)
 def test_results_do_not_depend_on_thread_count(tmp_path, scheme):
     import numba

@@ -197,6 +197,7 @@ def _run_info(run: Path) -> list[str]:
     from .io.gizmo import snapshot_time
     from .io.timeseries import read_timeseries
     from .simulation import CHECKPOINT, TIMESERIES, reached
+    from .simulation.lock import holder
 
     lines = []
     ck = read_checkpoint(run / CHECKPOINT) if (run / CHECKPOINT).is_file() else None
@@ -209,12 +210,13 @@ def _run_info(run: Path) -> list[str]:
                  f"t_end {cfg.time.t_end:g} s")
     lines.append(head)
     if ck is not None:
-        done = reached(ck.t, cfg.time.t_end)
         age = time.time() - (run / CHECKPOINT).stat().st_mtime
+        pid = holder(run)
+        state = (f"running now{f' (pid {pid})' if pid else ''}" if pid is not None else
+                 "finished" if reached(ck.t, cfg.time.t_end) else
+                 f"not finished: molstress run --resume {run} continues it")
         lines.append(f"  checkpoint: t = {ck.t:.6g} s, step {ck.step}, {len(ck.m)} particles, "
-                     f"written {age / 60:.3g} min ago; "
-                     + ("finished" if done else f"not finished: molstress run --resume {run} "
-                                                "continues it"))
+                     f"written {age / 60:.3g} min ago; {state}")
     if (run / TIMESERIES).is_file():
         ts = read_timeseries(run / TIMESERIES)
         if ts["t"].size:

@@ -26,6 +26,7 @@ from ..io.timeseries import TimeSeriesWriter
 from ..neighbors import CellList, MotionBound, Staging, _cells, lists_within
 from ..physics.forcing import add_body_acceleration, forcing
 from . import _checks
+from .lock import RunLock
 from .progress import Progress, _hms
 from .schedules import TimeInterval, WallTimeInterval
 
@@ -409,8 +410,13 @@ class Simulation:
 
     def run(self, max_steps: int | None = None, progress: bool | None = None,
             estimate_after: int = 20) -> RunResult:
-        """Advance to time.t_end (or ``max_steps`` more steps, then checkpoint and stop)."""
+        """Advance to time.t_end (or ``max_steps`` more steps, then checkpoint and stop),
+        holding the directory's lock (``simulation.lock``): a second run there is refused."""
         self.out.mkdir(parents=True, exist_ok=True)
+        with RunLock(self.out):
+            return self._run(max_steps, progress, estimate_after)
+
+    def _run(self, max_steps, progress, estimate_after) -> RunResult:
         if self.fresh:
             # a stop file older than the run is not meant for it (one left by a run that
             # reached t_end before it looked, say)
