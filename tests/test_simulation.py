@@ -218,6 +218,25 @@ def test_a_lattice_the_kernel_sees_badly_is_warned_of_and_goes_unstable(tmp_path
     assert modes[128][0] == pytest.approx(exact, rel=0.25)
 
 
+def test_outputs_due_more_often_than_the_steps_are_warned_of(tmp_path):
+    """A snapshot or checkpoint interval below the first time step writes that file every
+    step, and the run says so, with the step; at the step itself, or a resumed run, not."""
+    dt = Simulation(small_tgv(tmp_path), tmp_path / "probe").dt0
+    sim = Simulation(small_tgv(tmp_path, f"output.snapshot_interval={dt / 2!r}",
+                               f"output.checkpoint_interval={dt / 3!r}", name="often"),
+                     tmp_path / "often")
+    assert sim.warnings == [
+        f"output.snapshot_interval = {dt / 2:g} s is below the time step, {dt:.3g} s: a "
+        "snapshot every step",
+        f"output.checkpoint_interval = {dt / 3:g} s is below the time step, {dt:.3g} s: a "
+        "checkpoint every step"]
+    sim.run(max_steps=3)
+    assert len(run_snapshots(tmp_path / "often")) == 4            # t = 0 and each step
+    assert Simulation.resume(tmp_path / "often").warnings == []
+    assert Simulation(small_tgv(tmp_path, f"output.snapshot_interval={dt!r}", name="once"),
+                      tmp_path / "once").warnings == []
+
+
 def test_a_run_from_a_snapshot_starts_at_its_time(tmp_path):
     """As GIZMO starts from a snapshot at its header's time: a run from snapshot_002 of
     another (t = 0.04 s and a step, every 0.02 s) starts there, writes it again as

@@ -187,6 +187,19 @@ def _lattice_warnings(cfg: _config.Config, m: np.ndarray, rho: np.ndarray) -> li
             f"{100 * LATTICE_DENSITY_TOLERANCE:g} %"]
 
 
+def _output_warnings(cfg: _config.Config, dt: float) -> list[str]:
+    """A warning for each file output due more often than the run steps (its interval below
+    the first time step dt [s]): it is then written every step, which for a snapshot of the
+    336² kolmogorov case is 10 MB a step."""
+    o = cfg.output
+    return [f"output.{key} = {interval:g} s is below the time step, {dt:.3g} s: a {what} "
+            f"every step"
+            for key, interval, what in (("snapshot_interval", o.snapshot_interval, "snapshot"),
+                                        ("checkpoint_interval", o.checkpoint_interval,
+                                         "checkpoint"))
+            if 0 < interval < dt]
+
+
 #: steps a run takes before it times itself for the estimate of its wall time
 WARM_STEPS = 5
 
@@ -259,6 +272,8 @@ class Simulation:
         self._snapshot_step = None
         self._max_v = (-1, None)            # (step, max|v|) of the last blow-up check
         self.dt0 = self.time_step()
+        if self.fresh:
+            self.warnings += _output_warnings(cfg, self.dt0)
 
     # -- physics -------------------------------------------------------------------------------
     def _rates(self, x3, v3, dv3=None, rho_old=None, p_old=None, dt=0.0):
