@@ -144,11 +144,26 @@ def test_overrides():
     (["lattice.seed=-1"], "lattice.seed must be >= 0, got -1"),
     (["lattice.jitter=0.6"], "lattice.jitter must be <= 0.5 (of Δl), got 0.6"),
     (["time.t_end"], "--set expects section.key=value"),
+    (["domain.dim=1", "domain.lengths=[0.042]"],
+     "forcing.chi = 1.75 m/s² needs domain.dim >= 2"),
+    (["domain.dim=1", "domain.lengths=[0.042]", "forcing.chi=0", "initial.velocity=kolmogorov"],
+     "initial.velocity = \"kolmogorov\" (u1 = U sin(k2 x2)) needs domain.dim >= 2"),
+    (["domain.dim=3", "domain.lengths=[0.042, 0.042, 0.042]", "lattice.spacing=0.0021",
+      "initial.velocity=taylor_green"], "is a 2D vortex; domain.dim is 3"),
 ])
 def test_bad_values(sets, msg):
     with pytest.raises(ValueError) as err:
         config.load("kolmogorov", sets)
     assert msg in str(err.value)
+
+
+@pytest.mark.nojit
+def test_a_line_takes_no_flow_that_varies_along_x2():
+    """In 1D the Kolmogorov forcing and velocity, which vary along x2, are refused (above); a
+    line at rest without forcing is a case."""
+    line = ["domain.dim=1", "domain.lengths=[0.042]", "forcing.chi=0"]
+    assert config.load("kolmogorov", line).domain.dim == 1
+    assert config.load("kolmogorov-laminar", line).initial.velocity == "rest"
 
 
 @pytest.mark.nojit

@@ -169,7 +169,7 @@ def initial_state(cfg, start: bool = False):
         v = taylor_green_velocity(x, box, U)
     else:  # "kolmogorov": the laminar mode u1 = U sin(k2 x2)
         v = np.zeros_like(x)
-        v[:, 0] = U * np.sin(cfg.forcing.k2 * x[:, 1 % d.dim])
+        v[:, 0] = U * np.sin(cfg.forcing.k2 * x[:, 1])
     rho = np.full(x.shape[0], cfg.fluid.rho_ref)
     if cfg.initial.velocity == "taylor_green":
         # the analytic pressure p - p_ref = -(ρU²/4)(cos 2kx + cos 2ky) through the EOS: a

@@ -206,6 +206,19 @@ def check(cfg: Config, new: bool = True) -> Config:
     for name, value, options in choices:
         if value not in options:
             raise unknown(name, value, options)
+    if not cfg.initial.snapshot and cfg.initial.velocity == "taylor_green" and d.dim != 2:
+        raise ValueError(f"initial.velocity = \"taylor_green\" is a 2D vortex; domain.dim "
+                         f"is {d.dim}")
+    if d.dim == 1:
+        # both vary along x2, which a line has not: the forcing would be zero, and a
+        # "Kolmogorov" velocity along x1 would be a sound wave, not a shear flow
+        if cfg.forcing.chi != 0:
+            raise ValueError(f"forcing.chi = {cfg.forcing.chi:g} m/s² needs domain.dim >= 2: "
+                             f"the Kolmogorov forcing χ sin(k2 x2) e1 varies along x2 (set "
+                             f"forcing.chi = 0 in 1D)")
+        if not cfg.initial.snapshot and cfg.initial.velocity == "kolmogorov":
+            raise ValueError("initial.velocity = \"kolmogorov\" (u1 = U sin(k2 x2)) needs "
+                             "domain.dim >= 2")
     if cfg.scheme.transport_velocity and cfg.scheme.name != "wcsph":
         raise ValueError(f"scheme.transport_velocity is a WCSPH option; scheme "
                          f"{cfg.scheme.name!r} has none")
