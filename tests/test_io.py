@@ -1,6 +1,9 @@
 """Snapshots: real GIZMO files (single and multi-file), round trips, yt, bad files, units, and
 PySPH's output in both its formats."""
 
+import os
+import stat
+
 import h5py
 import numpy as np
 import pytest
@@ -272,6 +275,21 @@ def test_write_is_atomic(tmp_path, snap):
         write_snapshot(path, bad)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["snap.hdf5"]
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("umask,mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)],
+                         ids=["022", "077", "002"])
+def test_written_files_have_the_umask_permissions(tmp_path, snap, umask, mode):
+    """Snapshots (and every atomic write) get 0666 less the umask, as any file the process
+    creates, not the 0600 of a temporary file: the group that shares a run directory can read
+    them when the umask lets it."""
+    old = os.umask(umask)
+    try:
+        path = write_snapshot(tmp_path / "snap.hdf5", snap)
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == mode
 
 
 UNIT_SQUARE = [(0.0, 1.0), (0.0, 1.0)]
