@@ -169,3 +169,18 @@ def test_errors_are_one_line(args, msg, tmp_path):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
     assert msg in lines[0] and "Traceback" not in r.stderr
+
+
+@pytest.mark.nojit
+def test_version_is_the_installed_one(capsys):
+    """--version prints the package's version, which is the one installed (pyproject.toml)."""
+    from importlib.metadata import version
+
+    import molstress
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out == f"molstress {version('molstress')}\n"
+    assert molstress.__version__ == version("molstress")
+

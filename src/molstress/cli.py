@@ -20,6 +20,9 @@ class _Parser(argparse.ArgumentParser):
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="molstress", description="Implicit molecular stresses of kernel-based "
                 "fluid elements (Okraschevski et al., PRE 103, 033304, 2021).")
+    from . import __version__
+
+    p.add_argument("--version", action="version", version=f"molstress {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     a = sub.add_parser("analyze", help="kernel-element analysis of a GIZMO-format snapshot "
