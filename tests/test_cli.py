@@ -184,3 +184,16 @@ def test_version_is_the_installed_one(capsys):
     assert capsys.readouterr().out == f"molstress {version('molstress')}\n"
     assert molstress.__version__ == version("molstress")
 
+
+@pytest.mark.nojit
+def test_a_reader_that_stops_reading_is_no_error():
+    """molstress info … | head: once the pipe's reader has gone, the command stops quietly
+    with the status of a process that SIGPIPE ended (141), as cat does, not with an error
+    line on stderr."""
+    snap = str(gizmo_snapshot("snapshot_000.hdf5"))
+    p = subprocess.Popen([sys.executable, "-m", "molstress", "info", *[snap] * 300],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p.stdout.readline()              # it has started writing
+    p.stdout.close()
+    err = p.stderr.read()
+    assert p.wait(timeout=600) == 141 and err == ""

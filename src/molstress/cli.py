@@ -4,10 +4,13 @@ call, exit code)."""
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 
 EXIT_USAGE = 2
 EXIT_ERROR = 1
+EXIT_PIPE = 128 + signal.SIGPIPE
 
 
 class _Parser(argparse.ArgumentParser):
@@ -226,6 +229,11 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         _run(args)
+    except BrokenPipeError:
+        # the reader stopped reading (molstress info RUN | head): no error, as for cat, whose
+        # SIGPIPE status this is; stdout goes to /dev/null so that its flush at exit is quiet
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_PIPE
     except Exception as exc:  # noqa: BLE001 - the CLI's one-line contract
         from .simulation import Interrupted, SimulationError
 
