@@ -218,6 +218,41 @@ def test_a_lattice_the_kernel_sees_badly_is_warned_of_and_goes_unstable(tmp_path
     assert modes[128][0] == pytest.approx(exact, rel=0.25)
 
 
+def test_a_full_disk_stops_the_run_with_its_step_and_keeps_the_checkpoint(tmp_path,
+                                                                          monkeypatch):
+    """An output that cannot be written (ENOSPC: a full disk or a quota, at the third
+    snapshot) stops the run with its step, time and cause, and names the last good
+    checkpoint; resumed from it once there is room, the run ends with the outputs of one that
+    never failed."""
+    import errno
+
+    import molstress.simulation as simulation
+
+    sets = ["output.snapshot_interval=0.01", "output.checkpoint_interval=0.015"]
+    Simulation(small_tgv(tmp_path, *sets, name="whole"), tmp_path / "whole").run()
+    write, calls = simulation.write_snapshot, []
+
+    def full(path, snap):
+        calls.append(path)
+        if len(calls) == 3:
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        return write(path, snap)
+
+    monkeypatch.setattr(simulation, "write_snapshot", full)
+    sim = Simulation(small_tgv(tmp_path, *sets, name="full"), tmp_path / "full")
+    with pytest.raises(SimulationError) as err:
+        sim.run()
+    s, ck = sim.state, read_checkpoint(tmp_path / "full" / CHECKPOINT)
+    assert str(err.value) == (
+        f"output failed at step {s.step}, t = {s.t:.6g} s: [Errno 28] No space left on device: "
+        f"'{calls[2]}'; the last good checkpoint is {tmp_path / 'full' / CHECKPOINT} "
+        f"(t = {ck.t:.6g} s)")
+    assert 0.015 <= ck.t < s.t and calls[2].name == "snapshot_002.hdf5"
+    monkeypatch.setattr(simulation, "write_snapshot", write)
+    assert Simulation.resume(tmp_path / "full").run().finished
+    assert_same_outputs(tmp_path / "whole", tmp_path / "full")
+
+
 def test_outputs_due_more_often_than_the_steps_are_warned_of(tmp_path):
     """A snapshot or checkpoint interval below the first time step writes that file every
     step, and the run says so, with the step; at the step itself, or a resumed run, not."""

@@ -271,6 +271,7 @@ class Simulation:
         self._series_step = None       # the steps of the last time-series row and snapshot
         self._snapshot_step = None
         self._max_v = (-1, None)            # (step, max|v|) of the last blow-up check
+        self._checkpoint_t = None if self.fresh else state.t   # t of the last checkpoint
         self.dt0 = self.time_step()
         if self.fresh:
             self.warnings += _output_warnings(cfg, self.dt0)
@@ -347,9 +348,11 @@ class Simulation:
         self.checkpoint_wall.reset()        # the wall-clock interval counts from the last one
         counters = {k: v.count for k, v in self.schedules.items()}
         ab3 = s.ab3 if s.ab3 is not None else np.zeros_like(s.a3)
-        return write_checkpoint(self.out / CHECKPOINT, Checkpoint(
+        path = write_checkpoint(self.out / CHECKPOINT, Checkpoint(
             s.x3, s.v3, s.a3, ab3, s.rho, s.p, s.m, s.H, s.vsig, s.ids, s.t, s.step, counters,
             self.cfg.as_dict()))
+        self._checkpoint_t = s.t
+        return path
 
     def _outputs(self, dt: float, series: TimeSeriesWriter, final: bool = False,
                  finished: bool = False) -> None:
@@ -511,6 +514,14 @@ class Simulation:
                                  f" ({rate * len(s.m):.3g} particle-updates/s): "
                                  f"{_hms(left / rate)} of wall time")
             self._outputs(dt if steps else self.dt0, series, final=True, finished=finished)
+        except OSError as exc:
+            # a full disk or a quota: the outputs are written atomically, so those before this
+            # one, the last good checkpoint among them, are whole
+            t_ck = self._checkpoint_t
+            raise SimulationError(
+                f"output failed at step {s.step}, t = {s.t:.6g} s: {exc}; " +
+                (f"the last good checkpoint is {self.out / CHECKPOINT} (t = {t_ck:.6g} s)"
+                 if t_ck is not None else "no checkpoint was written")) from exc
         finally:
             for sig, h in old.items():
                 signal.signal(sig, h)
