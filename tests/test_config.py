@@ -144,6 +144,8 @@ def test_overrides():
     (["lattice.seed=-1"], "lattice.seed must be >= 0, got -1"),
     (["lattice.jitter=0.6"], "lattice.jitter must be <= 0.5 (of Δl), got 0.6"),
     (["time.t_end"], "--set expects section.key=value"),
+    (["initial.velocity=kolmogorov", "initial.amplitude=-2"], "initial.amplitude = -2 m/s is "
+     "not below fluid.c_s = 2 m/s (Mach 1): a weakly compressible flow needs U << c_s"),
     (["domain.dim=1", "domain.lengths=[0.042]"],
      "forcing.chi = 1.75 m/s² needs domain.dim >= 2"),
     (["domain.dim=1", "domain.lengths=[0.042]", "forcing.chi=0", "initial.velocity=kolmogorov"],

@@ -206,6 +206,13 @@ def check(cfg: Config, new: bool = True) -> Config:
     for name, value, options in choices:
         if value not in options:
             raise unknown(name, value, options)
+    U, c_s = cfg.initial.amplitude, cfg.fluid.c_s
+    if not cfg.initial.snapshot and cfg.initial.velocity != "rest" and abs(U) >= c_s:
+        # the schemes assume a Mach number well below 1 (the Taylor–Green vortex's analytic
+        # pressure, put into the density through the EOS, makes it negative from U = √2 c_s)
+        raise ValueError(f"initial.amplitude = {U:g} m/s is not below fluid.c_s = {c_s:g} m/s "
+                         f"(Mach {abs(U) / c_s:.3g}): a weakly compressible flow needs "
+                         f"U << c_s (the taylor-green case: Mach 0.1)")
     if not cfg.initial.snapshot and cfg.initial.velocity == "taylor_green" and d.dim != 2:
         raise ValueError(f"initial.velocity = \"taylor_green\" is a 2D vortex; domain.dim "
                          f"is {d.dim}")
