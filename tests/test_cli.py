@@ -127,6 +127,8 @@ def test_nozzle_command(tmp_path, capsys):
     (["vtk", "PYSPH"], "PySPH output does not record its domain"),
     (["vtk", "TEXT"], "not an HDF5 file"),
     (["vtk", "EMPTY"], "neither a run directory (no snapshot_NNN.hdf5) nor a multi-file"),
+    (["info", "EMPTY"], "neither a run directory (no snapshot_NNN.hdf5) nor a multi-file"),
+    (["analyze", "EMPTY"], "neither a run directory (no snapshot_NNN.hdf5) nor a multi-file"),
     (["vtk", "SNAP", "SNAP"], "two inputs would both be written as snapshot_000.vtu"),
     (["vtk", "SNAP", "--open"], "--open goes with --domain"),
     (["info", "TEXT"], "not an HDF5 file"),

@@ -262,7 +262,11 @@ def test_a_multi_file_snapshot_with_a_part_wrong_says_which(tmp_path):
     with pytest.raises(ValueError, match="not named STEM.K.hdf5"):
         read_snapshot(odd)
     # a folder that is not one snapshot's
-    with pytest.raises(ValueError, match="holds 0"):
+    with pytest.raises(ValueError, match="neither a run directory .* nor a multi-file snapshot"):
+        read_snapshot(tmp_path / "uneven")
+    for name in ("a.0.hdf5", "b.0.hdf5"):
+        (tmp_path / "uneven" / name).write_bytes(b"")
+    with pytest.raises(ValueError, match="exactly one file .*, and holds 2"):
         read_snapshot(tmp_path / "uneven")
 
 @pytest.mark.nojit

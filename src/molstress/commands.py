@@ -11,6 +11,7 @@ from . import kernels
 from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
 from .io import read_snapshot, run_snapshots, write_fields, write_fields_vtu, write_pvd, write_vtu
+from .io.gizmo import first_part
 from .io.vtk import snapshot_point_data
 
 #: Side of the figure grid is at most this many points.
@@ -110,9 +111,8 @@ def _vtk_inputs(paths) -> list[Path]:
     out = []
     for p in map(Path, paths):
         run = run_snapshots(p) if p.is_dir() else []
-        if p.is_dir() and not run and not any(p.glob("*.0.hdf5")):
-            raise ValueError(f"{p}: a folder, but neither a run directory (no snapshot_NNN.hdf5)"
-                             f" nor a multi-file snapshot (no *.0.hdf5)")
+        if p.is_dir() and not run:
+            first_part(p)            # a multi-file snapshot's folder, or a ValueError
         out += run or [p]
     return out
 

@@ -210,7 +210,7 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=
     """
     path = Path(path)
     if path.is_dir():
-        path = _first_part(path)
+        path = first_part(path)
     if not path.is_file():
         raise _fail(path, "no such file")
     from . import pysph
@@ -236,14 +236,17 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=
         raise _fail(path, f"unreadable HDF5 file ({exc})") from None
 
 
-def _first_part(folder: Path) -> Path:
+def first_part(folder: Path) -> Path:
     """File 0 of the multi-file snapshot in ``folder`` (GIZMO's snapdir_NNN)."""
     first = sorted(folder.glob("*.0.hdf5"))
     own = run_snapshots(folder)
     if not first and own:
         raise _fail(folder, f"a run directory, which holds {len(own)} snapshot"
                             f"{'s' * (len(own) != 1)}: give one of them, e.g. {own[-1]}")
-    if len(first) != 1:
+    if not first:
+        raise _fail(folder, "a folder, but neither a run directory (no snapshot_NNN.hdf5) nor "
+                            "a multi-file snapshot (no *.0.hdf5)")
+    if len(first) > 1:
         raise _fail(folder, "a folder, but not of one multi-file snapshot (it must hold exactly "
                             f"one file *.0.hdf5, and holds {len(first)})")
     return first[0]
