@@ -658,18 +658,22 @@ def test_a_stop_file_ends_the_run_as_sigint_does(tmp_path):
     assert Simulation(small_tgv(tmp_path, name="new"), tmp_path / "new").run().finished
 
 
-def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGHUP"])
+def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path, sig):
+    """Ctrl-C, or SIGHUP of a closed terminal, checkpoints and stops the run, which a resume
+    continues."""
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "molstress", "run", "taylor-green", "--out", str(out),
            "--set", "lattice.spacing=0.05", "--set", "time.t_end=50", "--quiet"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    sig = getattr(signal, sig)
     series = out / "timeseries.csv"
     deadline = time.time() + 120
     while time.time() < deadline:
         if series.exists() and len(series.read_text().splitlines()) > 5:
             break
         time.sleep(0.2)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130
     assert len(err.strip().splitlines()) == 1 and "checkpoint written" in err
@@ -681,6 +685,29 @@ def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path):
     assert sim.state.step == ck.step
     res = sim.run(max_steps=3, progress=False)
     assert res.state.step == ck.step + 3
+
+
+def test_under_nohup_a_hangup_does_not_stop_the_run(tmp_path):
+    """A run started with SIGHUP ignored (nohup) keeps it ignored: the hangup of its terminal
+    does not stop it, where a handler of ours would have."""
+    out = tmp_path / "run"
+    code = ("import signal, sys; signal.signal(signal.SIGHUP, signal.SIG_IGN); "
+            "from molstress.cli import main; sys.exit(main(sys.argv[1:]))")
+    cmd = [sys.executable, "-c", code, "run", "taylor-green", "--out", str(out), "--set",
+           "lattice.spacing=0.05", "--set", "time.t_end=0.3", "--set",
+           "output.timeseries_interval=0.001", "--quiet"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    series = out / "timeseries.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if series.exists() and len(series.read_text().splitlines()) > 5:
+            break
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGHUP)
+    out_text, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert out_text.startswith("done: t = 0.3 s")
+    assert read_checkpoint(out / CHECKPOINT).t == pytest.approx(0.3)
 
 
 def test_edac_taylor_green_decays_at_the_viscous_rate(tmp_path):

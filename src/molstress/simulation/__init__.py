@@ -46,7 +46,8 @@ class SimulationError(RuntimeError):
 
 
 class Interrupted(RuntimeError):
-    """SIGINT/SIGTERM or the stop file: a checkpoint was written and the run stopped."""
+    """SIGINT, SIGTERM, SIGHUP or the stop file: a checkpoint was written and the run
+    stopped."""
 
 
 def reached(t: float, t_end: float) -> bool:
@@ -198,6 +199,17 @@ def _output_warnings(cfg: _config.Config, dt: float) -> list[str]:
                                         ("checkpoint_interval", o.checkpoint_interval,
                                          "checkpoint"))
             if 0 < interval < dt]
+
+
+def _stopping_signals() -> list[int]:
+    """The signals on which a run checkpoints and stops: SIGINT (Ctrl-C), SIGTERM (kill, a
+    batch system's time limit) and SIGHUP (the terminal or ssh session closed, which would
+    otherwise end the run without a checkpoint), but not SIGHUP where it is ignored: under
+    nohup the run is meant to outlive its terminal."""
+    sigs = [signal.SIGINT, signal.SIGTERM]
+    if hasattr(signal, "SIGHUP") and signal.getsignal(signal.SIGHUP) is not signal.SIG_IGN:
+        sigs.append(signal.SIGHUP)
+    return sigs
 
 
 #: steps a run takes before it times itself for the estimate of its wall time
@@ -468,7 +480,7 @@ class Simulation:
         def handler(signum, frame):
             stop["sig"] = signum
 
-        old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+        old = {sig: signal.signal(sig, handler) for sig in _stopping_signals()}
         start = time.perf_counter()
         steps = 0
         finished = False
