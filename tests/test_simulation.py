@@ -687,6 +687,35 @@ def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path, sig):
     assert res.state.step == ck.step + 3
 
 
+def test_a_terminal_that_goes_away_does_not_stop_the_run(tmp_path, monkeypatch):
+    """The progress bar's terminal closing mid-run (writes fail with EIO, as after a hangup)
+    switches the display off; the run finishes with the outputs of a run without one."""
+    import errno
+
+    class Closing:
+        """A terminal that takes three writes, then is gone."""
+
+        writes = 0
+
+        def isatty(self):
+            return True
+
+        def write(self, text):
+            Closing.writes += 1
+            if Closing.writes > 3:
+                raise OSError(errno.EIO, "Input/output error")
+
+        def flush(self):
+            pass
+
+    Simulation(small_tgv(tmp_path, name="quiet"), tmp_path / "quiet").run(progress=False)
+    monkeypatch.setattr(sys, "stderr", Closing())
+    assert Simulation(small_tgv(tmp_path, name="shown"), tmp_path / "shown").run(
+        progress=True).finished
+    assert Closing.writes > 3
+    assert_same_outputs(tmp_path / "quiet", tmp_path / "shown")
+
+
 def test_under_nohup_a_hangup_does_not_stop_the_run(tmp_path):
     """A run started with SIGHUP ignored (nohup) keeps it ignored: the hangup of its terminal
     does not stop it, where a handler of ours would have."""

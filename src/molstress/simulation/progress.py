@@ -1,4 +1,8 @@
-"""Progress report: a tqdm bar in simulated time on a terminal, plain periodic lines otherwise."""
+"""Progress report: a tqdm bar in simulated time on a terminal, plain periodic lines otherwise.
+
+A display that can no longer be written (the terminal closed, a pipe's reader gone: OSError)
+switches itself off instead of stopping the run: the run's own outputs do not depend on it.
+"""
 
 from __future__ import annotations
 
@@ -19,11 +23,24 @@ class Progress:
         if enabled and getattr(self.stream, "isatty", lambda: False)():
             from tqdm import tqdm
 
-            self.bar = tqdm(total=t_end, initial=t0, unit="s sim", file=self.stream,
-                            bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s "
-                                       "[{elapsed}<{remaining}{postfix}]")
+            self._shown(lambda: setattr(self, "bar", tqdm(
+                total=t_end, initial=t0, unit="s sim", file=self.stream,
+                bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s "
+                           "[{elapsed}<{remaining}{postfix}]")))
+
+    def _shown(self, write) -> None:
+        """Call write(); if the stream fails, show nothing more."""
+        try:
+            write()
+        except OSError:
+            if self.bar is not None:
+                self.bar.disable = True      # so that tqdm writes nothing when it is closed
+            self.bar, self.quiet = None, True
 
     def update(self, t: float, step: int, dt: float) -> None:
+        self._shown(lambda: self._update(t, step, dt))
+
+    def _update(self, t: float, step: int, dt: float) -> None:
         self.steps += 1
         now = time.perf_counter()
         rate = self.steps / max(now - self.start, 1e-9)
@@ -44,13 +61,13 @@ class Progress:
         if self.quiet:
             return
         if self.bar is not None:
-            self.bar.write(text, file=self.stream)
+            self._shown(lambda: self.bar.write(text, file=self.stream))
         else:
-            print(text, file=self.stream, flush=True)
+            self._shown(lambda: print(text, file=self.stream, flush=True))
 
     def close(self) -> None:
         if self.bar is not None:
-            self.bar.close()
+            self._shown(self.bar.close)
 
 
 def _hms(seconds: float) -> str:
