@@ -84,6 +84,29 @@ def test_analyze_pysph_output(tmp_path, capsys):
 
 
 @pytest.mark.nojit
+def test_analyze_takes_the_snapshots_kernel_and_neighbour_number(tmp_path):
+    """By default an analysis takes the kernel and N_NGB that the snapshot's header records,
+    those of the run that wrote it. It matters in 3D: on a 12³ lattice of a run with N_NGB =
+    128 the kernel density is m/Δl³ to 0.2 %, where the paper's 2D choice, N_NGB = 32, would
+    put it 7.7 % off (Wendland C4). --n-ngb given wins."""
+    from molstress import commands
+
+    box = Box([0.006] * 3)
+    x = lattice([12] * 3, box)
+    path = write_snapshot(tmp_path / "lattice.hdf5", Snapshot(
+        x=x, v=np.zeros_like(x), m=1000 * 0.0005**3, box=box, H=0.0016, rho=1000.0,
+        kernel="wendland_c4", n_ngb=128.0))
+    rho = {}
+    for n_ngb in (None, 32):
+        res = commands.analyze(path, tmp_path / f"ana{n_ngb}", n_ngb=n_ngb, figures=False)
+        with h5py.File(res.fields_path) as f:
+            rho[n_ngb] = f["rho"][()] / 1000 - 1
+        assert "kernel wendland_c4 (the snapshot's)" in res.summary[0]
+        assert ("from N_NGB = 128 (the snapshot's) and mean spacing" in res.summary[0]) == (
+            n_ngb is None)
+    assert np.abs(rho[None]).max() < 2e-3 and rho[32].min() > 0.07
+
+
 def test_info_on_gizmo_data(capsys):
     """GIZMO's folder reads as a run's snapshots (their number and times, from the files),
     its snapshot_002 as what it holds: GIZMO's, at t = 0.01 s, without accelerations."""

@@ -3,6 +3,7 @@ PySPH's output in both its formats."""
 
 import os
 import stat
+from dataclasses import replace
 
 import h5py
 import numpy as np
@@ -32,6 +33,7 @@ def test_reads_real_gizmo_snapshots():
     assert s0.source == "gizmo" and s0.dim == 2 and s0.n == 10000
     assert s0.box == Box([0.042, 0.042], periodic=True)
     assert s0.time == 0.0 and s2.time == pytest.approx(0.01)
+    assert (s0.kernel, s0.n_ngb) == ("wendland_c4", 32.0)      # Kernel_Function_ID 7
     assert s0.x.dtype == np.float64 and s0.x.shape == (10000, 2)
     np.testing.assert_allclose(s0.m, 1.764e-4, rtol=1e-6)
     np.testing.assert_allclose(s0.H, 3.19 * 420e-6, rtol=2e-3)
@@ -85,6 +87,7 @@ def test_round_trip(tmp_path, snap):
         np.testing.assert_array_equal(getattr(back, name), getattr(snap, name))
     np.testing.assert_array_equal(back.ids, np.arange(1, snap.n + 1))
     assert back.config == snap.config
+    assert (back.kernel, back.n_ngb) == ("wendland_c4", 32.0)   # the config's
     with h5py.File(path) as f:
         h = f["Header"].attrs
         assert h["GIZMO_version"] == 2022 and h["NumFilesPerSnapshot"] == 1
@@ -95,6 +98,28 @@ def test_round_trip(tmp_path, snap):
         assert f["PartType0/Coordinates"].shape == (snap.n, 3)
         assert np.all(f["PartType0/Coordinates"][:, 2] == 0)
         assert f["molstress"].attrs["dim"] == 2
+
+
+@pytest.mark.nojit
+def test_the_header_records_the_kernel_and_its_neighbour_number(tmp_path, snap):
+    """A snapshot's kernel and N_NGB go into GIZMO's header (Kernel_Function_ID,
+    Effective_Kernel_NeighborNumber) and come back from it, given as fields or by the config;
+    a kernel ID we do not have, an N_NGB that is no positive number, or none recorded (PySPH's
+    output) read as None."""
+    own = replace(snap, config={}, kernel="quintic_spline", n_ngb=28.0)
+    path = write_snapshot(tmp_path / "own.hdf5", own)
+    back = read_snapshot(path)
+    assert (back.kernel, back.n_ngb) == ("quintic_spline", 28.0)
+    with h5py.File(path) as f:
+        assert f["Header"].attrs["Kernel_Function_ID"] == 4      # GIZMO's "quartic"
+    with h5py.File(path, "a") as f:
+        f["Header"].attrs["Kernel_Function_ID"] = 99
+        f["Header"].attrs["Effective_Kernel_NeighborNumber"] = 0.0
+    assert (read_snapshot(path).kernel, read_snapshot(path).n_ngb) == (None, None)
+    bare = write_snapshot(tmp_path / "bare.hdf5", replace(snap, config={}))
+    assert (read_snapshot(bare).kernel, read_snapshot(bare).n_ngb) == (None, None)
+    pysph = read_snapshot(PYSPH_DATA / "taylor_green_00027.npz", domain=UNIT_SQUARE)
+    assert (pysph.kernel, pysph.n_ngb) == (None, None)
 
 
 @pytest.mark.nojit

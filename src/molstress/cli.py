@@ -35,11 +35,14 @@ def _parser() -> argparse.ArgumentParser:
     a.add_argument("--out", default=None, help="output directory (default: SNAPSHOT stem + _analysis)")
     g = a.add_mutually_exclusive_group()
     g.add_argument("--n-ngb", type=float, default=None,
-                   help="constant H from this N_NGB and the mean spacing (default 32)")
+                   help="constant H from this N_NGB and the mean spacing (default: the "
+                        "snapshot's, from its header, else 32)")
     g.add_argument("--H", default=None,
                    help="constant support radius H in m, 'snapshot' for the file's SmoothingLength"
-                        " or 'adaptive' for H per particle from N_NGB = 32 (GIZMO's rule)")
-    a.add_argument("--kernel", default="wendland_c4")
+                        " or 'adaptive' for H per particle from the snapshot's N_NGB (GIZMO's "
+                        "rule)")
+    a.add_argument("--kernel", default=None,
+                   help="default: the snapshot's, from its header, else wendland_c4")
     a.add_argument("--no-figures", action="store_true")
     a.add_argument("--vtk", action="store_true",
                    help="also write fields.vtu, the same fields for ParaView")

@@ -27,18 +27,35 @@ class AnalysisOutput:
     vtu_path: Path | None = None
 
 
+#: What an analysis takes where neither the user nor the snapshot's header names a kernel or
+#: N_NGB: the paper's (GIZMO's Wendland C4 with N_NGB = 32).
+DEFAULT_KERNEL, DEFAULT_N_NGB = "wendland_c4", 32.0
+
+
+def _n_ngb(snap, n_ngb: float | None) -> tuple[float, str]:
+    """(N_NGB, where from): the one given, else the snapshot's (its header's, as the code that
+    wrote it used), else DEFAULT_N_NGB."""
+    if n_ngb is not None:
+        return float(n_ngb), ""
+    if snap.n_ngb is not None:
+        return snap.n_ngb, " (the snapshot's)"
+    return DEFAULT_N_NGB, ""
+
+
 def resolve_H(snap, n_ngb: float | None, H: float | str | None) -> tuple[np.ndarray | float, str]:
     """The support radius for an analysis: a constant from N_NGB and the mean spacing (the
-    paper's choice, default N_NGB = 32), a given constant, ``"snapshot"`` (the file's
-    per-particle H) or ``"adaptive"`` (per-particle H solved from N_NGB = 32, as GIZMO does)."""
+    paper's choice), a given constant, ``"snapshot"`` (the file's per-particle H) or
+    ``"adaptive"`` (per-particle H solved from N_NGB, as GIZMO does). N_NGB: the one given,
+    else the snapshot's header's, else 32 (``_n_ngb``)."""
     if H is not None and n_ngb is not None:
         raise ValueError("give either --n-ngb or --H, not both")
     if isinstance(H, str):
         if H == "adaptive":
             from .analysis import adaptive_H
 
-            return (adaptive_H(snap.x, snap.box, 32.0 if n_ngb is None else n_ngb),
-                    "per-particle H from N_NGB (GIZMO's convention)")
+            n, whose = _n_ngb(snap, n_ngb)
+            return (adaptive_H(snap.x, snap.box, n),
+                    f"per-particle H from N_NGB = {n:g}{whose} (GIZMO's convention)")
         if H != "snapshot":
             try:
                 H = float(H)
@@ -53,23 +70,29 @@ def resolve_H(snap, n_ngb: float | None, H: float | str | None) -> tuple[np.ndar
         if not (np.isfinite(H) and H > 0):
             raise ValueError(f"--H must be finite and > 0, got {H!r}")
         return float(H), f"constant H = {H:.6g} m"
-    n_ngb = 32.0 if n_ngb is None else float(n_ngb)
+    n_ngb, whose = _n_ngb(snap, n_ngb)
     spacing = (snap.box.volume / snap.n) ** (1.0 / snap.dim)
     h = kernels.support_radius(n_ngb, spacing, snap.dim)
-    return h, f"constant H = {h:.6g} m from N_NGB = {n_ngb:g} and mean spacing {spacing:.6g} m"
+    return h, (f"constant H = {h:.6g} m from N_NGB = {n_ngb:g}{whose} and mean spacing "
+               f"{spacing:.6g} m")
 
 
 def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
-            H: float | str | None = None, kernel: str = "wendland_c4",
+            H: float | str | None = None, kernel: str | None = None,
             figures: bool = True, domain=None, array: str | None = None,
             periodic: bool | None = None, vtk: bool = False) -> AnalysisOutput:
     """Kernel-element analysis of a snapshot: ``fields.hdf5`` at the particles (with ``vtk``
     also ``fields.vtu``, the same for ParaView) and, in 2D, the Fig. 5 maps evaluated on a
-    regular grid of kernel centres. domain, array and periodic are ``read_snapshot``'s (for
-    PySPH output)."""
-    kernels.get(kernel)  # unknown names fail before any work
+    regular grid of kernel centres. kernel and n_ngb: by default those the snapshot's header
+    records (the run's, ours or GIZMO's), else the paper's Wendland C4 and 32. domain, array
+    and periodic are ``read_snapshot``'s (for PySPH output)."""
+    if kernel is not None:
+        kernels.get(kernel)  # unknown names fail before any work
     snap = read_snapshot(snapshot, periodic=periodic, domain=domain, array=array)
     h, how = resolve_H(snap, n_ngb, H)
+    named = kernel or snap.kernel or DEFAULT_KERNEL
+    kernel_note = f"{named} (the snapshot's)" if kernel is None and snap.kernel else named
+    kernel = named
     out = Path(out)
     f = kernel_fields(snap.x, snap.v, snap.m, h, snap.box, kernel=kernel, a=snap.a)
     pr = principal_stresses(f.tau)
@@ -77,7 +100,8 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
                                meta={"snapshot": str(snapshot), "time": snap.time, "H": how})
     vtu_path = write_fields_vtu(out / "fields.vtu", f, pr, time=snap.time) if vtk else None
     summary = [
-        f"{snap.n} particles, dim {snap.dim}, t = {snap.time:g} s, kernel {kernel}, {how}",
+        f"{snap.n} particles, dim {snap.dim}, t = {snap.time:g} s, kernel {kernel_note}, "
+        f"{how}",
         f"kernel density: mean {f.rho.mean():.6g}, range [{f.rho.min():.6g}, {f.rho.max():.6g}]",
         f"tau_I  range [{pr.values[:, 0].min():.4g}, {pr.values[:, 0].max():.4g}]",
         f"tau_II range [{pr.values[:, -1].min():.4g}, {pr.values[:, -1].max():.4g}]",
@@ -180,12 +204,15 @@ def _snapshot_info(path: Path, snap) -> list[str]:
         if getattr(snap, name) is not None:
             shown.append(_ranges(name, getattr(snap, name), unit))
     lines.append("  " + "; ".join(shown))
+    if snap.kernel is not None or snap.n_ngb is not None:
+        # what analyze takes by default
+        lines.append(f"  kernel {snap.kernel or 'not recorded'}, N_NGB "
+                     f"{'not recorded' if snap.n_ngb is None else f'{snap.n_ngb:g}'} "
+                     f"(the header's)")
     cfg = snap.config
     if cfg:
         lines.append(f"  written by a run: case {cfg.get('case')}, scheme "
-                     f"{cfg.get('scheme', {}).get('name')}, kernel "
-                     f"{cfg.get('kernel', {}).get('name')}, N_NGB "
-                     f"{cfg.get('kernel', {}).get('n_ngb')}")
+                     f"{cfg.get('scheme', {}).get('name')}")
     return lines
 
 

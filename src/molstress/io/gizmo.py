@@ -46,7 +46,9 @@ class Snapshot:
     x (N, dim) m; v (N, dim) m/s; m (N,) kg; box: Box; time s; H (N,) m kernel support radius;
     rho (N,) kg/m^dim; p (N,) Pa (in 2D N/m); a (N, dim) m/s^2; ids (N,) integers;
     config: the resolved configuration that produced it (JSON-serialisable dict);
-    source: "molstress" or "gizmo" (who wrote the file).
+    source: "molstress" or "gizmo" (who wrote the file); kernel, n_ngb: the kernel (our name)
+    and N_NGB of the code that wrote it, where its header records them (GIZMO's
+    Kernel_Function_ID and Effective_Kernel_NeighborNumber, ours too), else None.
     """
 
     x: np.ndarray
@@ -61,6 +63,8 @@ class Snapshot:
     ids: np.ndarray | None = None
     config: dict = field(default_factory=dict)
     source: str = "molstress"
+    kernel: str | None = None
+    n_ngb: float | None = None
 
     @property
     def dim(self) -> int:
@@ -152,11 +156,14 @@ def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
             **SI_UNITS_CGS,
         })
         kernel = snap.config.get("kernel", {}) if isinstance(snap.config, dict) else {}
-        if isinstance(kernel, dict) and "n_ngb" in kernel:
-            h.attrs["Effective_Kernel_NeighborNumber"] = float(kernel["n_ngb"])
-        if isinstance(kernel, dict) and "name" in kernel:
+        kernel = kernel if isinstance(kernel, dict) else {}
+        n_ngb = snap.n_ngb if snap.n_ngb is not None else kernel.get("n_ngb")
+        if n_ngb is not None:
+            h.attrs["Effective_Kernel_NeighborNumber"] = float(n_ngb)
+        name = snap.kernel if snap.kernel is not None else kernel.get("name")
+        if name is not None:
             from ..kernels import KERNELS
-            k = KERNELS.get(kernel["name"])
+            k = KERNELS.get(name)
             if k is not None and k.gizmo_id is not None:
                 h.attrs["Kernel_Function_ID"] = k.gizmo_id
         g = f.create_group("PartType0")
@@ -181,6 +188,18 @@ def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
 
 def _fail(path, why: str) -> ValueError:
     return ValueError(f"{path}: {why}")
+
+
+def _kernel_of(hdr: dict) -> dict:
+    """The kernel (our name) and N_NGB that a header records, as Snapshot's fields: None where
+    it records none, or a kernel ID we do not have, or an N_NGB that is not a positive number."""
+    from ..kernels import from_gizmo_id
+
+    k = from_gizmo_id(int(np.ravel(hdr["Kernel_Function_ID"])[0])) \
+        if "Kernel_Function_ID" in hdr else None
+    n_ngb = float(np.ravel(hdr.get("Effective_Kernel_NeighborNumber", [np.nan]))[0])
+    return {"kernel": None if k is None else k.name,
+            "n_ngb": n_ngb if np.isfinite(n_ngb) and n_ngb > 0 else None}
 
 
 def _detect_dim(coords: np.ndarray) -> int:
@@ -385,7 +404,7 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None) -> S
             rho=scaled(dataset("Density", None, required=False), rho_u),
             p=scaled(dataset("Pressure", None, required=False), p_u),
             a=None if acc is None else acc[:, :dim] * (uv / ut),
-            ids=ids, config=config, source=source)
+            ids=ids, config=config, source=source, **_kernel_of(hdr))
         return snap.validated()
     except ValueError as exc:
         raise _fail(path, str(exc)) from None
