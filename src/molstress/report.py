@@ -155,7 +155,9 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     cfg = first.config or {}
     nu, mu = float(_setting(cfg, "fluid", "nu")), float(_setting(cfg, "forcing", "mu"))
     k2 = float(_setting(cfg, "forcing", "k2"))
-    n_ngb, kernel = float(_setting(cfg, "kernel", "n_ngb")), _setting(cfg, "kernel", "name")
+    # the header's, as analyze takes them (GIZMO's own snapshots record them too)
+    n_ngb = first.n_ngb if first.n_ngb is not None else float(_setting(cfg, "kernel", "n_ngb"))
+    kernel = first.kernel if first.kernel is not None else _setting(cfg, "kernel", "name")
     L = float(first.box.lengths[0])
     # the saturated state, its averages and the table against the paper are the forced flow's:
     # an unforced run (a decaying Taylor–Green vortex or Kolmogorov mode) has none of them, and
