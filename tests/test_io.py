@@ -103,9 +103,9 @@ def test_round_trip(tmp_path, snap):
 @pytest.mark.nojit
 def test_the_header_records_the_kernel_and_its_neighbour_number(tmp_path, snap):
     """A snapshot's kernel and N_NGB go into GIZMO's header (Kernel_Function_ID,
-    Effective_Kernel_NeighborNumber) and come back from it, given as fields or by the config;
-    a kernel ID we do not have, an N_NGB that is no positive number, or none recorded (PySPH's
-    output) read as None."""
+    Effective_Kernel_NeighborNumber) and come back from it, given as fields or by the config
+    (which a kernel without a GIZMO ID comes back from); a kernel ID we do not have, an N_NGB
+    that is no positive number, or none recorded (PySPH's output) read as None."""
     own = replace(snap, config={}, kernel="quintic_spline", n_ngb=28.0)
     path = write_snapshot(tmp_path / "own.hdf5", own)
     back = read_snapshot(path)
@@ -116,6 +116,11 @@ def test_the_header_records_the_kernel_and_its_neighbour_number(tmp_path, snap):
         f["Header"].attrs["Kernel_Function_ID"] = 99
         f["Header"].attrs["Effective_Kernel_NeighborNumber"] = 0.0
     assert (read_snapshot(path).kernel, read_snapshot(path).n_ngb) == (None, None)
+    c6 = write_snapshot(tmp_path / "c6.hdf5", replace(
+        snap, config={"kernel": {"name": "wendland_c6", "n_ngb": 40.0}}))
+    with h5py.File(c6) as f:
+        assert "Kernel_Function_ID" not in f["Header"].attrs      # GIZMO has no C6
+    assert (read_snapshot(c6).kernel, read_snapshot(c6).n_ngb) == ("wendland_c6", 40.0)
     bare = write_snapshot(tmp_path / "bare.hdf5", replace(snap, config={}))
     assert (read_snapshot(bare).kernel, read_snapshot(bare).n_ngb) == (None, None)
     pysph = read_snapshot(PYSPH_DATA / "taylor_green_00027.npz", domain=UNIT_SQUARE)

@@ -190,16 +190,24 @@ def _fail(path, why: str) -> ValueError:
     return ValueError(f"{path}: {why}")
 
 
-def _kernel_of(hdr: dict) -> dict:
-    """The kernel (our name) and N_NGB that a header records, as Snapshot's fields: None where
-    it records none, or a kernel ID we do not have, or an N_NGB that is not a positive number."""
-    from ..kernels import from_gizmo_id
+def _kernel_of(hdr: dict, config: dict) -> dict:
+    """The kernel (our name) and N_NGB that a header records, as Snapshot's fields, or where it
+    does not (a kernel without a GIZMO ID, such as Wendland C6) those of our run's config; None
+    where neither records one, for a kernel ID we do not have, or an N_NGB that is not a
+    positive number."""
+    from ..kernels import KERNELS, from_gizmo_id
 
     k = from_gizmo_id(int(np.ravel(hdr["Kernel_Function_ID"])[0])) \
         if "Kernel_Function_ID" in hdr else None
+    name = k.name if k is not None else None
     n_ngb = float(np.ravel(hdr.get("Effective_Kernel_NeighborNumber", [np.nan]))[0])
-    return {"kernel": None if k is None else k.name,
-            "n_ngb": n_ngb if np.isfinite(n_ngb) and n_ngb > 0 else None}
+    n_ngb = n_ngb if np.isfinite(n_ngb) and n_ngb > 0 else None
+    run = config.get("kernel", {}) if isinstance(config.get("kernel"), dict) else {}
+    if name is None and run.get("name") in KERNELS:
+        name = run["name"]
+    if n_ngb is None and isinstance(run.get("n_ngb"), (int, float)) and run["n_ngb"] > 0:
+        n_ngb = float(run["n_ngb"])
+    return {"kernel": name, "n_ngb": n_ngb}
 
 
 def _detect_dim(coords: np.ndarray) -> int:
@@ -404,7 +412,7 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None) -> S
             rho=scaled(dataset("Density", None, required=False), rho_u),
             p=scaled(dataset("Pressure", None, required=False), p_u),
             a=None if acc is None else acc[:, :dim] * (uv / ut),
-            ids=ids, config=config, source=source, **_kernel_of(hdr))
+            ids=ids, config=config, source=source, **_kernel_of(hdr, config))
         return snap.validated()
     except ValueError as exc:
         raise _fail(path, str(exc)) from None
