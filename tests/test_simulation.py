@@ -418,6 +418,25 @@ def test_one_process_at_a_time_runs_a_run(tmp_path, capsys):
         Simulation.resume(run).run()                # within one process too
 
 
+def test_a_file_system_without_locks_still_runs(tmp_path, monkeypatch, capsys):
+    """Where flock fails with ENOLCK (some network mounts) the run goes on unguarded, and
+    info does not call it running."""
+    import errno
+
+    from molstress.cli import main
+    from molstress.simulation import lock
+
+    def no_locks(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(lock.fcntl, "flock", no_locks)
+    run = tmp_path / "run"
+    assert Simulation(small_tgv(tmp_path), run).run().finished
+    assert lock.holder(run) is None
+    assert main(["info", str(run)]) == 0
+    assert capsys.readouterr().out.splitlines()[1].endswith("; finished")
+
+
 @pytest.mark.parametrize("scheme", VARIANTS)
 def test_results_do_not_depend_on_thread_count(tmp_path, scheme):
     import numba

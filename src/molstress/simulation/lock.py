@@ -5,7 +5,8 @@ job, ``--overwrite`` of it) would interleave its time series, checkpoints and sn
 the overwrite would delete the files of the live run. The lock is ``flock`` on ``LOCK`` in the
 directory: the kernel drops it when its process ends, however it ends (a crash or ``kill -9``
 leaves no stale lock), and two open files conflict within one process too. The file holds the
-holder's pid, for the messages. Where ``fcntl`` is missing (Windows) nothing is locked.
+holder's pid, for the messages. Where ``fcntl`` is missing (Windows), or the file system has
+no locks, nothing is locked.
 """
 
 from __future__ import annotations
@@ -43,6 +44,11 @@ class RunLock:
             except BlockingIOError:
                 # ``holder`` (molstress info) holds the lock shared for a moment
                 time.sleep(RETRY_S)
+            except OSError:
+                # a file system that has no locks (ENOLCK on some network mounts): the run
+                # goes on unguarded rather than not at all
+                os.close(fd)
+                return self
         else:
             pid = _pid(fd)
             os.close(fd)
@@ -72,6 +78,8 @@ def holder(out: str | Path) -> int | None:
             fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
         except BlockingIOError:
             return _pid(fd) or 0
+        except OSError:      # no locks on this file system (see RunLock)
+            return None
         return None          # our shared lock goes with the file, closed below
     finally:
         os.close(fd)
