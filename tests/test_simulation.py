@@ -420,7 +420,7 @@ def test_one_process_at_a_time_runs_a_run(tmp_path, capsys):
 
 def test_a_file_system_without_locks_still_runs(tmp_path, monkeypatch, capsys):
     """Where flock fails with ENOLCK (some network mounts) the run goes on unguarded, and
-    info does not call it running."""
+    info does not call it running; nor where the lock file may not be read."""
     import errno
 
     from molstress.cli import main
@@ -435,6 +435,17 @@ def test_a_file_system_without_locks_still_runs(tmp_path, monkeypatch, capsys):
     assert lock.holder(run) is None
     assert main(["info", str(run)]) == 0
     assert capsys.readouterr().out.splitlines()[1].endswith("; finished")
+    # another user's run, whose lock file we may not open: info cannot tell, and says nothing
+    monkeypatch.undo()
+    opener = os.open
+
+    def denied(path, *args, **kw):
+        if str(path).endswith(lock.LOCK):
+            raise PermissionError(errno.EACCES, "Permission denied", str(path))
+        return opener(path, *args, **kw)
+
+    monkeypatch.setattr(lock.os, "open", denied)
+    assert lock.holder(run) is None
 
 
 @pytest.mark.parametrize("scheme", VARIANTS)

@@ -72,7 +72,10 @@ def holder(out: str | Path) -> int | None:
     path = Path(out) / LOCK
     if fcntl is None or not path.is_file():
         return None
-    fd = os.open(path, os.O_RDONLY)
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:          # another user's run whose lock we may not read: we cannot tell
+        return None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
