@@ -125,6 +125,10 @@ def test_the_header_records_the_kernel_and_its_neighbour_number(tmp_path, snap):
     assert (read_snapshot(bare).kernel, read_snapshot(bare).n_ngb) == (None, None)
     pysph = read_snapshot(PYSPH_DATA / "taylor_green_00027.npz", domain=UNIT_SQUARE)
     assert (pysph.kernel, pysph.n_ngb) == (None, None)
+    with pytest.raises(ValueError, match="n_ngb must be finite and > 0, got -1"):
+        write_snapshot(tmp_path / "bad.hdf5", replace(snap, n_ngb=-1))
+    with pytest.raises(ValueError, match="did you mean 'wendland_c4'"):
+        write_snapshot(tmp_path / "bad.hdf5", replace(snap, kernel="wendland_c44"))
 
 
 @pytest.mark.nojit

@@ -100,6 +100,13 @@ class Snapshot:
             out["ids"] = ids
         if not np.isfinite(self.time):
             raise ValueError("time must be finite")
+        if self.kernel is not None:
+            from ..kernels import get
+            get(self.kernel)                       # an unknown name, with a did-you-mean
+        if self.n_ngb is not None:
+            if not (np.isfinite(self.n_ngb) and self.n_ngb > 0):
+                raise ValueError(f"n_ngb must be finite and > 0, got {self.n_ngb!r}")
+            out["n_ngb"] = float(self.n_ngb)
         return replace(self, time=float(self.time), **out)
 
 
