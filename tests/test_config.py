@@ -75,6 +75,8 @@ def test_check_quotes_strings_as_toml(tmp_path):
     (["initial.amplitude=0.5"], "initial.amplitude = 0.5", "initial.velocity is \"rest\""),
     (["lattice.seed=3"], "lattice.seed = 3", "lattice.jitter is 0"),
     (["time.dt=1e-6", "time.cfl=0.2"], "time.cfl = 0.2", "time.dt fixes the step"),
+    (["fluid.nu=0", "time.cfl_visc=0.1"], "time.cfl_visc = 0.1", "no viscous limit"),
+    (["forcing.chi=0", "forcing.k2=500"], "forcing.k2 = 500.0", "forcing.chi is 0"),
     ([f'initial.snapshot="{GIZMO_DATA / "snapshot_000.hdf5"}"', "lattice.spacing=420e-6",
       "lattice.jitter=0.1"], "lattice.jitter = 0.1", "come from initial.snapshot"),
 ])

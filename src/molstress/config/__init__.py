@@ -285,6 +285,11 @@ def unread(cfg: Config, base: Config | None = None) -> list[str]:
         why["initial.amplitude"] = "initial.velocity is \"rest\""
     if cfg.lattice.jitter == 0:
         why.setdefault("lattice.seed", "lattice.jitter is 0")
+    if cfg.fluid.nu == 0:
+        why["time.cfl_visc"] = "fluid.nu is 0, so there is no viscous limit of the step"
+    if cfg.forcing.chi == 0 and (cfg.initial.snapshot or cfg.initial.velocity != "kolmogorov"):
+        why["forcing.k2"] = ("forcing.chi is 0 and the initial velocity is not the Kolmogorov "
+                             "mode, the two that take k2")
     if cfg.time.dt > 0:
         for key in ("time.cfl", "time.cfl_visc"):
             why[key] = "time.dt fixes the step"
