@@ -37,6 +37,20 @@ def test_analyze_a_gizmo_snapshot(tmp_path):
 
 
 @pytest.mark.nojit
+def test_analyze_several_snapshots(tmp_path, capsys):
+    """Several snapshots in one call: each analysed into OUT/STEM, its summary under its name,
+    as one call each would (the same fields)."""
+    snaps = [str(gizmo_snapshot(f"snapshot_00{k}.hdf5")) for k in (0, 2)]
+    assert main(["analyze", *snaps, "--out", str(tmp_path / "both"), "--no-figures"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"{snaps[0]}:" and f"{snaps[1]}:" in out
+    assert main(["analyze", snaps[1], "--out", str(tmp_path / "one"), "--no-figures"]) == 0
+    with h5py.File(tmp_path / "both" / "snapshot_002" / "fields.hdf5") as a, \
+            h5py.File(tmp_path / "one" / "fields.hdf5") as b:
+        np.testing.assert_array_equal(a["tau"][()], b["tau"][()])
+    assert (tmp_path / "both" / "snapshot_000" / "fields.hdf5").is_file()
+
+
 def test_analyze_refuses_a_figure_of_empty_kernel_elements(tmp_path):
     """With N_NGB = 1 (H = 0.56 Δl) the figure's grid points, set half a spacing off the
     particles' lattice, hold no particle within H: one line that says so, not
@@ -152,6 +166,7 @@ def test_nozzle_command(tmp_path, capsys):
     (["vtk", "EMPTY"], "neither a run directory (no snapshot_NNN.hdf5) nor a multi-file"),
     (["info", "EMPTY"], "neither a run directory (no snapshot_NNN.hdf5) nor a multi-file"),
     (["analyze", "EMPTY"], "neither a run directory (no snapshot_NNN.hdf5) nor a multi-file"),
+    (["analyze", "SNAP", "SNAP"], "two snapshots would both be analysed into"),
     (["vtk", "SNAP", "SNAP"], "two inputs would both be written as snapshot_000.vtu"),
     (["vtk", "SNAP", "--open"], "--open goes with --domain"),
     (["info", "TEXT"], "not an HDF5 file"),

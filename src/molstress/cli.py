@@ -28,11 +28,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"molstress {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    a = sub.add_parser("analyze", help="kernel-element analysis of a GIZMO-format snapshot "
+    a = sub.add_parser("analyze", help="kernel-element analysis of GIZMO-format snapshots "
                        "or of PySPH's output")
-    a.add_argument("snapshot")
+    a.add_argument("snapshots", nargs="+", metavar="SNAPSHOT")
     _pysph_options(a)
-    a.add_argument("--out", default=None, help="output directory (default: SNAPSHOT stem + _analysis)")
+    a.add_argument("--out", default=None,
+                   help="output directory (default: SNAPSHOT stem + _analysis beside it); with "
+                        "several snapshots, OUT/STEM for each")
     g = a.add_mutually_exclusive_group()
     g.add_argument("--n-ngb", type=float, default=None,
                    help="constant H from this N_NGB and the mean spacing (default: the "
@@ -124,23 +126,43 @@ def _pysph_reading(args) -> dict:
     return {"domain": domain, "array": args.array, "periodic": False if args.open else None}
 
 
+def _analysis_dirs(snapshots: list[str], out: str | None) -> list[str]:
+    """The output directory of each snapshot's analysis: OUT for one (default STEM_analysis
+    beside it), OUT/STEM for each of several; ValueError, before any is analysed, where two
+    would share one."""
+    from pathlib import Path
+
+    if len(snapshots) == 1 and out is not None:
+        return [out]
+    dirs = [str(Path(out) / Path(s).stem) if out is not None else
+            str(Path(s).with_suffix("")) + "_analysis" for s in snapshots]
+    twice = [d for d in dirs if dirs.count(d) > 1]
+    if twice:
+        raise ValueError(f"two snapshots would both be analysed into {twice[0]}: give them one "
+                         f"at a time, each with its --out")
+    return dirs
+
+
 def _run(args) -> None:
     from pathlib import Path
 
     from . import commands, kernels
 
     if args.command == "analyze":
-        out = args.out or str(Path(args.snapshot).with_suffix("")) + "_analysis"
-        res = commands.analyze(args.snapshot, out, n_ngb=args.n_ngb, H=args.H,
-                               kernel=args.kernel, figures=not args.no_figures, vtk=args.vtk,
-                               **_pysph_reading(args))
-        for line in res.summary:
-            print(line)
-        print(f"fields: {res.fields_path}")
-        if res.vtu_path is not None:
-            print(f"fields: {res.vtu_path}")
-        for p in res.figure_paths:
-            print(f"figure: {p}")
+        reading = _pysph_reading(args)
+        several = len(args.snapshots) > 1
+        for snapshot, out in zip(args.snapshots, _analysis_dirs(args.snapshots, args.out),
+                                 strict=True):
+            res = commands.analyze(snapshot, out, n_ngb=args.n_ngb, H=args.H,
+                                   kernel=args.kernel, figures=not args.no_figures,
+                                   vtk=args.vtk, **reading)
+            for line in [f"{snapshot}:"] * several + res.summary:
+                print(line)
+            print(f"fields: {res.fields_path}")
+            if res.vtu_path is not None:
+                print(f"fields: {res.vtu_path}")
+            for p in res.figure_paths:
+                print(f"figure: {p}")
     elif args.command == "vtk":
         written = commands.to_vtk(args.snapshots, args.out, **_pysph_reading(args))
         print(f"{len(written) - 1} snapshot(s) as .vtu in {written[-1].parent}; "

@@ -103,8 +103,10 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
         f"{snap.n} particles, dim {snap.dim}, t = {snap.time:g} s, kernel {kernel_note}, "
         f"{how}",
         f"kernel density: mean {f.rho.mean():.6g}, range [{f.rho.min():.6g}, {f.rho.max():.6g}]",
-        f"tau_I  range [{pr.values[:, 0].min():.4g}, {pr.values[:, 0].max():.4g}]",
-        f"tau_II range [{pr.values[:, -1].min():.4g}, {pr.values[:, -1].max():.4g}]",
+        # + 0.0: a flow at rest has τ = -0.0, printed as 0
+        f"tau_I  range [{pr.values[:, 0].min() + 0.0:.4g}, {pr.values[:, 0].max() + 0.0:.4g}]",
+        f"tau_II range [{pr.values[:, -1].min() + 0.0:.4g}, "
+        f"{pr.values[:, -1].max() + 0.0:.4g}]",
     ]
     figs: list[Path] = []
     if figures and snap.dim == 2:
