@@ -116,6 +116,7 @@ def test_analyze_takes_the_snapshots_kernel_and_neighbour_number(tmp_path):
         with h5py.File(res.fields_path) as f:
             rho[n_ngb] = f["rho"][()] / 1000 - 1
         assert "kernel wendland_c4 (the snapshot's)" in res.summary[0]
+        assert res.summary[2:4] == ["tau_I  range [0, 0]", "tau_II range [0, 0]"]   # at rest
         assert ("from N_NGB = 128 (the snapshot's) and mean spacing" in res.summary[0]) == (
             n_ngb is None)
     assert np.abs(rho[None]).max() < 2e-3 and rho[32].min() > 0.07
