@@ -688,6 +688,17 @@ def test_a_stop_file_ends_the_run_as_sigint_does(tmp_path):
     assert Simulation(small_tgv(tmp_path, name="new"), tmp_path / "new").run().finished
 
 
+def wait_for_rows(out, poll, rows=5, timeout=120):
+    """Wait until a run in another process has written more than ``rows`` rows of its time
+    series in ``out`` (it is running, past its start), polling every ``poll`` s."""
+    series = out / "timeseries.csv"
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if series.exists() and len(series.read_text().splitlines()) > rows:
+            return
+        time.sleep(poll)
+
+
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGHUP"])
 def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path, sig):
     """Ctrl-C, or SIGHUP of a closed terminal, checkpoints and stops the run, which a resume
@@ -697,12 +708,7 @@ def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path, sig):
            "--set", "lattice.spacing=0.05", "--set", "time.t_end=50", "--quiet"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     sig = getattr(signal, sig)
-    series = out / "timeseries.csv"
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        if series.exists() and len(series.read_text().splitlines()) > 5:
-            break
-        time.sleep(0.2)
+    wait_for_rows(out, poll=0.2)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130
@@ -756,12 +762,7 @@ def test_under_nohup_a_hangup_does_not_stop_the_run(tmp_path):
            "lattice.spacing=0.05", "--set", "time.t_end=0.3", "--set",
            "output.timeseries_interval=0.001", "--quiet"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    series = out / "timeseries.csv"
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        if series.exists() and len(series.read_text().splitlines()) > 5:
-            break
-        time.sleep(0.01)
+    wait_for_rows(out, poll=0.01)
     proc.send_signal(signal.SIGHUP)
     out_text, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err
