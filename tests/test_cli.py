@@ -160,7 +160,10 @@ def test_nozzle_command(tmp_path, capsys):
     (["analyze", "PYSPH", "--domain", "0", "1", "0"], "--domain takes 2, 4 or 6 numbers"),
     (["analyze", "PYSPH", "--domain", "0", "1", "0", "1", "--array", "flud"],
      "did you mean 'fluid'"),
-    (["analyze", "SNAP", "--domain", "0", "1", "0", "1"], "records its own box"),
+    (["analyze", "OURS", "--domain", "0", "1", "0", "1"],
+     "a snapshot of ours records its own box"),
+    (["analyze", "SNAP", "--domain", "0", "1", "0", "1"], "particles span 0.04158 m of the "
+     "periodic box's 1 m along x1"),
     (["analyze", "SNAP", "--open"], "--open goes with --domain"),
     (["vtk", "PYSPH"], "PySPH output does not record its domain"),
     (["vtk", "TEXT"], "not an HDF5 file"),
@@ -195,7 +198,9 @@ def test_errors_are_one_line(args, msg, tmp_path):
     shutil.copy(snap, tmp_path / "negative.hdf5")
     with h5py.File(tmp_path / "negative.hdf5", "r+") as f:
         f["PartType0/Masses"][3] = -1.0
-    stand_in = {"SNAP": snap, "TEXT": str(text), "EMPTY": str(tmp_path / "empty"),
+    ours = write_snapshot(tmp_path / "ours.hdf5", read_snapshot(snap))
+    stand_in = {"SNAP": snap, "OURS": str(ours), "TEXT": str(text),
+                "EMPTY": str(tmp_path / "empty"),
                 "PYSPH": str(PYSPH_DATA / "taylor_green_00027.npz"),
                 "CKPT": str(tmp_path / "checkpoint.hdf5"), "RUN": str(tmp_path / "run"),
                 "BADRUN": str(tmp_path / "bad"), "TRUNC": str(tmp_path / "half.hdf5"),

@@ -11,6 +11,7 @@ import pytest
 
 from molstress import Box, config, kernels
 from molstress.analysis import kernel_fields, principal_stresses
+from molstress.cases import lattice as lattice_points
 from molstress.cases import synthetic_flow
 from molstress.cases.initial import initial_state, taylor_green_mode
 from molstress.io import YT_UNIT_BASE, Snapshot, read_snapshot, write_snapshot
@@ -132,6 +133,45 @@ def test_the_header_records_the_kernel_and_its_neighbour_number(tmp_path, snap):
 
 
 @pytest.mark.nojit
+@pytest.mark.parametrize("lengths,axis,why", [
+    ([0.084, 0.042], 1, r"particles reach x1 = 0.08\d+ m, outside the periodic box \[0, 0.042\)"),
+    ([0.042, 0.021], 2, "particles span 0.0205 m of the periodic box's 0.042 m along x2"),
+], ids=["BOX_LONG_X=2", "BOX_LONG_Y=0.5"])
+def test_a_gizmo_box_that_is_not_boxsize_on_every_axis_needs_its_domain(tmp_path, lengths,
+                                                                          axis, why):
+    """GIZMO's BOX_LONG_X/Y/Z stretch its box per axis at compile time and its header keeps
+    only BoxSize (the base length), so such a snapshot read in the box BoxSize^dim would be
+    folded onto itself (BOX_LONG > 1) or meet images that are not there (< 1): it is refused,
+    naming the axis, and read right in the domain given, as our own file of it is, and by a
+    run from it in the case's box."""
+    box = Box(lengths)
+    n = [int(round(L / 0.0005)) for L in lengths]
+    x = lattice_points(n, box)
+    ours = write_snapshot(tmp_path / "ours.hdf5", Snapshot(
+        x=x, v=np.ones_like(x), m=2.5e-4, box=box, H=0.0016, rho=1000.0))
+    theirs = tmp_path / "gizmo.hdf5"
+    theirs.write_bytes(ours.read_bytes())
+    with h5py.File(theirs, "a") as f:
+        del f["molstress"]
+        f["Header"].attrs["BoxSize"] = 0.042
+    with pytest.raises(ValueError, match=why):
+        read_snapshot(theirs)
+    domain = [(0.0, L) for L in lengths]
+    got, want = read_snapshot(theirs, domain=domain), read_snapshot(ours)
+    assert got.box == want.box and got.source == "gizmo"
+    np.testing.assert_array_equal(got.x, want.x)
+    with pytest.raises(ValueError, match="a snapshot of ours records its own box"):
+        read_snapshot(ours, domain=domain)
+    shifted = [(-0.01, L - 0.01) for L in lengths]          # a domain that misses them
+    with pytest.raises(ValueError, match="outside the periodic box"):
+        read_snapshot(theirs, domain=shifted)
+    # a run from it reads it in the case's box
+    cfg = config.load("kolmogorov", [f"domain.lengths={lengths}", "lattice.spacing=0.0005",
+                                     f'initial.snapshot="{theirs}"'])
+    np.testing.assert_array_equal(initial_state(cfg)[0], want.x)
+
+
+@pytest.mark.nojit
 @pytest.mark.parametrize("dim", [1, 3])
 def test_dimension_detection_without_our_group(tmp_path, dim, rng):
     box = Box([1.0] * dim)
@@ -139,7 +179,8 @@ def test_dimension_detection_without_our_group(tmp_path, dim, rng):
     path = write_snapshot(tmp_path / "s.hdf5", Snapshot(x=x, v=x, m=1.0, box=box, H=0.2, rho=1.0))
     with h5py.File(path, "a") as f:
         del f["molstress"]
-    back = read_snapshot(path)
+    # the particles fill the middle of the box only: GIZMO's open box, not a periodic one
+    back = read_snapshot(path, periodic=False)
     assert back.dim == dim and back.source == "gizmo"
     np.testing.assert_array_equal(back.x, x)
 
@@ -426,7 +467,9 @@ def test_bad_pysph_files(tmp_path):
         read_snapshot(npz, domain=[(0.0, 1.0), (1.0, 0.0)])
     with pytest.raises(ValueError, match="lies outside the non-periodic box"):
         read_snapshot(npz, domain=[(0.0, 0.5), (0.0, 1.0)], periodic=False)
-    with pytest.raises(ValueError, match="records its own box"):
+    # GIZMO's own may take a domain (its header lacks BOX_LONG_*), but not one it does not fill
+    with pytest.raises(ValueError, match="particles span 0.04158 m of the periodic box's 1 m "
+                                         "along x1; GIZMO's header records neither"):
         read_snapshot(gizmo_snapshot("snapshot_000.hdf5"), domain=UNIT_SQUARE)
     # a pickle that would run code is refused, not run
     evil = tmp_path / "evil.npz"

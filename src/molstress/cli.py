@@ -107,9 +107,11 @@ def _parser() -> argparse.ArgumentParser:
 def _pysph_options(p: argparse.ArgumentParser) -> None:
     """--domain, --open and --array: what reading PySPH's output needs (``read_snapshot``)."""
     p.add_argument("--domain", type=float, nargs="+", default=None,
-                   metavar="BOUND", help="PySPH output only (it does not record it): its domain "
-                   "as XMIN XMAX [YMIN YMAX [ZMIN ZMAX]], periodic unless --open")
-    p.add_argument("--open", action="store_true", help="with --domain: not periodic")
+                   metavar="BOUND", help="the box of PySPH output, which does not record it, or "
+                   "of GIZMO's, whose header keeps BoxSize but not BOX_LONG_X/Y/Z: XMIN XMAX "
+                   "[YMIN YMAX [ZMIN ZMAX]], periodic unless --open")
+    p.add_argument("--open", action="store_true",
+                   help="not periodic (GIZMO's header does not say; PySPH's needs --domain)")
     p.add_argument("--array", default=None,
                    help="PySPH output only: the particle array (default: the only one, or fluid)")
 
@@ -120,7 +122,7 @@ def _pysph_reading(args) -> dict:
         raise ValueError(f"--domain takes 2, 4 or 6 numbers (min max per axis), got "
                          f"{len(args.domain)}")
     if args.open and args.domain is None:
-        raise ValueError("--open goes with --domain (PySPH output)")
+        raise ValueError("--open goes with --domain, the box it leaves open")
     domain = None if args.domain is None else list(zip(args.domain[::2], args.domain[1::2],
                                                           strict=True))
     return {"domain": domain, "array": args.array, "periodic": False if args.open else None}

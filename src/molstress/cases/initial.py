@@ -124,7 +124,7 @@ def _from_snapshot(cfg, box, H):
     box). PySPH's output, which does not record its domain, is read in the configured box
     [0, L_a) (a periodic domain of PySPH's elsewhere folds into it as it is)."""
     from ..io import pysph
-    from ..io.gizmo import read_snapshot
+    from ..io.gizmo import BoxMismatch, read_snapshot, records_box
 
     path = Path(cfg.initial.snapshot)
     if path.is_file() and pysph.is_pysph(path):
@@ -135,8 +135,16 @@ def _from_snapshot(cfg, box, H):
             raise ValueError(f"{path}: its particles' mass fills {100 * fill:.3g} % of the box "
                              f"domain.lengths = {box.lengths.tolist()} m at fluid.rho_ref; is "
                              "that PySPH's domain?")
-    else:
+    elif records_box(path):
         snap = read_snapshot(path)
+    else:
+        # GIZMO's header records BoxSize but not BOX_LONG_X/Y/Z: its own are read in this box
+        try:
+            snap = read_snapshot(path, domain=[(0.0, L) for L in box.lengths])
+        except BoxMismatch as exc:
+            raise ValueError(f"{cfg.initial.snapshot}: a snapshot of GIZMO's (BoxSize "
+                             f"{exc.box_size:g} m) that does not fill domain.lengths = "
+                             f"{box.lengths.tolist()} m: {exc.reason}") from None
     if snap.box.dim != box.dim or not np.allclose(snap.box.lengths, box.lengths, rtol=1e-6):
         raise ValueError(f"{cfg.initial.snapshot}: its box {snap.box.lengths.tolist()} m "
                          f"({snap.box.dim}D) is not domain.lengths = {box.lengths.tolist()} m")

@@ -66,6 +66,17 @@ class Box:
         return f"Box(lengths={self.lengths.tolist()}, periodic={per})"
 
 
+def from_domain(domain, periodic=True) -> tuple[np.ndarray, Box]:
+    """(lo, box): a domain given as ((min, max), ...) per axis (1 to 3) [m] as the lower corner
+    lo (dim,) and the Box of its side lengths, positions x then mapping to x - lo."""
+    d = np.asarray(domain, dtype=np.float64)
+    if d.ndim != 2 or d.shape[1] != 2 or not 1 <= d.shape[0] <= 3:
+        raise ValueError(f"domain must be 1 to 3 pairs (min, max), got {np.shape(domain)}")
+    if not np.all(np.isfinite(d)) or np.any(d[:, 1] <= d[:, 0]):
+        raise ValueError(f"domain: each axis needs finite min < max, got {d.tolist()}")
+    return d[:, 0], Box(d[:, 1] - d[:, 0], periodic)
+
+
 def pad3(a: np.ndarray) -> np.ndarray:
     """(N, dim) -> C-contiguous (N, 3) float64 with zeros in the absent columns (the layout of
     GIZMO's Coordinates and of the compiled loops)."""

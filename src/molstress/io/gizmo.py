@@ -24,7 +24,7 @@ import h5py
 import numpy as np
 
 from ..core import validate
-from ..core.box import Box, pad3
+from ..core.box import Box, from_domain, pad3
 from .atomic import atomic_path
 from .checkpoint import is_checkpoint
 
@@ -197,6 +197,58 @@ def _fail(path, why: str) -> ValueError:
     return ValueError(f"{path}: {why}")
 
 
+def _gizmo_box(path: Path, x: np.ndarray, dim: int, box_size: float, periodic: bool | None,
+               domain) -> tuple[np.ndarray | float, np.ndarray, bool]:
+    """(lo, lengths, periodic) [m] of a snapshot GIZMO wrote. Its header records BoxSize but
+    neither the box's aspect (the compile-time BOX_LONG_X/Y/Z multiply BoxSize per axis) nor
+    whether it is periodic: without ``domain`` the box is BoxSize on every axis, periodic
+    unless ``periodic`` is False; with it, ``domain``'s. A periodic box must be filled by its
+    fluid: particles beyond it (BOX_LONG > 1) would be folded onto others, and particles
+    spanning less than 90 % of an axis (BOX_LONG < 1, or an isolated body in an open box)
+    would meet periodic images that are not there; both are refused (ValueError), naming the
+    axis and what to give."""
+    per = True if periodic is None else periodic
+    if domain is not None:
+        d_lo, box = from_domain(domain, per)
+        if box.dim != dim:
+            raise _fail(path, f"domain has {box.dim} axes, the snapshot's positions {dim}")
+        lo, lengths = d_lo, box.lengths
+    else:
+        lo, lengths = np.zeros(dim), np.full(dim, box_size)
+    if not per:
+        return lo, lengths, per
+    hint = ("GIZMO's header records neither BOX_LONG_X/Y/Z nor whether the box is periodic: "
+            "give the box as domain (CLI --domain XMIN XMAX ..., and --open if it is not "
+            "periodic)")
+    first, last = x.min(axis=0), x.max(axis=0)
+    # float32 positions may round onto the box's far face: the fold takes that
+    slack = 1e-6 * lengths
+    for a in range(dim):
+        out = first[a] if first[a] < lo[a] - slack[a] else last[a] \
+            if last[a] > lo[a] + lengths[a] + slack[a] else None
+        reason = (f"particles reach x{a + 1} = {out:.6g} m, outside the periodic box "
+                  f"[{lo[a]:.6g}, {lo[a] + lengths[a]:.6g}) m" if out is not None else
+                  f"particles span {last[a] - first[a]:.6g} m of the periodic box's "
+                  f"{lengths[a]:.6g} m along x{a + 1}"
+                  if last[a] - first[a] < FILLED * lengths[a] else None)
+        if reason is not None:
+            raise BoxMismatch(f"{path}: {reason}; {hint}", reason, box_size)
+    return lo, lengths, per
+
+
+class BoxMismatch(ValueError):
+    """A snapshot of GIZMO's that does not fill the periodic box it is read in; ``reason``
+    says where, without the advice, and ``box_size`` is its header's BoxSize [m]."""
+
+    def __init__(self, message: str, reason: str, box_size: float):
+        super().__init__(message)
+        self.reason, self.box_size = reason, box_size
+
+
+#: The share of each axis of a periodic box that GIZMO's particles must span (a fluid fills it).
+FILLED = 0.9
+
+
 def _kernel_of(hdr: dict, config: dict) -> dict:
     """The kernel (our name) and N_NGB that a header records, as Snapshot's fields, or where it
     does not (a kernel without a GIZMO ID, such as Wendland C6) those of our run's config; None
@@ -231,14 +283,18 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=
     PySPH's files (``.hdf5`` or ``.npz``, told apart from GIZMO's by their layout) are read by
     ``io.pysph.read_pysph``, which needs ``domain`` = ((xmin, xmax), ...), since they do not
     record it, and takes ``array`` (the particle array's name) and ``periodic`` (default
-    True); GIZMO's record their box, and ``domain`` and ``array`` are then refused.
+    True). Ours record their box, so ``domain`` is refused for them; GIZMO's record BoxSize but
+    not its stretch per axis (BOX_LONG_X/Y/Z), and ``domain`` gives their box where it is not
+    BoxSize on every axis (``_gizmo_box``: a periodic box they do not fill is refused).
+    ``array`` is for PySPH's alone.
 
     ``path`` is a single-file snapshot, any one file of a snapshot that GIZMO wrote in several
     (``NumFilesPerSnapshot`` > 1: ``snapdir_NNN/snapshot_NNN.K.hdf5``, K = 0 … count − 1, read
     together in the order of K), or the ``snapdir_NNN`` folder itself. The dimension and box
     come from our ``molstress`` group when present; otherwise the dimension is detected from
-    all-zero coordinate columns and the box is ``BoxSize`` on every axis, periodic unless
-    ``periodic=False`` (GIZMO's header does not record periodicity). Raises ValueError for a
+    all-zero coordinate columns and the box is ``domain``'s or ``BoxSize`` on every axis,
+    periodic unless ``periodic=False`` (GIZMO's header does not record periodicity). Raises
+    ValueError for a
     missing file, a non-HDF5 file, a file that is not a gas snapshot, or a multi-file snapshot
     with a part missing, a part from another snapshot or a particle count short of its total.
     """
@@ -254,20 +310,32 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=
     if not h5py.is_hdf5(path):
         raise _fail(path, "not an HDF5 file (nor PySPH's .npz), so not a GIZMO or PySPH "
                           "snapshot")
-    if domain is not None or array is not None:
-        raise _fail(path, "a GIZMO snapshot records its own box and holds one gas: domain and "
-                          "array are for PySPH output")
+    if array is not None:
+        raise _fail(path, "a GIZMO snapshot holds one gas: array is for PySPH output")
     try:
         with h5py.File(path, "r") as f:
             count = _file_count(f, path)
             if count == 1:
-                return _read([f], [path], periodic)
+                return _read([f], [path], periodic, domain)
         parts = _parts(path, count)
         with ExitStack() as files:
             return _read([files.enter_context(h5py.File(q, "r")) for q in parts], parts,
-                         periodic)
+                         periodic, domain)
     except OSError as exc:
         raise _fail(path, f"unreadable HDF5 file ({exc})") from None
+
+
+def records_box(path: str | os.PathLike) -> bool:
+    """Whether a GIZMO-format snapshot records its box (one of ours), so that it takes no
+    domain; GIZMO's own (a file or a snapdir folder) do not."""
+    path = Path(path)
+    if path.is_dir():
+        return False                 # a multi-file snapshot: GIZMO's
+    try:
+        with h5py.File(path, "r") as f:
+            return GROUP in f and "dim" in f[GROUP].attrs
+    except OSError:
+        return False                 # read_snapshot names what is wrong with it
 
 
 def first_part(folder: Path) -> Path:
@@ -317,8 +385,10 @@ SHARED = ("BoxSize", "Time", "NumFilesPerSnapshot", "MassTable", "UnitLength_In_
           "UnitMass_In_CGS", "UnitVelocity_In_CGS")
 
 
-def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None) -> Snapshot:
-    """The gas (PartType0) of the files of one snapshot, joined in their order."""
+def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
+          domain=None) -> Snapshot:
+    """The gas (PartType0) of the files of one snapshot, joined in their order; in the box of
+    ``domain`` for GIZMO's own (see ``_gizmo_box``)."""
     f, path = files[0], paths[0]
     hdrs = [dict(g["Header"].attrs) if "Header" in g else None for g in files]
     hdr = hdrs[0]
@@ -382,24 +452,28 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None) -> S
             raise _fail(path, "PartType0 lacks Masses and MassTable[0] is zero")
         mass = np.full(n, table)
 
+    # Convert GIZMO code units to SI (ours are SI already: the factors are 1).
+    ul = float(hdr.get("UnitLength_In_CGS", 100.0)) / 100.0
     ours = f.get(GROUP) if len(files) == 1 else None
+    lo = 0.0
     if ours is not None and "dim" in ours.attrs:
+        if domain is not None:
+            raise _fail(path, "a snapshot of ours records its own box: domain is for GIZMO's "
+                              "and PySPH's")
         dim = int(ours.attrs["dim"])
         lengths = np.asarray(ours.attrs["box_lengths"], dtype=np.float64)
-        per = np.asarray(ours.attrs["periodic"]).astype(bool)
+        per = np.asarray(ours.attrs["periodic"]).astype(bool) if periodic is None else periodic
         config = json.loads(ours.attrs.get("config", "{}"))
         source = "molstress"
     else:
         dim = _detect_dim(coords)
-        lengths = np.full(dim, float(np.ravel(hdr["BoxSize"])[0]))
-        per = True
+        lo, lengths, per = _gizmo_box(path, coords[:, :dim] * ul, dim,
+                                      float(np.ravel(hdr["BoxSize"])[0]) * ul, periodic,
+                                      domain)
+        lengths = lengths / ul          # in code units, as the positions below
         config = {}
         source = "gizmo"
-    if periodic is not None:
-        per = periodic
 
-    # Convert GIZMO code units to SI (ours are SI already: the factors are 1).
-    ul = float(hdr.get("UnitLength_In_CGS", 100.0)) / 100.0
     um = float(hdr.get("UnitMass_In_CGS", 1000.0)) / 1000.0
     uv = float(hdr.get("UnitVelocity_In_CGS", 100.0)) / 100.0
     ut = ul / uv
@@ -413,7 +487,7 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None) -> S
     ids = dataset("ParticleIDs", None, required=False, dtype=None)
     try:
         snap = Snapshot(
-            x=coords[:, :dim] * ul, v=vel[:, :dim] * uv, m=mass * um,
+            x=coords[:, :dim] * ul - lo, v=vel[:, :dim] * uv, m=mass * um,
             box=Box(lengths * ul, per), time=float(np.ravel(hdr.get("Time", 0.0))[0]) * ut,
             H=scaled(dataset("SmoothingLength", None, required=False), ul),
             rho=scaled(dataset("Density", None, required=False), rho_u),

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.lib import format as npy
 
 from .._errors import did_you_mean
-from ..core.box import Box
+from ..core.box import Box, from_domain
 from .gizmo import Snapshot
 
 try:  # numpy >= 2
@@ -149,12 +149,7 @@ def _domain(domain, periodic) -> tuple[np.ndarray, Box]:
     if domain is None:
         raise ValueError("PySPH output does not record its domain: give it as "
                          "domain=((xmin, xmax), ...) (CLI: --domain XMIN XMAX [YMIN YMAX ...])")
-    d = np.asarray(domain, dtype=np.float64)
-    if d.ndim != 2 or d.shape[1] != 2 or not 1 <= d.shape[0] <= 3:
-        raise ValueError(f"domain must be 1 to 3 pairs (min, max), got {np.shape(domain)}")
-    if not np.all(np.isfinite(d)) or np.any(d[:, 1] <= d[:, 0]):
-        raise ValueError(f"domain: each axis needs finite min < max, got {d.tolist()}")
-    return d[:, 0], Box(d[:, 1] - d[:, 0], periodic)
+    return from_domain(domain, periodic)
 
 
 def _read_hdf5(path: Path) -> tuple[float, dict]:
