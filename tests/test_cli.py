@@ -162,8 +162,8 @@ def test_nozzle_command(tmp_path, capsys):
      "did you mean 'fluid'"),
     (["analyze", "OURS", "--domain", "0", "1", "0", "1"],
      "a snapshot of ours records its own box"),
-    (["analyze", "SNAP", "--domain", "0", "1", "0", "1"], "particles span 0.04158 m of the "
-     "periodic box's 1 m along x1"),
+    (["analyze", "SNAP", "--domain", "0", "0.03", "0", "0.042"], "particles reach x1 = "
+     "0.0417"),
     (["analyze", "SNAP", "--open"], "--open goes with --domain"),
     (["vtk", "PYSPH"], "PySPH output does not record its domain"),
     (["vtk", "TEXT"], "not an HDF5 file"),

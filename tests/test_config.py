@@ -218,9 +218,8 @@ def test_bad_files(tmp_path):
     (["run", "kolmogorov", "--set", "scheme.low_mach=0.1"], "is an MFM option"),
     (["run", "kolmogorov", "--set", 'initial.snapshot="/no/such.hdf5"'], "no such file"),
     (["run", "taylor-green", "--set", f'initial.snapshot="{GIZMO_DATA / "snapshot_000.hdf5"}"'],
-     "snapshot_000.hdf5: a snapshot of GIZMO's (BoxSize 0.042 m) that does not fill "
-     "domain.lengths = [1.0, 1.0] m: particles span 0.04158 m of the periodic box's 1 m along "
-     "x1"),
+     "snapshot_000.hdf5: its particles' mass fills 176 % of the box domain.lengths = [1.0, "
+     "1.0] m at fluid.rho_ref; is that GIZMO's box?"),
     (["run", "kolmogorov", "--set", "scheme.pressure=edca"], "did you mean 'edac'"),
     (["run", "kolmogorov", "--set", "scheme.pressure=edac"], "with the transport velocity"),
     (["run", "kolmogorov", "--set", "scheme.transport_velocity=true", "--set",

@@ -467,10 +467,10 @@ def test_bad_pysph_files(tmp_path):
         read_snapshot(npz, domain=[(0.0, 1.0), (1.0, 0.0)])
     with pytest.raises(ValueError, match="lies outside the non-periodic box"):
         read_snapshot(npz, domain=[(0.0, 0.5), (0.0, 1.0)], periodic=False)
-    # GIZMO's own may take a domain (its header lacks BOX_LONG_*), but not one it does not fill
-    with pytest.raises(ValueError, match="particles span 0.04158 m of the periodic box's 1 m "
-                                         "along x1; GIZMO's header records neither"):
-        read_snapshot(gizmo_snapshot("snapshot_000.hdf5"), domain=UNIT_SQUARE)
+    # GIZMO's own may take a domain (its header lacks BOX_LONG_*), but not one they leave
+    with pytest.raises(ValueError, match=r"particles reach x1 = 0.0417\d+ m, outside the "
+                                         r"periodic box \[0, 0.03\) m; GIZMO's header records"):
+        read_snapshot(gizmo_snapshot("snapshot_000.hdf5"), domain=[(0, 0.03), (0, 0.042)])
     # a pickle that would run code is refused, not run
     evil = tmp_path / "evil.npz"
     np.savez(evil, version=2, solver_data=np.array({"t": 0.0}, dtype=object),

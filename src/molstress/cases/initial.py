@@ -127,24 +127,26 @@ def _from_snapshot(cfg, box, H):
     from ..io.gizmo import BoxMismatch, read_snapshot, records_box
 
     path = Path(cfg.initial.snapshot)
+    domain = [(0.0, L) for L in box.lengths]
     if path.is_file() and pysph.is_pysph(path):
-        snap = pysph.read_pysph(path, [(0.0, L) for L in box.lengths], box.periodic)
+        snap, whose = pysph.read_pysph(path, domain, box.periodic), "PySPH's"
+    elif records_box(path):
+        snap, whose = read_snapshot(path), None
+    else:
+        # GIZMO's header records BoxSize but not BOX_LONG_X/Y/Z: its own are read in this box
+        try:
+            snap, whose = read_snapshot(path, domain=domain), "GIZMO's"
+        except BoxMismatch as exc:
+            raise ValueError(f"{path}: a snapshot of GIZMO's (BoxSize {exc.box_size:g} m) "
+                             f"that does not fit domain.lengths = {box.lengths.tolist()} m: "
+                             f"{exc.reason}") from None
+    if whose is not None:
         # the box is assumed, not read: the fluid must fill it at about its reference density
         fill = float(np.sum(snap.m)) / (cfg.fluid.rho_ref * box.volume)
         if abs(fill - 1.0) > 0.05:
             raise ValueError(f"{path}: its particles' mass fills {100 * fill:.3g} % of the box "
                              f"domain.lengths = {box.lengths.tolist()} m at fluid.rho_ref; is "
-                             "that PySPH's domain?")
-    elif records_box(path):
-        snap = read_snapshot(path)
-    else:
-        # GIZMO's header records BoxSize but not BOX_LONG_X/Y/Z: its own are read in this box
-        try:
-            snap = read_snapshot(path, domain=[(0.0, L) for L in box.lengths])
-        except BoxMismatch as exc:
-            raise ValueError(f"{cfg.initial.snapshot}: a snapshot of GIZMO's (BoxSize "
-                             f"{exc.box_size:g} m) that does not fill domain.lengths = "
-                             f"{box.lengths.tolist()} m: {exc.reason}") from None
+                             f"that {whose} box?")
     if snap.box.dim != box.dim or not np.allclose(snap.box.lengths, box.lengths, rtol=1e-6):
         raise ValueError(f"{cfg.initial.snapshot}: its box {snap.box.lengths.tolist()} m "
                          f"({snap.box.dim}D) is not domain.lengths = {box.lengths.tolist()} m")

@@ -202,11 +202,11 @@ def _gizmo_box(path: Path, x: np.ndarray, dim: int, box_size: float, periodic: b
     """(lo, lengths, periodic) [m] of a snapshot GIZMO wrote. Its header records BoxSize but
     neither the box's aspect (the compile-time BOX_LONG_X/Y/Z multiply BoxSize per axis) nor
     whether it is periodic: without ``domain`` the box is BoxSize on every axis, periodic
-    unless ``periodic`` is False; with it, ``domain``'s. A periodic box must be filled by its
-    fluid: particles beyond it (BOX_LONG > 1) would be folded onto others, and particles
-    spanning less than 90 % of an axis (BOX_LONG < 1, or an isolated body in an open box)
-    would meet periodic images that are not there; both are refused (ValueError), naming the
-    axis and what to give."""
+    unless ``periodic`` is False; with it, ``domain``'s, as given. In a periodic box particles
+    beyond it (BOX_LONG > 1, or a domain that misses them) would be folded onto others, and
+    are refused; without a domain, so are particles spanning less than 90 % of an axis
+    (BOX_LONG < 1, or an isolated body in an open box), which would meet periodic images
+    that are not there (BoxMismatch, naming the axis and what to give)."""
     per = True if periodic is None else periodic
     if domain is not None:
         d_lo, box = from_domain(domain, per)
@@ -230,15 +230,15 @@ def _gizmo_box(path: Path, x: np.ndarray, dim: int, box_size: float, periodic: b
                   f"[{lo[a]:.6g}, {lo[a] + lengths[a]:.6g}) m" if out is not None else
                   f"particles span {last[a] - first[a]:.6g} m of the periodic box's "
                   f"{lengths[a]:.6g} m along x{a + 1}"
-                  if last[a] - first[a] < FILLED * lengths[a] else None)
+                  if domain is None and last[a] - first[a] < FILLED * lengths[a] else None)
         if reason is not None:
             raise BoxMismatch(f"{path}: {reason}; {hint}", reason, box_size)
     return lo, lengths, per
 
 
 class BoxMismatch(ValueError):
-    """A snapshot of GIZMO's that does not fill the periodic box it is read in; ``reason``
-    says where, without the advice, and ``box_size`` is its header's BoxSize [m]."""
+    """A snapshot of GIZMO's that leaves, or does not fill, the periodic box it is read in;
+    ``reason`` says where, without the advice, and ``box_size`` is its header's BoxSize [m]."""
 
     def __init__(self, message: str, reason: str, box_size: float):
         super().__init__(message)
@@ -285,7 +285,8 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=
     record it, and takes ``array`` (the particle array's name) and ``periodic`` (default
     True). Ours record their box, so ``domain`` is refused for them; GIZMO's record BoxSize but
     not its stretch per axis (BOX_LONG_X/Y/Z), and ``domain`` gives their box where it is not
-    BoxSize on every axis (``_gizmo_box``: a periodic box they do not fill is refused).
+    BoxSize on every axis (``_gizmo_box``: a periodic box they leave, or without a domain do
+    not fill, is refused).
     ``array`` is for PySPH's alone.
 
     ``path`` is a single-file snapshot, any one file of a snapshot that GIZMO wrote in several
