@@ -702,11 +702,13 @@ def wait_for_rows(out, poll, rows=5, timeout=120):
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGHUP"])
 def test_sigint_writes_a_checkpoint_and_resume_finishes(tmp_path, sig):
     """Ctrl-C, or SIGHUP of a closed terminal, checkpoints and stops the run, which a resume
-    continues."""
+    continues. The run starts with SIGHUP at its default: the tests may themselves run under
+    nohup, whose ignored SIGHUP the run keeps (the test below)."""
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "molstress", "run", "taylor-green", "--out", str(out),
            "--set", "lattice.spacing=0.05", "--set", "time.t_end=50", "--quiet"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_DFL))
     sig = getattr(signal, sig)
     wait_for_rows(out, poll=0.2)
     proc.send_signal(sig)
