@@ -224,15 +224,17 @@ def _gizmo_box(path: Path, x: np.ndarray, dim: int, box_size: float, periodic: b
     # float32 positions may round onto the box's far face: the fold takes that
     slack = 1e-6 * lengths
     for a in range(dim):
-        out = first[a] if first[a] < lo[a] - slack[a] else last[a] \
-            if last[a] > lo[a] + lengths[a] + slack[a] else None
-        reason = (f"particles reach x{a + 1} = {out:.6g} m, outside the periodic box "
-                  f"[{lo[a]:.6g}, {lo[a] + lengths[a]:.6g}) m" if out is not None else
-                  f"particles span {last[a] - first[a]:.6g} m of the periodic box's "
-                  f"{lengths[a]:.6g} m along x{a + 1}"
-                  if domain is None and last[a] - first[a] < FILLED * lengths[a] else None)
-        if reason is not None:
-            raise BoxMismatch(f"{path}: {reason}; {hint}", reason, box_size)
+        start, end = lo[a], lo[a] + lengths[a]
+        if first[a] < start - slack[a] or last[a] > end + slack[a]:
+            out = first[a] if first[a] < start - slack[a] else last[a]
+            reason = (f"particles reach x{a + 1} = {out:.6g} m, outside the periodic box "
+                      f"[{start:.6g}, {end:.6g}) m")
+        elif domain is None and last[a] - first[a] < FILLED * lengths[a]:
+            reason = (f"particles span {last[a] - first[a]:.6g} m of the periodic box's "
+                      f"{lengths[a]:.6g} m along x{a + 1}")
+        else:
+            continue
+        raise BoxMismatch(f"{path}: {reason}; {hint}", reason, box_size)
     return lo, lengths, per
 
 
@@ -334,9 +336,15 @@ def records_box(path: str | os.PathLike) -> bool:
         return False                 # a multi-file snapshot: GIZMO's
     try:
         with h5py.File(path, "r") as f:
-            return GROUP in f and "dim" in f[GROUP].attrs
+            return _ours(f) is not None
     except OSError:
         return False                 # read_snapshot names what is wrong with it
+
+
+def _ours(f: h5py.File) -> h5py.Group | None:
+    """Our group in an open snapshot file, which records its box; None in GIZMO's own."""
+    group = f.get(GROUP)
+    return group if group is not None and "dim" in group.attrs else None
 
 
 def first_part(folder: Path) -> Path:
@@ -455,14 +463,14 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
 
     # Convert GIZMO code units to SI (ours are SI already: the factors are 1).
     ul = float(hdr.get("UnitLength_In_CGS", 100.0)) / 100.0
-    ours = f.get(GROUP) if len(files) == 1 else None
+    ours = _ours(f) if len(files) == 1 else None
     lo = 0.0
-    if ours is not None and "dim" in ours.attrs:
+    if ours is not None:
         if domain is not None:
             raise _fail(path, "a snapshot of ours records its own box: domain is for GIZMO's "
                               "and PySPH's")
         dim = int(ours.attrs["dim"])
-        lengths = np.asarray(ours.attrs["box_lengths"], dtype=np.float64)
+        lengths = np.asarray(ours.attrs["box_lengths"], dtype=np.float64) * ul     # SI
         per = np.asarray(ours.attrs["periodic"]).astype(bool) if periodic is None else periodic
         config = json.loads(ours.attrs.get("config", "{}"))
         source = "molstress"
@@ -471,7 +479,6 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
         lo, lengths, per = _gizmo_box(path, coords[:, :dim] * ul, dim,
                                       float(np.ravel(hdr["BoxSize"])[0]) * ul, periodic,
                                       domain)
-        lengths = lengths / ul          # in code units, as the positions below
         config = {}
         source = "gizmo"
 
@@ -489,7 +496,7 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
     try:
         snap = Snapshot(
             x=coords[:, :dim] * ul - lo, v=vel[:, :dim] * uv, m=mass * um,
-            box=Box(lengths * ul, per), time=float(np.ravel(hdr.get("Time", 0.0))[0]) * ut,
+            box=Box(lengths, per), time=float(np.ravel(hdr.get("Time", 0.0))[0]) * ut,
             H=scaled(dataset("SmoothingLength", None, required=False), ul),
             rho=scaled(dataset("Density", None, required=False), rho_u),
             p=scaled(dataset("Pressure", None, required=False), p_u),
