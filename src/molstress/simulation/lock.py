@@ -50,11 +50,13 @@ class RunLock:
                 os.close(fd)
                 return self
         else:
+            from . import STOP_FILE
+
             pid = _pid(fd)
             os.close(fd)
             raise ValueError(
                 f"{self.out}: another process{f' (pid {pid})' if pid else ''} is running this "
-                f"run; let it finish, or stop it (touch {self.out / 'stop'})") from None
+                f"run; let it finish, or stop it (touch {self.out / STOP_FILE})") from None
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()}\n".encode())
         self._fd = fd

@@ -23,22 +23,24 @@ class Progress:
         if enabled and getattr(self.stream, "isatty", lambda: False)():
             from tqdm import tqdm
 
-            self._shown(lambda: setattr(self, "bar", tqdm(
-                total=t_end, initial=t0, unit="s sim", file=self.stream,
-                bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s "
-                           "[{elapsed}<{remaining}{postfix}]")))
+            def start():
+                self.bar = tqdm(total=t_end, initial=t0, unit="s sim", file=self.stream,
+                                bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} s "
+                                           "[{elapsed}<{remaining}{postfix}]")
 
-    def _shown(self, write) -> None:
-        """Call write(); if the stream fails, show nothing more."""
+            self._shown(start)
+
+    def _shown(self, write, *args, **kwargs) -> None:
+        """Call write(*args, **kwargs); if the stream fails, show nothing more."""
         try:
-            write()
+            write(*args, **kwargs)
         except OSError:
             if self.bar is not None:
                 self.bar.disable = True      # so that tqdm writes nothing when it is closed
             self.bar, self.quiet = None, True
 
     def update(self, t: float, step: int, dt: float) -> None:
-        self._shown(lambda: self._update(t, step, dt))
+        self._shown(self._update, t, step, dt)
 
     def _update(self, t: float, step: int, dt: float) -> None:
         self.steps += 1
@@ -61,9 +63,9 @@ class Progress:
         if self.quiet:
             return
         if self.bar is not None:
-            self._shown(lambda: self.bar.write(text, file=self.stream))
+            self._shown(self.bar.write, text, file=self.stream)
         else:
-            self._shown(lambda: print(text, file=self.stream, flush=True))
+            self._shown(print, text, file=self.stream, flush=True)
 
     def close(self) -> None:
         if self.bar is not None:
