@@ -101,13 +101,12 @@ def _taylor_green_exact(cfg: dict, nu: float, mu: float, L: float):
     return lambda t: taylor_green_amplitude(U, nu, L, t, mu)
 
 
-def _taylor_green(t, errors: list[dict], exact, series, cfg: dict, nu: float, mu: float,
-                  L: float):
-    """(summary, curves) of a Taylor–Green run's decay against ``exact`` (U e^{bt}): per
-    snapshot (times t [s]) the errors of ``taylor_green_errors``, and from the time series
-    (every row) the largest max|v| error on the way, PySPH's L∞ metric. curves are (t,
-    analytic, max|v|) of the time series for the figure."""
-    summary = {"U": float(cfg["initial"]["amplitude"]),
+def _taylor_green(t, errors: list[dict], exact, series, nu: float, mu: float, L: float):
+    """(summary, curves) of a Taylor–Green run's decay against ``exact`` (U e^{bt}, so U is
+    exact(0)): per snapshot (times t [s]) the errors of ``taylor_green_errors``, and from the
+    time series (every row) the largest max|v| error on the way, PySPH's L∞ metric. curves are
+    (t, analytic, max|v|) of the time series for the figure."""
+    summary = {"U": float(exact(0.0)),
                "decay_rate": taylor_green_rate(nu, L, mu), "t": t.tolist(),
                "exact": exact(t).tolist(), **{k: [e[k] for e in errors] for k in errors[0]}}
     if series is not None:
@@ -252,7 +251,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
                                                np.stack([st.u, st.v], -1), st.omega, sub,
                                                out / "fig6_tII_vs_velocity.png")
     summary["tau_II_min"] = float(vals[..., 1].min())
-    tg = None if exact is None else _taylor_green(t, errors, exact, series, cfg, nu, mu, L)
+    tg = None if exact is None else _taylor_green(t, errors, exact, series, nu, mu, L)
     if tg is not None:
         summary["taylor_green"], (ts, analytic, vmax) = tg
         figs["taylor_green"] = plot_taylor_green(ts, analytic, vmax, summary["taylor_green"],
