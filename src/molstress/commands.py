@@ -32,6 +32,15 @@ class AnalysisOutput:
 DEFAULT_KERNEL, DEFAULT_N_NGB = "wendland_c4", 32.0
 
 
+def _kernel(snap, kernel: str | None) -> tuple[str, str]:
+    """(kernel, where from): the one given, else the snapshot's, else DEFAULT_KERNEL."""
+    if kernel is not None:
+        return kernel, ""
+    if snap.kernel is not None:
+        return snap.kernel, " (the snapshot's)"
+    return DEFAULT_KERNEL, ""
+
+
 def _n_ngb(snap, n_ngb: float | None) -> tuple[float, str]:
     """(N_NGB, where from): the one given, else the snapshot's (its header's, as the code that
     wrote it used), else DEFAULT_N_NGB."""
@@ -90,9 +99,7 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
         kernels.get(kernel)  # unknown names fail before any work
     snap = read_snapshot(snapshot, periodic=periodic, domain=domain, array=array)
     h, how = resolve_H(snap, n_ngb, H)
-    named = kernel or snap.kernel or DEFAULT_KERNEL
-    kernel_note = f"{named} (the snapshot's)" if kernel is None and snap.kernel else named
-    kernel = named
+    kernel, whose = _kernel(snap, kernel)
     out = Path(out)
     f = kernel_fields(snap.x, snap.v, snap.m, h, snap.box, kernel=kernel, a=snap.a)
     pr = principal_stresses(f.tau)
@@ -100,7 +107,7 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
                                meta={"snapshot": str(snapshot), "time": snap.time, "H": how})
     vtu_path = write_fields_vtu(out / "fields.vtu", f, pr, time=snap.time) if vtk else None
     summary = [
-        f"{snap.n} particles, dim {snap.dim}, t = {snap.time:g} s, kernel {kernel_note}, "
+        f"{snap.n} particles, dim {snap.dim}, t = {snap.time:g} s, kernel {kernel}{whose}, "
         f"{how}",
         f"kernel density: mean {f.rho.mean():.6g}, range [{f.rho.min():.6g}, {f.rho.max():.6g}]",
         # + 0.0: a flow at rest has τ = -0.0, printed as 0

@@ -207,13 +207,15 @@ def check(cfg: Config, new: bool = True) -> Config:
         if value not in options:
             raise unknown(name, value, options)
     U, c_s = cfg.initial.amplitude, cfg.fluid.c_s
-    if not cfg.initial.snapshot and cfg.initial.velocity != "rest" and abs(U) >= c_s:
+    # the velocity put on the lattice; a run from a snapshot takes the snapshot's
+    velocity = None if cfg.initial.snapshot else cfg.initial.velocity
+    if velocity not in (None, "rest") and abs(U) >= c_s:
         # the schemes assume a Mach number well below 1 (the Taylor–Green vortex's analytic
         # pressure, put into the density through the EOS, makes it negative from U = √2 c_s)
         raise ValueError(f"initial.amplitude = {U:g} m/s is not below fluid.c_s = {c_s:g} m/s "
                          f"(Mach {abs(U) / c_s:.3g}): a weakly compressible flow needs "
                          f"U << c_s (the taylor-green case: Mach 0.1)")
-    if not cfg.initial.snapshot and cfg.initial.velocity == "taylor_green" and d.dim != 2:
+    if velocity == "taylor_green" and d.dim != 2:
         raise ValueError(f"initial.velocity = \"taylor_green\" is a 2D vortex; domain.dim "
                          f"is {d.dim}")
     if d.dim == 1:
@@ -223,7 +225,7 @@ def check(cfg: Config, new: bool = True) -> Config:
             raise ValueError(f"forcing.chi = {cfg.forcing.chi:g} m/s² needs domain.dim >= 2: "
                              f"the Kolmogorov forcing χ sin(k2 x2) e1 varies along x2 (set "
                              f"forcing.chi = 0 in 1D)")
-        if not cfg.initial.snapshot and cfg.initial.velocity == "kolmogorov":
+        if velocity == "kolmogorov":
             raise ValueError("initial.velocity = \"kolmogorov\" (u1 = U sin(k2 x2)) needs "
                              "domain.dim >= 2")
     if cfg.scheme.transport_velocity and cfg.scheme.name != "wcsph":
