@@ -1,5 +1,6 @@
 """The command line: real runs, and one-line errors with a non-zero exit (no traceback)."""
 
+import os
 import shutil
 import subprocess
 import sys
@@ -12,10 +13,10 @@ import pytest
 from molstress import Box
 from molstress.cases import lattice
 from molstress.cli import main
-from molstress.io import Snapshot, read_snapshot, write_snapshot
+from molstress.io import Snapshot, read_snapshot, run_snapshots, write_snapshot
 from molstress.io.checkpoint import MAGIC
 
-from .conftest import PYSPH_DATA, gizmo_snapshot
+from .conftest import GIZMO_DATA, PYSPH_DATA, gizmo_snapshot
 
 
 def run(*args):
@@ -50,6 +51,19 @@ def test_analyze_several_snapshots(tmp_path, capsys):
         np.testing.assert_array_equal(a["tau"][()], b["tau"][()])
     assert (tmp_path / "both" / "snapshot_000" / "fields.hdf5").is_file()
 
+
+@pytest.mark.nojit
+def test_analyze_a_run_directory_as_its_snapshots(tmp_path, capsys):
+    """A run directory (GIZMO's output folder here) stands for its snapshots, in the order of
+    their numbers, as vtk takes it and as the shell's RUN/snapshot_*.hdf5 would: each into
+    OUT/STEM. It was refused ('give one of them')."""
+    snaps = run_snapshots(GIZMO_DATA)
+    assert len(snaps) > 1
+    assert main(["analyze", str(GIZMO_DATA), "--out", str(tmp_path), "--no-figures"]) == 0
+    heads = [line for line in capsys.readouterr().out.splitlines() if line.endswith(".hdf5:")]
+    assert heads == [f"{p}:" for p in snaps]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [p.stem for p in snaps]
+    assert all((tmp_path / p.stem / "fields.hdf5").is_file() for p in snaps)
 
 def test_analyze_refuses_a_figure_of_empty_kernel_elements(tmp_path):
     """With N_NGB = 1 (H = 0.56 Δl) the figure's grid points, set half a spacing off the
@@ -150,7 +164,8 @@ def test_nozzle_command(tmp_path, capsys):
     (["analyze", "/no/such/file.hdf5"], "no such file"),
     (["analyze", "TEXT"], "not an HDF5 file"),
     (["analyze", "CKPT"], "a molstress checkpoint, not a snapshot"),
-    (["analyze", "RUN"], "a run directory, which holds 1 snapshot: give one of them, e.g."),
+    (["run", "taylor-green", "--set", "initial.snapshot=RUN"],
+     "a run directory, which holds 1 snapshot: give one of them, e.g."),
     (["analyze", "SNAP", "--kernel", "wendland_c5"], "did you mean 'wendland_c6'"),
     (["analyze", "SNAP", "--H", "-1"], "--H must be finite and > 0"),
     (["analyze", "SNAP", "--H", "big"], "--H must be a number, 'snapshot' or 'adaptive'"),
@@ -206,6 +221,8 @@ def test_errors_are_one_line(args, msg, tmp_path):
                 "BADRUN": str(tmp_path / "bad"), "TRUNC": str(tmp_path / "half.hdf5"),
                 "NEGM": str(tmp_path / "negative.hdf5")}
     args = [stand_in.get(a, a) for a in args]
+    args = [f"initial.snapshot={stand_in['RUN']!r}" if a == "initial.snapshot=RUN" else a
+            for a in args]
     if args[0] == "analyze":
         args += ["--out", str(tmp_path / "o"), "--no-figures"]
     if args[0] == "vtk":
@@ -243,3 +260,78 @@ def test_a_reader_that_stops_reading_is_no_error():
     p.stdout.close()
     err = p.stderr.read()
     assert p.wait(timeout=600) == 141 and err == ""
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler for the flock shim")
+def test_a_run_on_a_file_system_without_locks(tmp_path):
+    """On NFS without its lock daemon every flock fails with ENOLCK, HDF5's too, and a run
+    stopped at its first snapshot ('unable to lock file'). With flock made to fail so for
+    real (a preloaded shim, which stops h5py opening the file: checked first), run, info and
+    analyze work, and the run writes what it writes with locks."""
+    src = tmp_path / "nolocks.c"
+    src.write_text("#include <errno.h>\nint flock(int fd, int op) { errno = ENOLCK; return -1; }\n")
+    subprocess.run(["cc", "-shared", "-fPIC", "-o", str(tmp_path / "nolocks.so"), str(src)],
+                   check=True)
+    env = {**os.environ, "LD_PRELOAD": str(tmp_path / "nolocks.so")}
+    case = ["taylor-green", "--set", "lattice.spacing=0.1", "--set", "time.t_end=0.05"]
+
+    def cli(*args, env=None):
+        r = subprocess.run([sys.executable, "-m", "molstress", *args], capture_output=True,
+                           text=True, timeout=600, env=env)
+        assert r.returncode == 0, r.stderr
+        return r.stdout
+
+    cli("run", *case, "--out", str(tmp_path / "locked"))
+    snap = tmp_path / "locked" / "snapshot_000.hdf5"
+    probe = subprocess.run([sys.executable, "-c", "import sys, h5py; h5py.File(sys.argv[1])",
+                            str(snap)], capture_output=True, text=True, env=env)
+    assert probe.returncode != 0 and "unable to lock file, errno = 37" in probe.stderr
+    run_dir = tmp_path / "run"
+    cli("run", *case, "--out", str(run_dir), env=env)
+    assert "; finished" in cli("info", str(run_dir), env=env)
+    assert (run_dir / "timeseries.csv").read_text() == \
+        (tmp_path / "locked" / "timeseries.csv").read_text()
+    cli("analyze", str(run_dir / "snapshot_000.hdf5"), "--no-figures", env=env)
+
+
+def test_a_full_disk_is_one_line_and_the_run_resumes_from_its_checkpoint(tmp_path):
+    """A file that may not grow (the process's file-size limit here, as a full disk or a
+    quota): the run stops with one line that names the file, the step and the last good
+    checkpoint, leaves no temporary file, and resumed once there is room ends as a run that
+    never failed. HDF5 writing to such a disk raised a RuntimeError from close (a traceback),
+    printed screens of 'Exception ignored', named the temporary file in messages of several
+    lines, and at times died of a bus error."""
+    import resource
+    import signal
+
+    case = ["taylor-green", "--set", "lattice.spacing=0.1", "--set", "time.t_end=1.5",
+            "--set", "output.snapshot_interval=10", "--set", "output.checkpoint_interval=0.1",
+            "--quiet"]
+
+    def limited(limit, out):
+        def preexec():
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)     # EFBIG instead of a kill
+            resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+        return subprocess.run([sys.executable, "-m", "molstress", "run", *case, "--out",
+                               str(out)], capture_output=True, text=True, timeout=600,
+                              preexec_fn=preexec)
+
+    whole = tmp_path / "whole"
+    assert run("run", *case, "--out", str(whole)).returncode == 0
+    size = {p.name: p.stat().st_size for p in whole.iterdir()}
+    files = max(size["snapshot_000.hdf5"], size["checkpoint.hdf5"])
+    assert size["timeseries.csv"] > files + 2000
+
+    first = limited(size["snapshot_000.hdf5"] // 2, tmp_path / "at0")
+    assert (first.returncode, first.stderr) == (1, (
+        f"molstress: error: output failed at step 0, t = 0 s: [Errno 27] File too large: "
+        f"'{tmp_path / 'at0' / 'snapshot_000.hdf5'}'; no checkpoint was written\n"))
+    later = limited((files + size["timeseries.csv"]) // 2, tmp_path / "full")
+    assert later.returncode == 1 and later.stderr.count("\n") == 1, later.stderr
+    assert later.stderr.startswith("molstress: error: output failed at step ")
+    assert (f"File too large: '{tmp_path / 'full' / 'timeseries.csv'}'; the last good "
+            f"checkpoint is {tmp_path / 'full' / 'checkpoint.hdf5'}") in later.stderr
+    assert not [p for p in (tmp_path / "full").iterdir() if p.suffix == ".tmp"]
+    assert run("run", "--resume", str(tmp_path / "full")).returncode == 0
+    assert (tmp_path / "full" / "timeseries.csv").read_text() == \
+        (whole / "timeseries.csv").read_text()

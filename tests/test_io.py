@@ -371,6 +371,28 @@ def test_written_files_have_the_umask_permissions(tmp_path, snap, umask, mode):
     assert stat.S_IMODE(path.stat().st_mode) == mode
 
 
+@pytest.mark.nojit
+def test_a_snapshot_another_process_has_open_to_write_is_named(tmp_path, snap):
+    """HDF5 locks a file open to write (GIZMO writing its snapshot in place, an h5py session in
+    mode 'a'); reading it meanwhile names the file and the cause, where it said 'unreadable
+    HDF5 file ([Errno 11] ...)', and reads it once the writer has closed it."""
+    import subprocess
+    import sys
+
+    path = write_snapshot(tmp_path / "snap.hdf5", snap)
+    holds = "import sys, h5py; f = h5py.File(sys.argv[1], 'a'); print('open', flush=True); input()"
+    with subprocess.Popen([sys.executable, "-c", holds, str(path)], stdin=subprocess.PIPE,
+                          stdout=subprocess.PIPE, text=True) as writer:
+        try:
+            assert writer.stdout.readline() == "open\n"
+            with pytest.raises(ValueError, match="snap.hdf5: another process has it open to "
+                                                 "write .HDF5's file lock is taken."):
+                read_snapshot(path)
+        finally:
+            writer.communicate("\n", timeout=60)
+    np.testing.assert_array_equal(read_snapshot(path).x, snap.x)
+
+
 UNIT_SQUARE = [(0.0, 1.0), (0.0, 1.0)]
 
 

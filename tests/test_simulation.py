@@ -420,8 +420,12 @@ def test_one_process_at_a_time_runs_a_run(tmp_path, capsys):
 
 def test_a_file_system_without_locks_still_runs(tmp_path, monkeypatch, capsys):
     """Where flock fails with ENOLCK (some network mounts) the run goes on unguarded, and
-    info does not call it running; nor where the lock file may not be read."""
+    info does not call it running; nor where the lock file may not be read. HDF5's own lock
+    fails there too: the run's files are then opened without it (where the run stopped at
+    its first snapshot), and hold what they would with locks."""
     import errno
+
+    import h5py
 
     from molstress.cli import main
     from molstress.simulation import lock
@@ -429,12 +433,26 @@ def test_a_file_system_without_locks_still_runs(tmp_path, monkeypatch, capsys):
     def no_locks(fd, op):
         raise OSError(errno.ENOLCK, "No locks available")
 
+    opens = h5py.File
+
+    def hdf5_without_locks(name, mode="r", *args, locking=None, **kw):
+        # HDF5's message, as a real mount gives it; a file in memory locks nothing
+        if locking is not False and kw.get("driver") != "core":
+            raise OSError(errno.ENOLCK, "Unable to synchronously open file (unable to lock "
+                                        "file, errno = 37, error message = 'No locks "
+                                        "available')")
+        return opens(name, mode, *args, locking=locking, **kw)
+
+    Simulation(small_tgv(tmp_path, name="locked"), tmp_path / "locked").run()
     monkeypatch.setattr(lock.fcntl, "flock", no_locks)
+    monkeypatch.setattr(h5py, "File", hdf5_without_locks)
     run = tmp_path / "run"
     assert Simulation(small_tgv(tmp_path), run).run().finished
     assert lock.holder(run) is None
     assert main(["info", str(run)]) == 0
     assert capsys.readouterr().out.splitlines()[1].endswith("; finished")
+    assert_same_outputs(run, tmp_path / "locked")
+    assert Simulation.resume(run, ["time.t_end=0.06"]).run().finished
     # another user's run, whose lock file we may not open: info cannot tell, and says nothing
     monkeypatch.undo()
     opener = os.open

@@ -11,6 +11,9 @@ import sys
 EXIT_USAGE = 2
 EXIT_ERROR = 1
 EXIT_PIPE = 128 + signal.SIGPIPE
+#: what analyze and vtk take
+SNAPSHOTS = ("snapshot files or snapdir folders (GIZMO format, or PySPH's output), or run "
+             "directories (their snapshot_NNN.hdf5)")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -30,7 +33,7 @@ def _parser() -> argparse.ArgumentParser:
 
     a = sub.add_parser("analyze", help="kernel-element analysis of GIZMO-format snapshots "
                        "or of PySPH's output")
-    a.add_argument("snapshots", nargs="+", metavar="SNAPSHOT")
+    a.add_argument("snapshots", nargs="+", metavar="SNAPSHOT", help=SNAPSHOTS)
     _pysph_options(a)
     a.add_argument("--out", default=None,
                    help="output directory (default: SNAPSHOT stem + _analysis beside it); with "
@@ -51,9 +54,7 @@ def _parser() -> argparse.ArgumentParser:
 
     v = sub.add_parser("vtk", help="snapshots as VTK .vtu files and a .pvd time series for "
                        "ParaView")
-    v.add_argument("snapshots", nargs="+", metavar="SNAPSHOT",
-                   help="snapshot files or snapdir folders (GIZMO format, or PySPH's output), "
-                        "or run directories (their snapshot_NNN.hdf5)")
+    v.add_argument("snapshots", nargs="+", metavar="SNAPSHOT", help=SNAPSHOTS)
     _pysph_options(v)
     v.add_argument("--out", default=None,
                    help="output directory (default: vtk/ in the run directory or beside the "
@@ -152,9 +153,9 @@ def _run(args) -> None:
 
     if args.command == "analyze":
         reading = _pysph_reading(args)
-        several = len(args.snapshots) > 1
-        for snapshot, out in zip(args.snapshots, _analysis_dirs(args.snapshots, args.out),
-                                 strict=True):
+        snapshots = [str(p) for p in commands.snapshot_inputs(args.snapshots)]
+        several = len(snapshots) > 1
+        for snapshot, out in zip(snapshots, _analysis_dirs(snapshots, args.out), strict=True):
             res = commands.analyze(snapshot, out, n_ngb=args.n_ngb, H=args.H,
                                    kernel=args.kernel, figures=not args.no_figures,
                                    vtk=args.vtk, **reading)

@@ -139,8 +139,9 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
     return AnalysisOutput(fields_path, figs, how, summary, vtu_path)
 
 
-def _vtk_inputs(paths) -> list[Path]:
-    """Snapshots in the order given, a run directory standing for its snapshot_NNN.hdf5."""
+def snapshot_inputs(paths) -> list[Path]:
+    """Snapshots in the order given, a run directory standing for its snapshot_NNN.hdf5 (as
+    the shell's RUN/snapshot_*.hdf5 would, in the order of their numbers)."""
     out = []
     for p in map(Path, paths):
         run = run_snapshots(p) if p.is_dir() else []
@@ -158,7 +159,7 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
     their times, which ParaView opens as one time series. A run directory stands for its
     snapshots. out defaults to ``vtk/`` in that run directory or beside the first file or folder.
     Returns the paths written, the collection last."""
-    inputs = _vtk_inputs(paths)
+    inputs = snapshot_inputs(paths)
     if not inputs:
         raise ValueError("no snapshot to convert")
     names = [p.stem + ".vtu" for p in inputs]

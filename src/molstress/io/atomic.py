@@ -7,29 +7,43 @@ import os
 import secrets
 from collections.abc import Iterator
 from pathlib import Path
+from typing import NoReturn
 
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path in the target's directory; on success rename it to ``path``.
 
-    On any exception the temporary file is removed and an existing ``path`` is left untouched.
-    The file gets the permissions of any file the process creates (0666 less the umask, 0644
-    usually), as GIZMO's outputs do: ``tempfile.mkstemp`` would make every snapshot readable
-    by its owner alone (0600), which hides a run from the group that shares its directory.
+    On any exception the temporary file is removed and an existing ``path`` is left untouched;
+    an OSError names ``path``, not the temporary file. The file gets the permissions of any
+    file the process creates (0666 less the umask, 0644 usually), as GIZMO's outputs do:
+    ``tempfile.mkstemp`` would make every snapshot readable by its owner alone (0600), which
+    hides a run from the group that shares its directory.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    while True:
-        tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp"
-        try:
-            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
-            break
-        except FileExistsError:      # pragma: no cover - 32 random bits taken already
-            continue
+    tmp = None
     try:
+        while True:
+            tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp"
+            try:
+                os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+                break
+            except FileExistsError:  # pragma: no cover - 32 random bits taken already
+                continue
         yield tmp
         os.replace(tmp, path)
+    except OSError as exc:
+        raise_naming(exc, path, tmp)
     finally:
-        if tmp.exists():
+        if tmp is not None and tmp.exists():
             tmp.unlink()
+
+
+def raise_naming(exc: OSError, path: str | os.PathLike, tmp: Path | None = None) -> NoReturn:
+    """Raise ``exc`` as an OSError that names ``path`` where it names no file (a failed
+    write's error: a full disk, a quota) or the temporary file ``tmp``, which is gone by then;
+    else ``exc`` as it is."""
+    if exc.errno is not None and exc.filename in (None, None if tmp is None else str(tmp)):
+        raise OSError(exc.errno, os.strerror(exc.errno), str(path)) from exc
+    raise exc

@@ -11,7 +11,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from .atomic import atomic_path
+from .hdf5 import open_hdf5, write_hdf5
 
 PREFIX = "molstress-checkpoint-"    # the format attribute of every version's checkpoints
 MAGIC = PREFIX + "2"
@@ -43,7 +43,7 @@ class Checkpoint:
 
 def write_checkpoint(path: str | os.PathLike, ck: Checkpoint) -> Path:
     path = Path(path)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+    with write_hdf5(path) as f:
         for name in ARRAYS:
             f[name] = getattr(ck, name)
         for name in OPTIONAL:
@@ -74,7 +74,7 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
 
 
 def _read(path: Path) -> Checkpoint:
-    with h5py.File(path, "r") as f:
+    with open_hdf5(path) as f:
         if f.attrs.get("format") != MAGIC:
             fmt = f.attrs.get("format")
             if is_checkpoint(f):

@@ -6,11 +6,10 @@ import json
 import os
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from ..analysis import KernelFields, PrincipalStresses
-from .atomic import atomic_path
+from .hdf5 import write_hdf5
 from .vtk import write_vtu
 
 
@@ -33,7 +32,7 @@ def write_fields(path: str | os.PathLike, fields: KernelFields, principal: Princ
                  meta: dict | None = None) -> Path:
     """Write the fields at their points, atomically (datasets named as the attributes, SI)."""
     path = Path(path)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+    with write_hdf5(path) as f:
         f["points"] = fields.points
         for name, a in _point_fields(fields).items():
             f[name] = a

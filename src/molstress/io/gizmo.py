@@ -25,8 +25,8 @@ import numpy as np
 
 from ..core import validate
 from ..core.box import Box, from_domain, pad3
-from .atomic import atomic_path
 from .checkpoint import is_checkpoint
+from .hdf5 import open_hdf5, write_hdf5
 
 #: GIZMO snapshot format revision we follow (``GIZMO_version`` in the header: year of the code).
 GIZMO_FORMAT_VERSION = 2022
@@ -130,7 +130,7 @@ def snapshot_time(path: str | os.PathLike) -> float:
     (ValueError for a file that is not one)."""
     path = Path(path)
     try:
-        with h5py.File(path, "r") as f:
+        with open_hdf5(path) as f:
             if "Header" not in f or "Time" not in f["Header"].attrs:
                 raise _fail(path, "not a GIZMO snapshot (no Header with a Time)")
             return float(np.ravel(f["Header"].attrs["Time"])[0])
@@ -149,7 +149,7 @@ def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
     ids = snap.ids if snap.ids is not None else np.arange(1, n + 1, dtype=np.uint64)
     npart = np.array([n, 0, 0, 0, 0, 0], dtype=np.uint32)
     path = Path(path)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+    with write_hdf5(path) as f:
         h = f.create_group("Header")
         h.attrs.update({
             "GIZMO_version": GIZMO_FORMAT_VERSION,
@@ -316,13 +316,13 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=
     if array is not None:
         raise _fail(path, "a GIZMO snapshot holds one gas: array is for PySPH output")
     try:
-        with h5py.File(path, "r") as f:
+        with open_hdf5(path) as f:
             count = _file_count(f, path)
             if count == 1:
                 return _read([f], [path], periodic, domain)
         parts = _parts(path, count)
         with ExitStack() as files:
-            return _read([files.enter_context(h5py.File(q, "r")) for q in parts], parts,
+            return _read([files.enter_context(open_hdf5(q)) for q in parts], parts,
                          periodic, domain)
     except OSError as exc:
         raise _fail(path, f"unreadable HDF5 file ({exc})") from None
@@ -335,7 +335,7 @@ def records_box(path: str | os.PathLike) -> bool:
     if path.is_dir():
         return False                 # a multi-file snapshot: GIZMO's
     try:
-        with h5py.File(path, "r") as f:
+        with open_hdf5(path) as f:
             return _ours(f) is not None
     except OSError:
         return False                 # read_snapshot names what is wrong with it

@@ -32,6 +32,7 @@ from numpy.lib import format as npy
 from .._errors import did_you_mean
 from ..core.box import Box, from_domain
 from .gizmo import Snapshot
+from .hdf5 import open_hdf5
 
 try:  # numpy >= 2
     from numpy._core import multiarray as _multiarray
@@ -67,7 +68,7 @@ def is_pysph(path: Path) -> bool:
     if not h5py.is_hdf5(path):
         return False
     try:
-        with h5py.File(path, "r") as f:
+        with open_hdf5(path) as f:
             return "particles" in f and "solver_data" in f
     except OSError:
         return False
@@ -153,7 +154,7 @@ def _domain(domain, periodic) -> tuple[np.ndarray, Box]:
 
 
 def _read_hdf5(path: Path) -> tuple[float, dict]:
-    with h5py.File(path, "r") as f:
+    with open_hdf5(path) as f:
         if "particles" not in f or "solver_data" not in f:
             raise ValueError(f"{path}: not PySPH output (needs the groups particles and "
                              "solver_data)")

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_path
+from .atomic import atomic_path, raise_naming
 
 
 def columns(dim: int) -> list[str]:
@@ -29,8 +29,11 @@ class TimeSeriesWriter:
                 tmp.write_text(",".join(self.cols) + "\n")
 
     def write(self, row: dict) -> None:
-        with open(self.path, "a", newline="") as f:
-            f.write(",".join(_fmt(row[c]) for c in self.cols) + "\n")
+        try:
+            with open(self.path, "a", newline="") as f:
+                f.write(",".join(_fmt(row[c]) for c in self.cols) + "\n")
+        except OSError as exc:
+            raise_naming(exc, self.path)
 
     def truncate(self, step: int) -> None:
         # a file that is not a time series of this run is an error, not lost

@@ -459,13 +459,6 @@ class Simulation:
             tmp.write_text(_config.format_config(self.cfg) + "\n")
         series = TimeSeriesWriter(self.out / TIMESERIES, self.box.dim)
         s = self.state
-        if self.fresh:
-            self._outputs(self.dt0, series)
-            self.fresh = False           # a later call continues this run
-        else:
-            series.truncate(s.step)
-            # what was due at the checkpoint's step was written before it
-            self._series_step = self._snapshot_step = s.step
         t_end = self.cfg.time.t_end
         show = self.cfg.output.progress if progress is None else progress
         prog = Progress(s.t, t_end, enabled=show)
@@ -485,6 +478,13 @@ class Simulation:
         steps = 0
         finished = False
         try:
+            if self.fresh:
+                self._outputs(self.dt0, series)
+                self.fresh = False           # a later call continues this run
+            else:
+                series.truncate(s.step)
+                # what was due at the checkpoint's step was written before it
+                self._series_step = self._snapshot_step = s.step
             while True:
                 if reached(s.t, t_end):
                     finished = True

@@ -1,0 +1,64 @@
+"""HDF5 files opened so that a file system's failures reach the user as one line.
+
+Writes: ``write_hdf5`` builds the file in memory (HDF5's core driver, no backing store) and
+writes its image in one call, atomically (``atomic_path``). HDF5 writing to a disk that fills
+up failed in ways a run could not report: a RuntimeError from ``close``, a screen of
+'Exception ignored' from h5py's cleanup, messages of several lines naming the temporary file,
+and at times a crash (SIGBUS, SIGSEGV). Now a full disk is the one OSError of that write,
+naming the file. The price is memory for one file's image while it is written, and time: a
+snapshot of 336² particles (12.7 MB) takes 53 ms to write instead of 30, a checkpoint (16.3 MB)
+40 ms instead of 15 (one MFM step of them takes 0.14 s on 2 threads, a WCSPH step 0.024 s,
+and outputs come hundreds of steps apart).
+
+Reads: HDF5 locks every file it opens (``flock``). On a file system without working locks
+(NFS without its lock daemon, some Lustre and GPFS mounts) that fails with ENOLCK, EIO,
+EOPNOTSUPP or Lustre's 524, and h5py opens nothing: the well-known "unable to lock file",
+which users get past by exporting ``HDF5_USE_FILE_LOCKING=FALSE``. ``open_hdf5`` opens such a
+file without the lock instead, as that variable would. A lock that another process holds
+(EAGAIN: GIZMO writing a snapshot in place, or an h5py session that has the file open to
+write) is still refused, and said to be. Our own files need no lock: they are renamed into
+place whole, so no reader meets one half written.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import h5py
+
+from .atomic import atomic_path
+
+#: errno of a lock that another process holds, as against a file system that has no locks
+HELD = {errno.EAGAIN, errno.EWOULDBLOCK}
+
+
+def open_hdf5(path: str | os.PathLike) -> h5py.File:
+    """``h5py.File(path, "r")``, opened without HDF5's file lock where the file system
+    cannot lock; ValueError, naming ``path``, where another process holds the lock."""
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:
+        if "unable to lock file" not in str(exc):
+            raise
+        if exc.errno in HELD:
+            raise ValueError(f"{path}: another process has it open to write (HDF5's file lock "
+                             "is taken); let it close the file, then try again") from None
+        return h5py.File(path, "r", locking=False)
+
+
+@contextlib.contextmanager
+def write_hdf5(path: str | os.PathLike) -> Iterator[h5py.File]:
+    """An empty HDF5 file to fill (``with write_hdf5(path) as f:``), written to ``path``
+    atomically when the block ends without an exception (nothing is written when it raises).
+    A failed write (a full disk, a quota) is an OSError naming ``path``."""
+    path = Path(path)
+    with h5py.File(path.name, "w", driver="core", backing_store=False) as f:
+        yield f
+        f.flush()
+        image = f.id.get_file_image()
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(image)
