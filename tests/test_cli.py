@@ -335,3 +335,29 @@ def test_a_full_disk_is_one_line_and_the_run_resumes_from_its_checkpoint(tmp_pat
     assert run("run", "--resume", str(tmp_path / "full")).returncode == 0
     assert (tmp_path / "full" / "timeseries.csv").read_text() == \
         (whole / "timeseries.csv").read_text()
+
+
+def test_a_stop_told_to_a_closed_terminal_keeps_its_status(tmp_path, monkeypatch):
+    """A run stopped (its stop file here; SIGHUP of its closed terminal alike) whose stderr is
+    gone still exits with 130 after its checkpoint, where printing its line raised OSError
+    out of main: a traceback to nowhere and status 1."""
+    import errno
+
+    from molstress.io.checkpoint import read_checkpoint
+    from molstress.simulation import CHECKPOINT, STOP_FILE
+
+    class Gone:
+        def write(self, text):
+            raise OSError(errno.EIO, "Input/output error")
+
+        def flush(self):
+            pass
+
+    run_dir = tmp_path / "run"
+    assert main(["run", "taylor-green", "--set", "lattice.spacing=0.1", "--set",
+                 "time.t_end=0.05", "--quiet", "--out", str(run_dir)]) == 0
+    (run_dir / STOP_FILE).touch()
+    monkeypatch.setattr(sys, "stderr", Gone())
+    assert main(["run", "--resume", str(run_dir), "--set", "time.t_end=0.1", "--quiet"]) == 130
+    assert read_checkpoint(run_dir / CHECKPOINT).t == pytest.approx(0.05)
+    assert not (run_dir / STOP_FILE).exists()

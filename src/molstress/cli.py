@@ -269,14 +269,23 @@ def main(argv: list[str] | None = None) -> int:
             raise
         msg = " ".join(str(exc).split())
         if isinstance(exc, Interrupted):
-            print(f"molstress: {msg}", file=sys.stderr)
+            _tell(f"molstress: {msg}")
             return 130
-        print(f"molstress: error: {msg}", file=sys.stderr)
+        _tell(f"molstress: error: {msg}")
         return EXIT_ERROR
     except KeyboardInterrupt:
-        print("molstress: interrupted", file=sys.stderr)
+        _tell("molstress: interrupted")
         return 130
     return 0
+
+
+def _tell(line: str) -> None:
+    """The closing line on stderr, unless stderr is gone (the terminal closed: a run's
+    SIGHUP), which must not turn a checkpointed stop's status 130 into a traceback's 1."""
+    try:
+        print(line, file=sys.stderr)
+    except OSError:
+        pass
 
 
 if __name__ == "__main__":
