@@ -577,3 +577,31 @@ def test_a_truncated_checkpoint_is_named(tmp_path):
     path.write_bytes(data[:len(data) // 2])       # a copy or a disk that ran out
     with pytest.raises(ValueError, match="checkpoint.hdf5: unreadable HDF5 file"):
         read_checkpoint(path)
+
+
+@pytest.mark.nojit
+def test_info_reads_a_checkpoints_head_not_its_particles(tmp_path, capsys):
+    """info of a run takes t, step, N and the configuration from its checkpoint without its
+    particles: one of 10¹² particles (datasets never written, which HDF5 stores as nothing)
+    is described at once, where reading them failed (144 TB); the head is the whole read's."""
+    from molstress.cli import main
+    from molstress.io.checkpoint import ARRAYS, OPTIONAL, read_head
+    from molstress.simulation import CHECKPOINT
+
+    cfg = config.load("taylor-green").as_dict()
+    n = 4
+    small = write_checkpoint(tmp_path / "small.hdf5", Checkpoint(
+        x3=np.zeros((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)), ab3=np.zeros((n, 3)),
+        rho=np.ones(n), p=np.ones(n), m=np.ones(n), H=np.ones(n), vsig=None,
+        ids=np.arange(n), t=0.5, step=7, counters={}, config=cfg))
+    whole = read_checkpoint(small)
+    assert read_head(small) == type(read_head(small))(whole.t, whole.step, n, whole.config)
+    big, n = tmp_path / "run", 10**12
+    big.mkdir()
+    with h5py.File(small) as f, h5py.File(big / CHECKPOINT, "w") as g:
+        g.attrs.update(f.attrs)
+        for name in ARRAYS + OPTIONAL:
+            g.create_dataset(name, shape=(n, 3) if name.endswith("3") else (n,), dtype="f8")
+    assert (big / CHECKPOINT).stat().st_size < 100_000
+    assert main(["info", str(big)]) == 0
+    assert "checkpoint: t = 0.5 s, step 7, 1000000000000 particles" in capsys.readouterr().out

@@ -230,14 +230,14 @@ def _run_info(run: Path) -> list[str]:
     import time
 
     from . import config
-    from .io.checkpoint import read_checkpoint
+    from .io.checkpoint import read_head
     from .io.gizmo import snapshot_time
     from .io.timeseries import read_timeseries
     from .simulation import CHECKPOINT, TIMESERIES, reached
     from .simulation.lock import holder
 
     lines = []
-    ck = read_checkpoint(run / CHECKPOINT) if (run / CHECKPOINT).is_file() else None
+    ck = read_head(run / CHECKPOINT) if (run / CHECKPOINT).is_file() else None
     cfg = config.from_dict(ck.config, str(run / CHECKPOINT)) if ck is not None else \
         config.load(run / "config.toml", new=False) if (run / "config.toml").is_file() else None
     head = f"{run}: a run" if cfg is not None else \
@@ -252,7 +252,7 @@ def _run_info(run: Path) -> list[str]:
         state = (f"running now{f' (pid {pid})' if pid else ''}" if pid is not None else
                  "finished" if reached(ck.t, cfg.time.t_end) else
                  f"not finished: molstress run --resume {run} continues it")
-        lines.append(f"  checkpoint: t = {ck.t:.6g} s, step {ck.step}, {len(ck.m)} particles, "
+        lines.append(f"  checkpoint: t = {ck.t:.6g} s, step {ck.step}, {ck.n} particles, "
                      f"written {age / 60:.3g} min ago; {state}")
     if (run / TIMESERIES).is_file():
         ts = read_timeseries(run / TIMESERIES)

@@ -22,8 +22,9 @@ OPTIONAL = ("vsig",)      # stored only by the schemes that have them
 @dataclass
 class Checkpoint:
     """x3, v3, a3, ab3 (N, 3); rho, p, m, H (N,); vsig (N,) or None; t, step; schedule
-    counters; the resolved config; ids (N,) particle IDs. ab3 is the transport-velocity acceleration (zeros when the
-    scheme has none); vsig the signal speeds of schemes whose time step needs them."""
+    counters; the resolved config; ids (N,) particle IDs. ab3 is the transport-velocity
+    acceleration (zeros when the scheme has none); vsig the signal speeds of schemes whose
+    time step needs them."""
 
     x3: np.ndarray
     v3: np.ndarray
@@ -61,28 +62,53 @@ def is_checkpoint(f: h5py.File) -> bool:
     return isinstance(fmt, str) and fmt.startswith(PREFIX)
 
 
+@dataclass(frozen=True)
+class Head:
+    """What a checkpoint says of its run besides its particles: t [s], step, n (the number of
+    particles) and the resolved config."""
+
+    t: float
+    step: int
+    n: int
+    config: dict
+
+
 def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
+    """The checkpoint at ``path``; ValueError, naming it, for a file that is not one of this
+    version's."""
+    return _reading(path, _whole)
+
+
+def read_head(path: str | os.PathLike) -> Head:
+    """The checkpoint's ``Head``, without reading its particles: ``molstress info`` of a
+    running 256³ run would read all 2.4 GB of them, in the memory the run uses."""
+    return _reading(path, lambda f: Head(float(f.attrs["t"]), int(f.attrs["step"]),
+                                         f["m"].shape[0], json.loads(f.attrs["config"])))
+
+
+def _reading(path: str | os.PathLike, read):
+    """read(f) of the checkpoint at ``path`` open as f, once it is known to be one."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"{path}: no checkpoint there")
     if not h5py.is_hdf5(path):
         raise ValueError(f"{path}: not an HDF5 file, so not a checkpoint")
     try:
-        return _read(path)
+        with open_hdf5(path) as f:
+            if f.attrs.get("format") != MAGIC:
+                fmt = f.attrs.get("format")
+                if is_checkpoint(f):
+                    raise ValueError(f"{path}: checkpoint format {fmt!r} of another molstress "
+                                     f"version; this one reads {MAGIC!r}")
+                raise ValueError(f"{path}: not a molstress checkpoint")
+            return read(f)
     except OSError as exc:  # truncated, or a dataset HDF5 cannot read
         raise ValueError(f"{path}: unreadable HDF5 file ({exc})") from None
 
 
-def _read(path: Path) -> Checkpoint:
-    with open_hdf5(path) as f:
-        if f.attrs.get("format") != MAGIC:
-            fmt = f.attrs.get("format")
-            if is_checkpoint(f):
-                raise ValueError(f"{path}: checkpoint format {fmt!r} of another molstress "
-                                 f"version; this one reads {MAGIC!r}")
-            raise ValueError(f"{path}: not a molstress checkpoint")
-        arrays = {name: f[name][()] for name in ARRAYS}
-        arrays.update({name: f[name][()] if name in f else None for name in OPTIONAL})
-        return Checkpoint(**arrays, t=float(f.attrs["t"]), step=int(f.attrs["step"]),
-                          counters=json.loads(f.attrs["counters"]),
-                          config=json.loads(f.attrs["config"]))
+def _whole(f: h5py.File) -> Checkpoint:
+    arrays = {name: f[name][()] for name in ARRAYS}
+    arrays.update({name: f[name][()] if name in f else None for name in OPTIONAL})
+    return Checkpoint(**arrays, t=float(f.attrs["t"]), step=int(f.attrs["step"]),
+                      counters=json.loads(f.attrs["counters"]),
+                      config=json.loads(f.attrs["config"]))
