@@ -19,9 +19,10 @@ from molstress.io.checkpoint import MAGIC
 from .conftest import GIZMO_DATA, PYSPH_DATA, gizmo_snapshot
 
 
-def run(*args):
+def run(*args, **kw):
+    """``molstress ARGS`` in a subprocess; kw go to subprocess.run (env, preexec_fn)."""
     return subprocess.run([sys.executable, "-m", "molstress", *args], capture_output=True,
-                          text=True, timeout=600)
+                          text=True, timeout=600, **kw)
 
 
 def test_analyze_a_gizmo_snapshot(tmp_path):
@@ -64,6 +65,7 @@ def test_analyze_a_run_directory_as_its_snapshots(tmp_path, capsys):
     assert heads == [f"{p}:" for p in snaps]
     assert sorted(p.name for p in tmp_path.iterdir()) == [p.stem for p in snaps]
     assert all((tmp_path / p.stem / "fields.hdf5").is_file() for p in snaps)
+
 
 def test_analyze_refuses_a_figure_of_empty_kernel_elements(tmp_path):
     """With N_NGB = 1 (H = 0.56 Δl) the figure's grid points, set half a spacing off the
@@ -219,10 +221,9 @@ def test_errors_are_one_line(args, msg, tmp_path):
                 "PYSPH": str(PYSPH_DATA / "taylor_green_00027.npz"),
                 "CKPT": str(tmp_path / "checkpoint.hdf5"), "RUN": str(tmp_path / "run"),
                 "BADRUN": str(tmp_path / "bad"), "TRUNC": str(tmp_path / "half.hdf5"),
-                "NEGM": str(tmp_path / "negative.hdf5")}
+                "NEGM": str(tmp_path / "negative.hdf5"),
+                "initial.snapshot=RUN": f"initial.snapshot={str(tmp_path / 'run')!r}"}
     args = [stand_in.get(a, a) for a in args]
-    args = [f"initial.snapshot={stand_in['RUN']!r}" if a == "initial.snapshot=RUN" else a
-            for a in args]
     if args[0] == "analyze":
         args += ["--out", str(tmp_path / "o"), "--no-figures"]
     if args[0] == "vtk":
@@ -276,8 +277,7 @@ def test_a_run_on_a_file_system_without_locks(tmp_path):
     case = ["taylor-green", "--set", "lattice.spacing=0.1", "--set", "time.t_end=0.05"]
 
     def cli(*args, env=None):
-        r = subprocess.run([sys.executable, "-m", "molstress", *args], capture_output=True,
-                           text=True, timeout=600, env=env)
+        r = run(*args, env=env)
         assert r.returncode == 0, r.stderr
         return r.stdout
 
@@ -312,9 +312,7 @@ def test_a_full_disk_is_one_line_and_the_run_resumes_from_its_checkpoint(tmp_pat
         def preexec():
             signal.signal(signal.SIGXFSZ, signal.SIG_IGN)     # EFBIG instead of a kill
             resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
-        return subprocess.run([sys.executable, "-m", "molstress", "run", *case, "--out",
-                               str(out)], capture_output=True, text=True, timeout=600,
-                              preexec_fn=preexec)
+        return run("run", *case, "--out", str(out), preexec_fn=preexec)
 
     whole = tmp_path / "whole"
     assert run("run", *case, "--out", str(whole)).returncode == 0

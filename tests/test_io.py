@@ -585,7 +585,7 @@ def test_info_reads_a_checkpoints_head_not_its_particles(tmp_path, capsys):
     particles: one of 10¹² particles (datasets never written, which HDF5 stores as nothing)
     is described at once, where reading them failed (144 TB); the head is the whole read's."""
     from molstress.cli import main
-    from molstress.io.checkpoint import ARRAYS, OPTIONAL, read_head
+    from molstress.io.checkpoint import ARRAYS, OPTIONAL, Head, read_head
     from molstress.simulation import CHECKPOINT
 
     cfg = config.load("taylor-green").as_dict()
@@ -595,7 +595,7 @@ def test_info_reads_a_checkpoints_head_not_its_particles(tmp_path, capsys):
         rho=np.ones(n), p=np.ones(n), m=np.ones(n), H=np.ones(n), vsig=None,
         ids=np.arange(n), t=0.5, step=7, counters={}, config=cfg))
     whole = read_checkpoint(small)
-    assert read_head(small) == type(read_head(small))(whole.t, whole.step, n, whole.config)
+    assert read_head(small) == Head(whole.t, whole.step, n, whole.config)
     big, n = tmp_path / "run", 10**12
     big.mkdir()
     with h5py.File(small) as f, h5py.File(big / CHECKPOINT, "w") as g:
