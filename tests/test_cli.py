@@ -132,11 +132,41 @@ def test_analyze_takes_the_snapshots_kernel_and_neighbour_number(tmp_path):
         with h5py.File(res.fields_path) as f:
             rho[n_ngb] = f["rho"][()] / 1000 - 1
         assert "kernel wendland_c4 (the snapshot's)" in res.summary[0]
-        assert res.summary[2:4] == ["tau_I  range [0, 0]", "tau_II range [0, 0]"]   # at rest
+        # at rest; 3D has three principal stresses
+        assert res.summary[2:] == ["tau_I   range [0, 0]", "tau_II  range [0, 0]",
+                                   "tau_III range [0, 0]"]
         assert ("from N_NGB = 128 (the snapshot's) and mean spacing" in res.summary[0]) == (
             n_ngb is None)
     assert np.abs(rho[None]).max() < 2e-3 and rho[32].min() > 0.07
 
+
+@pytest.mark.nojit
+def test_analyze_names_each_principal_stress(tmp_path):
+    """The summary's ranges are tau_I >= tau_II (>= tau_III), one per dimension. A shear
+    v1(x2) gives peculiar velocities along x1 only, so tau_mol = -Σ m w1² W e1 e1^T: in 3D
+    tau_I = tau_II = 0 and tau_III < 0 (a summary that took the last for tau_II misnamed it);
+    in 2D tau_I = 0 > tau_II; in 1D there is tau_I alone, the one component."""
+    from molstress import commands
+
+    for dim, n_ngb in ((1, 4), (2, 32), (3, 128)):
+        box = Box([0.006] * dim)
+        x = lattice([12] * dim, box)
+        v = np.zeros_like(x)
+        v[:, 0] = np.sin(2 * np.pi * x[:, -1] / 0.006)
+        path = write_snapshot(tmp_path / f"shear{dim}.hdf5", Snapshot(
+            x=x, v=v, m=1000 * 0.0005**dim, box=box, H=0.0016, rho=1000.0,
+            kernel="wendland_c4", n_ngb=float(n_ngb)))
+        res = commands.analyze(path, tmp_path / f"ana{dim}", figures=False)
+        names = [line.split()[0] for line in res.summary[2:]]
+        assert names == ["tau_I", "tau_II", "tau_III"][:dim]
+        ranges = [[float(s) for s in line.split("[")[1].rstrip("]").split(",")]
+                  for line in res.summary[2:]]
+        if dim == 1:
+            # v varies along x1 (the only axis): w1 != 0 at most particles
+            assert ranges[0][0] < 0
+            continue
+        assert all(abs(b) < 1e-12 for r in ranges[:-1] for b in r)
+        assert ranges[-1][0] < -1e-3 and ranges[-1][1] < 0
 
 def test_info_on_gizmo_data(capsys):
     """GIZMO's folder reads as a run's snapshots (their number and times, from the files),
@@ -359,3 +389,4 @@ def test_a_stop_told_to_a_closed_terminal_keeps_its_status(tmp_path, monkeypatch
     assert main(["run", "--resume", str(run_dir), "--set", "time.t_end=0.1", "--quiet"]) == 130
     assert read_checkpoint(run_dir / CHECKPOINT).t == pytest.approx(0.05)
     assert not (run_dir / STOP_FILE).exists()
+

@@ -11,6 +11,7 @@ from . import kernels
 from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
 from .io import read_snapshot, run_snapshots, write_fields, write_fields_vtu, write_pvd, write_vtu
+from .io.fields import PRINCIPAL
 from .io.gizmo import first_part
 from .io.vtk import snapshot_point_data
 
@@ -110,11 +111,12 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
         f"{snap.n} particles, dim {snap.dim}, t = {snap.time:g} s, kernel {kernel}{whose}, "
         f"{how}",
         f"kernel density: mean {f.rho.mean():.6g}, range [{f.rho.min():.6g}, {f.rho.max():.6g}]",
-        # + 0.0: a flow at rest has τ = -0.0, printed as 0
-        f"tau_I  range [{pr.values[:, 0].min() + 0.0:.4g}, {pr.values[:, 0].max() + 0.0:.4g}]",
-        f"tau_II range [{pr.values[:, -1].min() + 0.0:.4g}, "
-        f"{pr.values[:, -1].max() + 0.0:.4g}]",
     ]
+    for k, numeral in enumerate(PRINCIPAL[:snap.dim]):
+        # + 0.0: a flow at rest has τ = -0.0, printed as 0
+        tau_k = pr.values[:, k]
+        summary.append(f"{'tau_' + numeral:7s} range [{tau_k.min() + 0.0:.4g}, "
+                       f"{tau_k.max() + 0.0:.4g}]")
     figs: list[Path] = []
     if figures and snap.dim == 2:
         from .plots import plot_stress_maps
