@@ -390,3 +390,29 @@ def test_a_stop_told_to_a_closed_terminal_keeps_its_status(tmp_path, monkeypatch
     assert read_checkpoint(run_dir / CHECKPOINT).t == pytest.approx(0.05)
     assert not (run_dir / STOP_FILE).exists()
 
+
+@pytest.mark.parametrize("stdout", ["closed terminal", "full device"])
+def test_a_finished_run_is_done_when_its_line_cannot_be_printed(tmp_path, stdout):
+    """A run that reaches t_end exits 0 with its files whole when its closing 'done:' line
+    cannot be written: stdout on a terminal that has closed (a pty whose other end is gone
+    fails with EIO) or on a full disk (/dev/full: ENOSPC). That OSError used to reach main
+    as the command's error: status 1 for a run that had finished."""
+    import pty
+
+    if stdout == "closed terminal":
+        master, slave = pty.openpty()
+        os.close(master)
+    else:
+        if not os.path.exists("/dev/full"):
+            pytest.skip("no /dev/full here")
+        slave = os.open("/dev/full", os.O_WRONLY)
+    run_dir = tmp_path / "run"
+    try:
+        r = subprocess.run([sys.executable, "-m", "molstress", "run", "taylor-green", "--set",
+                            "lattice.spacing=0.1", "--set", "time.t_end=0.05", "--quiet",
+                            "--out", str(run_dir)], stdout=slave, stderr=subprocess.PIPE,
+                           text=True, timeout=600)
+    finally:
+        os.close(slave)
+    assert r.returncode == 0 and "error" not in r.stderr, r.stderr
+    assert run("info", str(run_dir)).stdout.splitlines()[1].endswith("; finished")

@@ -249,8 +249,17 @@ def _run_case(args) -> None:
         sim = Simulation(cfg, cfg.output.dir, overwrite=args.overwrite)
         _warn(sim.warnings)
     res = sim.run(progress=False if args.quiet else None)
-    print(f"done: t = {res.state.t:.6g} s after {res.state.step} steps "
-          f"({res.steps} in this run, {res.wall_s:.1f} s wall); output in {res.out}")
+    try:
+        print(f"done: t = {res.state.t:.6g} s after {res.state.step} steps "
+              f"({res.steps} in this run, {res.wall_s:.1f} s wall); output in {res.out}",
+              flush=True)
+    except BrokenPipeError:
+        raise  # the reader stopped reading: main's status, as for any command
+    except OSError:
+        # stdout is gone (EIO: its terminal closed) or full (ENOSPC): the run is done and its
+        # files are whole, so its status stays 0; stdout goes to /dev/null, where the flush
+        # at exit of what the line left in the buffer cannot fail again
+        _quiet_stdout()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -259,8 +268,8 @@ def main(argv: list[str] | None = None) -> int:
         _run(args)
     except BrokenPipeError:
         # the reader stopped reading (molstress info RUN | head): no error, as for cat, whose
-        # SIGPIPE status this is; stdout goes to /dev/null so that its flush at exit is quiet
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        # SIGPIPE status this is
+        _quiet_stdout()
         return EXIT_PIPE
     except Exception as exc:  # noqa: BLE001 - the CLI's one-line contract
         from .simulation import Interrupted, SimulationError
@@ -277,6 +286,11 @@ def main(argv: list[str] | None = None) -> int:
         _tell("molstress: interrupted")
         return 130
     return 0
+
+
+def _quiet_stdout() -> None:
+    """stdout to /dev/null, so that its flush at exit is quiet where its reader is gone."""
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
 def _tell(line: str) -> None:
