@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -52,6 +53,22 @@ def test_a_case_file_is_named_by_its_file_and_has_its_own_output_directory(tmp_p
     assert {n: config.load(n).output.dir for n in config.BUILTIN} == {
         "kolmogorov": "runs/kolmogorov", "kolmogorov-laminar": "runs/kolmogorov-laminar",
         "kolmogorov-demo": "demo-output/kolmogorov-demo", "taylor-green": "runs/taylor-green"}
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("case", ["", ".", "..", "../elsewhere", "a/b", "/tmp/x"])
+def test_a_case_is_a_name_not_a_path(tmp_path, case):
+    """The case names the default output directory runs/CASE, which must be one of its own
+    under runs/: "" and "." would make runs/ itself the run directory, "../x" and "/tmp/x"
+    lie outside it. Such a case is refused, naming output.dir, which sets a path; with
+    output.dir given the case is still refused (it is also the run's name in its files)."""
+    path = tmp_path / "c.toml"
+    path.write_text(f"case = {config.toml_string(case)}\n")
+    for sets in ([], ['output.dir="mine"']):
+        with pytest.raises(ValueError, match=r"c.toml: case = .* is not a name .*output.dir"):
+            config.load(path, sets)
+    path.write_text('case = "my case, v2"\n')
+    assert config.load(path).output.dir == "runs/my case, v2"
 
 
 @pytest.mark.nojit
@@ -195,11 +212,12 @@ def test_bad_files(tmp_path):
     (["check", "kolmogorov", "--set", "time.cfl=0"], "time.cfl must be > 0"),
     (["check", "kolmogorov", "--set", "output.checkpoint_wall=-1"],
      "output.checkpoint_wall must be >= 0"),
-    (["run", "--resume", "/no/such/run"], "no checkpoint there"),
+    (["run", "--resume", "/no/such/run"], "/no/such/run: no such run directory"),
+    (["run", "--resume", str(Path(__file__).parent)], "checkpoint.hdf5: no checkpoint there"),
     (["run", "--resume", "/no/such/run", "--overwrite"], "--out/--overwrite do not apply"),
     (["run", "--resume", "/no/such/run", "--set", "fluid.nu=0.1"],
      "--set fluid.nu=0.1: a resumed run keeps its configuration but time.t_end, "),
-    (["run", "--resume", "/no/such/run", "--set", "time.t_end=9"], "no checkpoint there"),
+    (["run", "--resume", "/no/such/run", "--set", "time.t_end=9"], "no such run directory"),
     (["run", "kolmogorov", "--set", "scheme.name=mfn"], "did you mean 'mfm'"),
     (["run", "kolmogorov", "--set", "kernel.smoothing=adaptiv"], "did you mean 'adaptive'"),
     (["run", "kolmogorov", "--set", "scheme.density=continuum"], "did you mean 'continuity'"),

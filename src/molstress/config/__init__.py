@@ -144,6 +144,11 @@ def load(case: str | Path, overrides: list[str] | tuple[str, ...] = (),
     cfg = _merge(Config(case=case_s if case_s in BUILTIN else Path(case_s).stem), tree, origin)
     for item in overrides:
         cfg = _merge(cfg, _parse_set(item), f"--set {item}")
+    if cfg.case in ("", ".", "..") or "/" in cfg.case or os.sep in cfg.case:
+        # it names the default output directory runs/CASE, which must be a directory of its
+        # own: "" or "." would be runs/ itself, "../x" a directory outside it
+        raise ValueError(f"{origin}: case = {cfg.case!r} is not a name (the default output "
+                         f"directory is runs/CASE; to write elsewhere, set output.dir)")
     if not cfg.output.dir:
         cfg = replace(cfg, output=replace(cfg.output, dir=f"runs/{cfg.case}"))
     if cfg.initial.snapshot:

@@ -404,6 +404,8 @@ class Simulation:
         run's end (from the state there: a run to the new t_end from the start would differ
         from the step before the old t_end on, shortened to land on it)."""
         _config.resumable(overrides)
+        if not Path(out).is_dir():
+            raise ValueError(f"{out}: no such run directory")
         ck = read_checkpoint(Path(out) / CHECKPOINT)
         cfg = _config.resumed(_config.from_dict(ck.config, f"{out}/{CHECKPOINT}"), overrides)
         if cfg.time.t_end < ck.t:
