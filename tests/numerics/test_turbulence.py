@@ -238,6 +238,12 @@ def test_bad_grids():
         energy_spectrum(np.zeros((4, 5)), np.zeros((4, 5)), 1.0)
     with pytest.raises(ValueError, match="one shape"):
         vorticity(np.zeros((4, 4)), np.zeros((4, 5)), (1, 1))
+    with pytest.raises(ValueError, match=r"lengths must .* have shape \(2,\), got \(1,\)"):
+        vorticity(np.zeros((4, 4)), np.zeros((4, 4)), [1.0])
+    with pytest.raises(ValueError, match=r"lengths must be > 0 \(index 1 is -1\)"):
+        vorticity(np.zeros((4, 4)), np.zeros((4, 4)), (1.0, -1.0))
+    with pytest.raises(ValueError, match="at least 3 cells per axis"):
+        vorticity(np.zeros((2, 4)), np.zeros((2, 4)), (1, 1))
     with pytest.raises(ValueError, match="unknown sampling method"):
         sample_grid(np.zeros((3, 2)) + 0.5, np.zeros((3, 2)), Box([1, 1]), 4, method="cubic")
     with pytest.raises(ValueError, match=r"L must be a finite box side > 0 \[m\], got -1.0"):

@@ -69,8 +69,13 @@ def vorticity(u: np.ndarray, v: np.ndarray, lengths) -> np.ndarray:
     u, v = np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64)
     if u.ndim != 2 or u.shape != v.shape:
         raise ValueError(f"u and v must be 2D arrays of one shape, got {u.shape} and {v.shape}")
-    d1 = lengths[0] / u.shape[0]
-    d2 = lengths[1] / u.shape[1]
+    if min(u.shape) < 3:
+        # a central difference needs two neighbours besides the point: on 2 cells both are
+        # the one other cell and ω would be 0 whatever the flow
+        raise ValueError(f"the grid needs at least 3 cells per axis, got {u.shape}")
+    L = validate.positive("lengths", lengths, 2)
+    d1 = L[0] / u.shape[0]
+    d2 = L[1] / u.shape[1]
     dv1 = (np.roll(v, -1, axis=0) - np.roll(v, 1, axis=0)) / (2 * d1)
     du2 = (np.roll(u, -1, axis=1) - np.roll(u, 1, axis=1)) / (2 * d2)
     return dv1 - du2
