@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 
 import h5py
 import numpy as np
@@ -550,9 +551,15 @@ def test_snapshots_carry_accelerations_and_analyse(tmp_path):
 
 def test_blow_up_stops_with_step_time_and_cause(tmp_path):
     """A fixed time step far above the CFL limit blows up; the error names step, time and
-    cause, and the last good checkpoint is kept."""
+    cause, and the last good checkpoint is kept. The run warned of it as it was set up: 0.1 s
+    is 68 times the 20² vortex's first CFL step, 1.46 ms."""
     cfg = small_tgv(tmp_path, "time.dt=0.1", "time.t_end=50", "output.checkpoint_interval=0.2")
     sim = Simulation(cfg, cfg.output.dir)
+    limit = sim.scheme.time_step(sim.state, replace(cfg.time, dt=0.0))
+    assert limit == pytest.approx(1.46e-3, rel=0.01)
+    assert sim.warnings == [
+        f"time.dt = 0.1 s is {0.1 / limit:.3g} times the step that time.cfl and time.cfl_visc "
+        f"allow at the start, {limit:.3g} s; far above it the run blows up"]
     with pytest.raises(SimulationError) as err:
         sim.run()
     msg = str(err.value)
@@ -630,7 +637,9 @@ def test_the_time_step_takes_the_largest_speed_from_the_blow_up_check(tmp_path):
 def test_a_short_last_step_is_not_a_blow_up(tmp_path):
     """The last step is shortened to land on t_end; that must not read as a collapsed Δt."""
     cfg = small_tgv(tmp_path, "time.dt=0.001", "time.t_end=0.005000000001")
-    res = Simulation(cfg, cfg.output.dir).run()
+    sim = Simulation(cfg, cfg.output.dir)
+    assert sim.warnings == []          # 1 ms is within the CFL limit (1.46 ms)
+    res = sim.run()
     assert res.finished and res.state.step == 6
     assert res.state.t == pytest.approx(0.005000000001, rel=1e-12)
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 import signal
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -201,6 +201,17 @@ def _output_warnings(cfg: _config.Config, dt: float) -> list[str]:
             if 0 < interval < dt]
 
 
+def _step_warnings(cfg: _config.Config, limit: float) -> list[str]:
+    """A warning when the fixed step time.dt exceeds the step that the CFL and viscous limits
+    (time.cfl, time.cfl_visc) allow the initial state, limit [s]: a fixed step is taken
+    whatever they say, and an explicit step far beyond them blows up within a few steps."""
+    dt = cfg.time.dt
+    if not dt > limit:
+        return []
+    return [f"time.dt = {dt:g} s is {dt / limit:.3g} times the step that time.cfl and "
+            f"time.cfl_visc allow at the start, {limit:.3g} s; far above it the run blows up"]
+
+
 def _stopping_signals() -> list[int]:
     """The signals on which a run checkpoints and stops: SIGINT (Ctrl-C), SIGTERM (kill, a
     batch system's time limit) and SIGHUP (the terminal or ssh session closed, which would
@@ -287,6 +298,9 @@ class Simulation:
         self.dt0 = self.time_step()
         if self.fresh:
             self.warnings += _output_warnings(cfg, self.dt0)
+            if cfg.time.dt > 0:
+                limit = self.scheme.time_step(self.state, replace(cfg.time, dt=0.0))
+                self.warnings += _step_warnings(cfg, limit)
 
     # -- physics -------------------------------------------------------------------------------
     def _rates(self, x3, v3, dv3=None, rho_old=None, p_old=None, dt=0.0):
