@@ -569,6 +569,33 @@ def test_blow_up_stops_with_step_time_and_cause(tmp_path):
     assert np.all(np.isfinite(ck.v3)) and np.all(ck.rho > 0)
 
 
+def test_a_blown_up_run_goes_on_from_its_checkpoint_with_a_smaller_step(tmp_path):
+    """As GIZMO takes a smaller CourantFac on a restart, a resume may change the time step
+    (time.cfl, time.cfl_visc, time.dt). A run resumed past its end with time.cfl = 1.5 blows
+    up and says how to go on; resumed from its last good checkpoint with the old cfl, it ends
+    with the outputs of the run that never blew up: the blown-up steps' time-series rows are
+    dropped. A resume to a fixed step above the CFL step warns as a new run does."""
+    runs = {}
+    for name in ("a", "b"):
+        cfg = small_tgv(tmp_path, "time.t_end=0.1", "output.checkpoint_interval=0.05",
+                        name=name)
+        runs[name] = Simulation(cfg, cfg.output.dir).run().out
+    a, b = runs["a"], runs["b"]
+    with pytest.raises(SimulationError) as err:
+        Simulation.resume(a, ["time.t_end=0.3", "time.cfl=1.5"]).run()
+    assert str(err.value).endswith(
+        f"the last good checkpoint is {a / CHECKPOINT} (t = 0.1 s); molstress run --resume {a} "
+        f"--set time.cfl=0.75 goes on from it with half the step")
+    assert read_timeseries(a / "timeseries.csv")["t"][-1] > 0.1      # rows of the blow-up
+    assert Simulation.resume(a, ["time.t_end=0.3", "time.cfl=0.1"]).run().finished
+    assert Simulation.resume(b, ["time.t_end=0.3"]).run().finished
+    assert_same_outputs(a, b)
+    assert read_checkpoint(a / CHECKPOINT).config["time"]["cfl"] == 0.1
+    warned = Simulation.resume(a, ["time.t_end=0.4", "time.dt=0.1"]).warnings
+    assert len(warned) == 1 and warned[0].startswith("time.dt = 0.1 s is ")
+    assert Simulation.resume(a, ["time.t_end=0.4", "time.dt=1e-4"]).warnings == []
+
+
 @pytest.mark.parametrize("cause, spoil", [
     ("NaN or inf in positions", lambda s: s.x3.__setitem__((3, 1), np.nan)),
     ("NaN or inf in positions or velocities", lambda s: s.v3.__setitem__((5, 0), np.inf)),

@@ -27,6 +27,7 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="molstress", description="Implicit molecular stresses of kernel-based "
                 "fluid elements (Okraschevski et al., PRE 103, 033304, 2021).")
     from . import __version__
+    from .config import RESUMABLE
 
     p.add_argument("--version", action="version", version=f"molstress {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -86,7 +87,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", default=None, help="output directory (default: output.dir)")
     r.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the run in DIR from its checkpoint (--set may change "
-                        "time.t_end, output.checkpoint_wall and output.progress)")
+                        f"{', '.join(RESUMABLE)})")
     r.add_argument("--overwrite", action="store_true",
                    help="replace the run already in the output directory (its snapshots, "
                         "time series and checkpoint)")
@@ -241,6 +242,7 @@ def _run_case(args) -> None:
             raise ValueError("--resume continues the run in its directory; --out/--overwrite "
                              "do not apply")
         sim = Simulation.resume(args.resume, args.set)
+        _warn(sim.warnings)
     else:
         out = [f"output.dir={config.toml_string(args.out)}"] if args.out else []
         sets = list(args.set) + out

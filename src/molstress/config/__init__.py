@@ -91,10 +91,13 @@ def _parse_set(item: str) -> dict:
     return {section: {key: value}}
 
 
-#: What ``run --resume`` may change (as GIZMO rereads TimeMax, TimeLimitCPU and
-#: CpuTimeBetRestartFile on a restart): when the run ends, how often it checkpoints by wall
-#: time, whether it shows progress. The rest would make the resumed run another run.
-RESUMABLE = ("time.t_end", "output.checkpoint_wall", "output.progress")
+#: What ``run --resume`` may change, as GIZMO rereads TimeMax, TimeLimitCPU,
+#: CpuTimeBetRestartFile and CourantFac on a restart: when the run ends, how often it
+#: checkpoints by wall time, whether it shows progress, and its time step (the CFL and viscous
+#: factors, or a fixed step), so that a run that blew up goes on from its last good checkpoint
+#: with a smaller step. The rest would make the resumed run another run.
+RESUMABLE = ("time.t_end", "output.checkpoint_wall", "output.progress", "time.cfl",
+             "time.cfl_visc", "time.dt")
 
 
 def resumable(overrides: list[str] | tuple[str, ...]) -> list[tuple[str, dict]]:

@@ -201,17 +201,6 @@ def _output_warnings(cfg: _config.Config, dt: float) -> list[str]:
             if 0 < interval < dt]
 
 
-def _step_warnings(cfg: _config.Config, limit: float) -> list[str]:
-    """A warning when the fixed step time.dt exceeds the step that the CFL and viscous limits
-    (time.cfl, time.cfl_visc) allow the initial state, limit [s]: a fixed step is taken
-    whatever they say, and an explicit step far beyond them blows up within a few steps."""
-    dt = cfg.time.dt
-    if not dt > limit:
-        return []
-    return [f"time.dt = {dt:g} s is {dt / limit:.3g} times the step that time.cfl and "
-            f"time.cfl_visc allow at the start, {limit:.3g} s; far above it the run blows up"]
-
-
 def _stopping_signals() -> list[int]:
     """The signals on which a run checkpoints and stops: SIGINT (Ctrl-C), SIGTERM (kill, a
     batch system's time limit) and SIGHUP (the terminal or ssh session closed, which would
@@ -298,9 +287,21 @@ class Simulation:
         self.dt0 = self.time_step()
         if self.fresh:
             self.warnings += _output_warnings(cfg, self.dt0)
-            if cfg.time.dt > 0:
-                limit = self.scheme.time_step(self.state, replace(cfg.time, dt=0.0))
-                self.warnings += _step_warnings(cfg, limit)
+            self.warnings += self._step_warnings()
+
+    def _step_warnings(self) -> list[str]:
+        """A warning when the fixed step time.dt exceeds the step that the CFL and viscous
+        limits (time.cfl, time.cfl_visc) allow the state it starts from: a fixed step is taken
+        whatever they say, and an explicit step far beyond them blows up within a few steps."""
+        dt = self.cfg.time.dt
+        if not dt > 0:
+            return []
+        limit = self.scheme.time_step(self.state, replace(self.cfg.time, dt=0.0))
+        if not dt > limit:
+            return []
+        return [f"time.dt = {dt:g} s is {dt / limit:.3g} times the step that time.cfl and "
+                f"time.cfl_visc allow at the start, {limit:.3g} s; far above it the run blows "
+                f"up"]
 
     # -- physics -------------------------------------------------------------------------------
     def _rates(self, x3, v3, dv3=None, rho_old=None, p_old=None, dt=0.0):
@@ -416,19 +417,25 @@ class Simulation:
         """The run in ``out`` from its checkpoint; ``overrides`` ('section.key=value') may
         change what ``config.RESUMABLE`` lists, e.g. a later time.t_end to go on past the
         run's end (from the state there: a run to the new t_end from the start would differ
-        from the step before the old t_end on, shortened to land on it)."""
+        from the step before the old t_end on, shortened to land on it), or a smaller time.cfl
+        to go on past a blow-up from the last good checkpoint. A fixed time.dt set anew is
+        checked against the CFL step there (``warnings``)."""
         _config.resumable(overrides)
         if not Path(out).is_dir():
             raise ValueError(f"{out}: no such run directory")
         ck = read_checkpoint(Path(out) / CHECKPOINT)
-        cfg = _config.resumed(_config.from_dict(ck.config, f"{out}/{CHECKPOINT}"), overrides)
+        was = _config.from_dict(ck.config, f"{out}/{CHECKPOINT}")
+        cfg = _config.resumed(was, overrides)
         if cfg.time.t_end < ck.t:
             raise ValueError(f"time.t_end = {cfg.time.t_end:g} s is before the checkpoint's "
                              f"t = {ck.t:.6g} s")
         ab3 = ck.ab3 if cfg.scheme.transport_velocity else None
         state = State(ck.x3, ck.v3, ck.a3, ab3, ck.m, ck.rho, ck.p, ck.H, ck.vsig, ck.t, ck.step,
                       ck.ids)
-        return cls(cfg, out, state=state, counters=ck.counters)
+        sim = cls(cfg, out, state=state, counters=ck.counters)
+        if cfg.time.dt != was.time.dt:
+            sim.warnings += sim._step_warnings()
+        return sim
 
     def _check(self, dt: float) -> None:
         """Raise SimulationError on a blown-up state; dt is the step the limits allowed."""
@@ -450,9 +457,19 @@ class Simulation:
         elif dt < 1e-3 * self.dt0:
             cause = f"time step collapsed to {dt:.3g} s (started at {self.dt0:.3g} s)"
         if cause:
-            raise SimulationError(
-                f"blow-up at step {s.step}, t = {s.t:.6g} s: {cause}; the last good checkpoint "
-                f"is {self.out / CHECKPOINT}")
+            msg = f"blow-up at step {s.step}, t = {s.t:.6g} s: {cause}; {self._last_good()}"
+            if self._checkpoint_t is not None:
+                t = self.cfg.time
+                smaller = f"time.dt={t.dt / 2:g}" if t.dt else f"time.cfl={t.cfl / 2:g}"
+                msg += (f"; molstress run --resume {self.out} --set {smaller} goes on from it "
+                        f"with half the step")
+            raise SimulationError(msg)
+
+    def _last_good(self) -> str:
+        t_ck = self._checkpoint_t
+        if t_ck is None:
+            return "no checkpoint was written"
+        return f"the last good checkpoint is {self.out / CHECKPOINT} (t = {t_ck:.6g} s)"
 
     def run(self, max_steps: int | None = None, progress: bool | None = None,
             estimate_after: int = 20) -> RunResult:
@@ -545,11 +562,8 @@ class Simulation:
         except OSError as exc:
             # a full disk or a quota: the outputs are written atomically, so those before this
             # one, the last good checkpoint among them, are whole
-            t_ck = self._checkpoint_t
-            raise SimulationError(
-                f"output failed at step {s.step}, t = {s.t:.6g} s: {exc}; " +
-                (f"the last good checkpoint is {self.out / CHECKPOINT} (t = {t_ck:.6g} s)"
-                 if t_ck is not None else "no checkpoint was written")) from exc
+            raise SimulationError(f"output failed at step {s.step}, t = {s.t:.6g} s: {exc}; "
+                                  f"{self._last_good()}") from exc
         finally:
             for sig, h in old.items():
                 signal.signal(sig, h)
