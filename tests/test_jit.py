@@ -1,6 +1,9 @@
 """numba's cache directory follows the compiled sources (STYLE habit 2)."""
 
+import os
 import shutil
+import subprocess
+import sys
 
 import pytest
 
@@ -24,3 +27,35 @@ def test_cache_key_changes_when_any_compiled_source_changes(tmp_path):
     (root / "cli.py").write_text((root / "cli.py").read_text() + "\n# edited\n")
     assert _jit.source_hash(root) == key
     assert _jit.cache_dir(root).name == f"numba-{key}"
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("value, ok", [(None, True), ("", True), (" ", True), ("1", True),
+                                       (" 2 ", True), ("0", False), ("-2", False),
+                                       ("abc", False), ("2.5", False)])
+def test_the_thread_count_must_be_a_whole_number_of_threads(value, ok):
+    problem = _jit.threads_problem(value)
+    assert (problem is None) == ok
+    if not ok:
+        assert problem.startswith(f"NUMBA_NUM_THREADS = {value!r} is not a number of threads")
+
+
+@pytest.mark.nojit
+def test_a_bad_thread_count_is_one_line_from_the_command_and_an_error_from_the_import():
+    """numba's import raised a traceback for NUMBA_NUM_THREADS = 0 (from any command: the
+    package imports numba before the CLI runs) and ignored 'abc' behind a screen of warning.
+    Now the command says it in one line, the import raises a ValueError that names it, and
+    an empty value, as $SLURM_CPUS_PER_TASK outside a job gives, is no value."""
+    def with_threads(value, *args):
+        return subprocess.run([sys.executable, *args], capture_output=True, text=True,
+                              timeout=120, env={**os.environ, "NUMBA_NUM_THREADS": value})
+
+    for value in ("0", "abc"):
+        r = with_threads(value, "-m", "molstress", "kernels")
+        assert (r.returncode, r.stdout) == (1, "")
+        assert r.stderr == f"molstress: error: {_jit.threads_problem(value)}\n"
+    r = with_threads("0", "-c", "import molstress")
+    assert r.returncode == 1
+    assert r.stderr.strip().splitlines()[-1] == f"ValueError: {_jit.threads_problem('0')}"
+    r = with_threads("", "-m", "molstress", "kernels")
+    assert r.returncode == 0 and r.stderr == "" and "wendland_c4" in r.stdout

@@ -1,4 +1,4 @@
-"""Where numba keeps its on-disk cache.
+"""Where numba keeps its on-disk cache, and a check of the thread count it is given.
 
 numba's ``cache=True`` keys a cached function on its own file only, so an edit to a function it
 inlines from another file would be missed. We therefore point numba at a cache directory named
@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 PACKAGE_ROOT = Path(__file__).resolve().parent
@@ -37,8 +38,45 @@ def cache_dir(root: Path = PACKAGE_ROOT) -> Path:
     return base / "molstress" / f"numba-{source_hash(root)}"
 
 
+def threads_problem(value: str | None) -> str | None:
+    """What is wrong with NUMBA_NUM_THREADS = value (None: unset), or None when numba can use
+    it: a whole number >= 1. numba's import raises a bare 'Number of threads specified must be
+    > 0' for 0 or less, and ignores anything else that is not a number behind a screen of
+    warning; an empty value is taken as unset (NUMBA_NUM_THREADS=$SLURM_CPUS_PER_TASK outside
+    a job)."""
+    if value is None or not value.strip():
+        return None
+    try:
+        if int(value) >= 1:
+            return None
+    except ValueError:
+        pass
+    return (f"NUMBA_NUM_THREADS = {value!r} is not a number of threads (a whole number >= 1); "
+            f"unset it to use every core")
+
+
+def _cli_process() -> bool:
+    """Whether this process is the molstress command (its script, or python -m molstress)."""
+    argv = getattr(sys, "orig_argv", [])
+    if "-m" in argv[:-1]:
+        return argv[argv.index("-m") + 1] == "molstress"
+    return len(argv) > 1 and Path(argv[1]).name == "molstress"
+
+
 def configure() -> None:
-    """Set numba's cache directory unless the user chose one; call before any ``@njit`` runs."""
+    """Check NUMBA_NUM_THREADS and set numba's cache directory unless the user chose one;
+    call before numba is imported. An unusable thread count is a ValueError that names it,
+    or for the command line its one-line error (it comes before the CLI's own handling: the
+    package imports numba)."""
+    if "numba" not in sys.modules:
+        if os.environ.get("NUMBA_NUM_THREADS", "x").strip() == "":
+            del os.environ["NUMBA_NUM_THREADS"]     # numba would warn of it, then ignore it
+        problem = threads_problem(os.environ.get("NUMBA_NUM_THREADS"))
+        if problem and _cli_process():
+            print(f"molstress: error: {problem}", file=sys.stderr)
+            raise SystemExit(1)
+        if problem:
+            raise ValueError(problem)
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
     import numba
