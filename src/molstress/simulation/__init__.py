@@ -466,6 +466,7 @@ class Simulation:
             raise SimulationError(msg)
 
     def _last_good(self) -> str:
+        """What a run stopped by a failure goes on from: its last good checkpoint, if any."""
         t_ck = self._checkpoint_t
         if t_ck is None:
             return "no checkpoint was written"
