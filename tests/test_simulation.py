@@ -614,6 +614,28 @@ def test_each_blow_up_cause_is_named(tmp_path, cause, spoil):
         sim._check(sim.dt0)
 
 
+@pytest.mark.parametrize("sets, hint", [
+    ([], "time.cfl=0.05 goes on from it with half the step"),
+    (["time.dt=0.001"], "time.dt=0.0005 goes on from it with half the step"),
+    (["time.dt=0.01"], "time.dt=0 goes on from it with the CFL step")])
+def test_a_blow_up_says_how_to_go_on_from_the_checkpoint(tmp_path, sets, hint):
+    """After its first checkpoint, a blow-up's message names the resume that goes on from it
+    with a smaller step: half the CFL factor, half a fixed step within the CFL step (1.46 ms
+    here), or the CFL step for a fixed step above it, which halving would keep far too
+    large. Before any checkpoint there is nothing to go on from, and no such command."""
+    sim = Simulation(small_tgv(tmp_path, *sets), tmp_path / "run")
+    sim.state.v3[2, 1] = -60.0
+    with pytest.raises(SimulationError) as err:
+        sim._check(sim.dt0)
+    assert str(err.value).endswith("; no checkpoint was written")
+    sim.checkpoint()
+    with pytest.raises(SimulationError) as err:
+        sim._check(sim.dt0)
+    assert str(err.value).endswith(
+        f"the last good checkpoint is {tmp_path / 'run' / CHECKPOINT} (t = 0 s); molstress "
+        f"run --resume {tmp_path / 'run'} --set {hint}")
+
+
 def test_edac_blow_up_reads_the_pressure_not_the_volumes(tmp_path):
     """With an EDAC pressure the summation density only gives volumes (it strays far in the
     voids a flow opens): the check reads the density the pressure stands for,

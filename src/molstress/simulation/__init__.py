@@ -285,6 +285,9 @@ class Simulation:
         self._max_v = (-1, None)            # (step, max|v|) of the last blow-up check
         self._checkpoint_t = None if self.fresh else state.t   # t of the last checkpoint
         self.dt0 = self.time_step()
+        # the step the CFL and viscous limits allow where this run starts, beside a fixed one
+        self._dt_cfl0 = (self.scheme.time_step(state, replace(cfg.time, dt=0.0))
+                        if cfg.time.dt > 0 else self.dt0)
         if self.fresh:
             self.warnings += _output_warnings(cfg, self.dt0)
             self.warnings += self._step_warnings()
@@ -293,10 +296,7 @@ class Simulation:
         """A warning when the fixed step time.dt exceeds the step that the CFL and viscous
         limits (time.cfl, time.cfl_visc) allow the state it starts from: a fixed step is taken
         whatever they say, and an explicit step far beyond them blows up within a few steps."""
-        dt = self.cfg.time.dt
-        if not dt > 0:
-            return []
-        limit = self.scheme.time_step(self.state, replace(self.cfg.time, dt=0.0))
+        dt, limit = self.cfg.time.dt, self._dt_cfl0
         if not dt > limit:
             return []
         return [f"time.dt = {dt:g} s is {dt / limit:.3g} times the step that time.cfl and "
@@ -460,9 +460,13 @@ class Simulation:
             msg = f"blow-up at step {s.step}, t = {s.t:.6g} s: {cause}; {self._last_good()}"
             if self._checkpoint_t is not None:
                 t = self.cfg.time
-                smaller = f"time.dt={t.dt / 2:g}" if t.dt else f"time.cfl={t.cfl / 2:g}"
-                msg += (f"; molstress run --resume {self.out} --set {smaller} goes on from it "
-                        f"with half the step")
+                if t.dt > self._dt_cfl0:
+                    smaller = "time.dt=0 goes on from it with the CFL step"
+                elif t.dt:
+                    smaller = f"time.dt={t.dt / 2:g} goes on from it with half the step"
+                else:
+                    smaller = f"time.cfl={t.cfl / 2:g} goes on from it with half the step"
+                msg += f"; molstress run --resume {self.out} --set {smaller}"
             raise SimulationError(msg)
 
     def _last_good(self) -> str:
