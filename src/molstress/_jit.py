@@ -69,13 +69,14 @@ def configure() -> None:
     or for the command line its one-line error (it comes before the CLI's own handling: the
     package imports numba)."""
     if "numba" not in sys.modules:
-        if os.environ.get("NUMBA_NUM_THREADS", "x").strip() == "":
+        value = os.environ.get("NUMBA_NUM_THREADS")
+        if value is not None and not value.strip():
             del os.environ["NUMBA_NUM_THREADS"]     # numba would warn of it, then ignore it
-        problem = threads_problem(os.environ.get("NUMBA_NUM_THREADS"))
-        if problem and _cli_process():
-            print(f"molstress: error: {problem}", file=sys.stderr)
-            raise SystemExit(1)
+        problem = threads_problem(value)
         if problem:
+            if _cli_process():
+                print(f"molstress: error: {problem}", file=sys.stderr)
+                raise SystemExit(1)
             raise ValueError(problem)
     if os.environ.get("NUMBA_CACHE_DIR"):
         return

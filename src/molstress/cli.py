@@ -242,14 +242,13 @@ def _run_case(args) -> None:
             raise ValueError("--resume continues the run in its directory; --out/--overwrite "
                              "do not apply")
         sim = Simulation.resume(args.resume, args.set)
-        _warn(sim.warnings)
     else:
         out = [f"output.dir={config.toml_string(args.out)}"] if args.out else []
         sets = list(args.set) + out
         cfg = config.load(args.case, sets)
         _warn(_unread(args.case, cfg))
         sim = Simulation(cfg, cfg.output.dir, overwrite=args.overwrite)
-        _warn(sim.warnings)
+    _warn(sim.warnings)
     res = sim.run(progress=False if args.quiet else None)
     try:
         print(f"done: t = {res.state.t:.6g} s after {res.state.step} steps "
