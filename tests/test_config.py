@@ -1,5 +1,6 @@
 """Case files: one source of defaults, overrides, and one-line errors before any compilation."""
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -198,6 +199,18 @@ def test_bad_files(tmp_path):
         config.load(bad)
     with pytest.raises(ValueError, match="no such case file"):
         config.load(tmp_path / "missing.toml")
+    (tmp_path / "folder.toml").mkdir()
+    for folder in (tmp_path / "folder.toml", tmp_path):
+        with pytest.raises(ValueError, match=f"^{re.escape(str(folder))}: a directory, not a "
+                                             f"case file$"):
+            config.load(folder)
+    bad.write_bytes('case = "caf\xe9"\n'.encode("latin-1"))     # not UTF-8, as TOML must be
+    with pytest.raises(ValueError, match=f"^{re.escape(str(bad))}: not UTF-8 text, as TOML "
+                                         r"must be \(line 1 holds the byte 0xe9\)$"):
+        config.load(bad)
+    # the byte-order mark that Windows editors put first is not TOML's, but harmless
+    bad.write_bytes(b"\xef\xbb\xbf" + '[time]\nt_end = 2.5 # s\n'.encode())
+    assert config.load(bad).time.t_end == 2.5
     with pytest.raises(ValueError, match="did you mean 'taylor-green'"):
         config.load("taylor-gren")
 

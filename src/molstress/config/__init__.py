@@ -122,6 +122,18 @@ def resumed(cfg: Config, overrides: list[str] | tuple[str, ...]) -> Config:
     return check(cfg, new=False)
 
 
+def _case_text(path: Path) -> str:
+    """The text of a case file: UTF-8, as TOML must be, less the byte-order mark that some
+    editors (Windows Notepad's "UTF-8 with BOM") put first, which tomllib refuses."""
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise ValueError(f"{path}: not UTF-8 text, as TOML must be (line {line} holds the "
+                         f"byte 0x{data[exc.start]:02x})") from None
+
+
 def load(case: str | Path, overrides: list[str] | tuple[str, ...] = (),
          new: bool = True) -> Config:
     """Resolve a built-in case name or a TOML file, then apply ``--set`` overrides. new: the
@@ -135,9 +147,11 @@ def load(case: str | Path, overrides: list[str] | tuple[str, ...] = (),
         if path.suffix != ".toml" and not path.exists():
             raise ValueError(f"unknown case {case_s!r}{did_you_mean(case_s, BUILTIN)}; "
                              f"built-in cases: {', '.join(BUILTIN)}, or give a .toml file")
+        if path.is_dir():
+            raise ValueError(f"{path}: a directory, not a case file")
         if not path.is_file():
             raise ValueError(f"{path}: no such case file")
-        text, origin = path.read_text(), str(path)
+        text, origin = _case_text(path), str(path)
     try:
         tree = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
