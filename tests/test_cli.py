@@ -227,6 +227,9 @@ def test_nozzle_command(tmp_path, capsys):
     (["vtk", "TRUNC"], "half.hdf5: unreadable HDF5 file (Unable to"),
     (["analyze", "NEGM"], "negative.hdf5: m must be > 0 (index 3 is -1)"),
     (["nozzle", "--spacing", "0"], "spacing must be finite and > 0"),
+    (["run", "taylor-green", "--out", "TEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
+    (["nozzle", "--out", "INTEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
+    (["analyze", "SNAP", "--out", "INTEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_errors_are_one_line(args, msg, tmp_path):
@@ -253,8 +256,10 @@ def test_errors_are_one_line(args, msg, tmp_path):
                 "BADRUN": str(tmp_path / "bad"), "TRUNC": str(tmp_path / "half.hdf5"),
                 "NEGM": str(tmp_path / "negative.hdf5"),
                 "initial.snapshot=RUN": f"initial.snapshot={str(tmp_path / 'run')!r}"}
+    stand_in["INTEXT"] = str(text / "sub")
     args = [stand_in.get(a, a) for a in args]
-    if args[0] == "analyze":
+    msg = msg.replace("TEXT", str(text))
+    if args[0] == "analyze" and "--out" not in args:
         args += ["--out", str(tmp_path / "o"), "--no-figures"]
     if args[0] == "vtk":
         args += ["--out", str(tmp_path / "o")]

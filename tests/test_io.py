@@ -2,6 +2,7 @@
 PySPH's output in both its formats."""
 
 import os
+import re
 import stat
 from dataclasses import replace
 
@@ -605,3 +606,62 @@ def test_info_reads_a_checkpoints_head_not_its_particles(tmp_path, capsys):
     assert (big / CHECKPOINT).stat().st_size < 100_000
     assert main(["info", str(big)]) == 0
     assert "checkpoint: t = 0.5 s, step 7, 1000000000000 particles" in capsys.readouterr().out
+
+
+@pytest.mark.nojit
+def test_info_of_a_run_with_damaged_files_describes_the_rest(tmp_path, snap, capsys):
+    """A run whose checkpoint, time series or last snapshot is damaged (a copy cut short, a
+    disk that ran out) is described from the files that are whole, where info used to stop at
+    the first damaged one; each damaged file is an error line on stderr, with its fault, and
+    the status is 1. Of several paths, each that cannot be described at all is an error line,
+    the others are described."""
+    from molstress.cli import main
+    from molstress.simulation import CHECKPOINT, TIMESERIES
+
+    run = tmp_path / "run"
+    n = snap.n
+    write_checkpoint(run / CHECKPOINT, Checkpoint(
+        x3=np.zeros((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)), ab3=np.zeros((n, 3)),
+        rho=np.ones(n), p=np.ones(n), m=np.ones(n), H=np.ones(n), vsig=None,
+        ids=np.arange(n), t=1.25, step=7, counters={}, config=config.load("taylor-green",
+                                                                          new=False).as_dict()))
+    series = TimeSeriesWriter(run / TIMESERIES, dim=2)
+    series.write(dict.fromkeys(columns(2), 0) | {"step": 0})
+    for k, t in enumerate((0.0, 1.25)):
+        write_snapshot(run / f"snapshot_00{k}.hdf5", replace(snap, time=t))
+    def told(status):
+        """info's lines (less the checkpoint's age) and error lines, with its status."""
+        assert main(["info", str(run)]) == status
+        out, err = capsys.readouterr()
+        return [re.sub(r"written \S+ min ago", "written", line) for line in out.splitlines()], \
+            err.splitlines()
+
+    whole, err = told(0)
+    assert len(whole) == 4 and err == []
+    assert whole[-1] == "  snapshots: 2, snapshot_000.hdf5 … snapshot_001.hdf5, t = 0 … 1.25 s"
+
+    def cut(path):
+        data = path.read_bytes()
+        path.write_bytes(data[:len(data) // 2])
+
+    cut(run / "snapshot_001.hdf5")
+    out, err = told(1)
+    assert out == whole[:-1] + [
+        "  snapshots: 2, snapshot_000.hdf5 … snapshot_001.hdf5, t = 0 … ? s"]
+    assert len(err) == 1
+    assert err[0].startswith(f"molstress: error: {run / 'snapshot_001.hdf5'}: unreadable HDF5 "
+                             f"file")
+    cut(run / CHECKPOINT)
+    (run / TIMESERIES).write_text("step,t\n0,0\n")
+    out, err = told(1)
+    assert out == [f"{run}: a run (no readable checkpoint or config.toml)",
+                   whole[-1].replace("1.25 s", "? s")]
+    assert len(err) == 3
+    assert err[0].startswith(f"molstress: error: {run / CHECKPOINT}: unreadable HDF5 file")
+    assert err[1].startswith(f"molstress: error: {run / TIMESERIES}: ")
+    assert err[2].startswith(f"molstress: error: {run / 'snapshot_001.hdf5'}: ")
+    good = write_snapshot(tmp_path / "good.hdf5", snap)
+    assert main(["info", str(tmp_path / "missing.hdf5"), str(good)]) == 1
+    out, err = capsys.readouterr()
+    assert out.splitlines()[0].startswith(f"{good}: molstress snapshot, t = 1.25 s")
+    assert err.splitlines() == [f"molstress: error: {tmp_path / 'missing.hdf5'}: no such file"]

@@ -20,7 +20,7 @@ from molstress.io import read_snapshot, run_snapshots
 from molstress.io.checkpoint import read_checkpoint
 from molstress.io.timeseries import read_timeseries
 from molstress.neighbors import grid_shape
-from molstress.simulation import (CHECKPOINT, PER_PARTICLE, STOP_FILE, Interrupted,
+from molstress.simulation import (CHECKPOINT, FAILURE, PER_PARTICLE, STOP_FILE, Interrupted,
                                   Simulation, SimulationError)
 
 from .conftest import JIT_DISABLED
@@ -569,12 +569,15 @@ def test_blow_up_stops_with_step_time_and_cause(tmp_path):
     assert np.all(np.isfinite(ck.v3)) and np.all(ck.rho > 0)
 
 
-def test_a_blown_up_run_goes_on_from_its_checkpoint_with_a_smaller_step(tmp_path):
+def test_a_blown_up_run_goes_on_from_its_checkpoint_with_a_smaller_step(tmp_path, capsys):
     """As GIZMO takes a smaller CourantFac on a restart, a resume may change the time step
     (time.cfl, time.cfl_visc, time.dt). A run resumed past its end with time.cfl = 1.5 blows
-    up and says how to go on; resumed from its last good checkpoint with the old cfl, it ends
+    up and says how to go on, on stderr and in the run directory's failure.txt, which info
+    shows and the next run there removes; resumed from its last good checkpoint with the old cfl, it ends
     with the outputs of the run that never blew up: the blown-up steps' time-series rows are
     dropped. A resume to a fixed step above the CFL step warns as a new run does."""
+    from molstress.cli import main
+
     runs = {}
     for name in ("a", "b"):
         cfg = small_tgv(tmp_path, "time.t_end=0.1", "output.checkpoint_interval=0.05",
@@ -587,13 +590,36 @@ def test_a_blown_up_run_goes_on_from_its_checkpoint_with_a_smaller_step(tmp_path
         f"the last good checkpoint is {a / CHECKPOINT} (t = 0.1 s); molstress run --resume {a} "
         f"--set time.cfl=0.75 goes on from it with half the step")
     assert read_timeseries(a / "timeseries.csv")["t"][-1] > 0.1      # rows of the blow-up
+    # the run directory keeps the message, for info to tell once the terminal is gone
+    assert (a / FAILURE).read_text() == str(err.value) + "\n"
+    assert main(["info", str(a)]) == 0
+    told = capsys.readouterr().out.splitlines()
+    assert told[1].endswith("; the run from it failed")
+    assert told[2] == f"  failure: {err.value}"
     assert Simulation.resume(a, ["time.t_end=0.3", "time.cfl=0.1"]).run().finished
+    assert not (a / FAILURE).exists()
     assert Simulation.resume(b, ["time.t_end=0.3"]).run().finished
     assert_same_outputs(a, b)
     assert read_checkpoint(a / CHECKPOINT).config["time"]["cfl"] == 0.1
     warned = Simulation.resume(a, ["time.t_end=0.4", "time.dt=0.1"]).warnings
     assert len(warned) == 1 and warned[0].startswith("time.dt = 0.1 s is ")
     assert Simulation.resume(a, ["time.t_end=0.4", "time.dt=1e-4"]).warnings == []
+
+
+def test_a_resume_from_the_first_checkpoint_gives_the_first_row_its_own_step(tmp_path):
+    """A fixed step of 0.1 s (68 CFL steps) blows up before the second checkpoint; resumed from
+    the first, at step 0, with the CFL step, the run is the one that had the CFL step from
+    the start, down to the time-series row of step 0, whose dt is the step planned there (the
+    blown-up run planned 0.1 s)."""
+    bad = small_tgv(tmp_path, "time.dt=0.1", "time.t_end=50", "output.checkpoint_interval=1",
+                    name="bad")
+    with pytest.raises(SimulationError, match="at step [1-9], .*t = 0 s"):
+        Simulation(bad, bad.output.dir).run()
+    assert read_timeseries(tmp_path / "bad" / "timeseries.csv")["dt"][0] == 0.1
+    assert Simulation.resume(tmp_path / "bad", ["time.t_end=0.05", "time.dt=0"]).run().finished
+    good = small_tgv(tmp_path, name="good")
+    Simulation(good, good.output.dir).run()
+    assert_same_outputs(tmp_path / "bad", tmp_path / "good")
 
 
 @pytest.mark.parametrize("cause, spoil", [

@@ -172,10 +172,23 @@ def _run(args) -> None:
         print(f"{len(written) - 1} snapshot(s) as .vtu in {written[-1].parent}; "
               f"time series: {written[-1]}")
     elif args.command == "info":
+        # as ls: each path that cannot be described, and each damaged file of a run, is an
+        # error line, the rest is described, and then the status is 1
         reading = _pysph_reading(args)
+        faults = []
         for path in args.paths:
-            for line in commands.info(path, **reading):
+            try:
+                lines, found = commands.info(path, **reading)
+            except (ValueError, OSError) as exc:
+                lines, found = [], [str(exc)]
+            for line in lines:
                 print(line)
+            sys.stdout.flush()           # before the error lines, where both go to a terminal
+            for fault in found:
+                _tell(f"molstress: error: {' '.join(fault.split())}")
+            faults += found
+        if faults:
+            raise _Told
     elif args.command == "nozzle":
         res, fig = commands.nozzle(args.out, a=args.a, spacing=args.spacing, n_ngb=args.n_ngb,
                                    kernel=args.kernel)
@@ -263,10 +276,16 @@ def _run_case(args) -> None:
         _quiet_stdout()
 
 
+class _Told(Exception):
+    """The command failed and has told why already."""
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         _run(args)
+    except _Told:
+        return EXIT_ERROR
     except BrokenPipeError:
         # the reader stopped reading (molstress info RUN | head): no error, as for cat, whose
         # SIGPIPE status this is

@@ -182,11 +182,14 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
 
 
 def info(path: str | Path, domain=None, array: str | None = None,
-         periodic: bool | None = None) -> list[str]:
+         periodic: bool | None = None) -> tuple[list[str], list[str]]:
     """What ``molstress info`` prints: for a run directory (or any folder of snapshot_NNN.hdf5,
     GIZMO's output too) how far the run is (its configuration, checkpoint, time series and
     snapshots, read from the files alone, so while it runs too); for a snapshot (anything
-    ``read_snapshot`` reads) what it holds; for a run's checkpoint.hdf5 its run's."""
+    ``read_snapshot`` reads) what it holds; for a run's checkpoint.hdf5 its run's. Returns
+    (lines, faults): a run's damaged files (a copy cut short, a disk that ran out) are faults,
+    one message each, and the lines describe the files that are whole; a snapshot that cannot
+    be read raises ValueError."""
     from .simulation import CHECKPOINT, run_files
 
     path = Path(path)
@@ -195,7 +198,7 @@ def info(path: str | Path, domain=None, array: str | None = None,
     if path.name == CHECKPOINT and path.is_file() and run_files(path.parent):
         return _run_info(path.parent)
     snap = read_snapshot(path, periodic, domain, array)
-    return _snapshot_info(path, snap)
+    return _snapshot_info(path, snap), []
 
 
 def _ranges(name: str, a, unit: str) -> str:
@@ -228,36 +231,54 @@ def _snapshot_info(path: Path, snap) -> list[str]:
     return lines
 
 
-def _run_info(run: Path) -> list[str]:
+def _run_info(run: Path) -> tuple[list[str], list[str]]:
     import time
 
     from . import config
     from .io.checkpoint import read_head
     from .io.gizmo import snapshot_time
     from .io.timeseries import read_timeseries
-    from .simulation import CHECKPOINT, TIMESERIES, reached
+    from .simulation import CHECKPOINT, FAILURE, TIMESERIES, reached
     from .simulation.lock import holder
 
+    faults = []
+
+    def whole(read, path: Path):
+        """read(path), or None where the file is missing or damaged (a fault)."""
+        if not path.is_file():
+            return None
+        try:
+            return read(path)
+        except (ValueError, OSError) as exc:
+            faults.append(str(exc))
+            return None
+
     lines = []
-    ck = read_head(run / CHECKPOINT) if (run / CHECKPOINT).is_file() else None
+    ck = whole(read_head, run / CHECKPOINT)
     cfg = config.from_dict(ck.config, str(run / CHECKPOINT)) if ck is not None else \
-        config.load(run / "config.toml", new=False) if (run / "config.toml").is_file() else None
-    head = f"{run}: a run" if cfg is not None else \
-        f"{run}: the snapshots of a run (no checkpoint or config.toml)"
+        whole(lambda p: config.load(p, new=False), run / "config.toml")
     if cfg is not None:
-        head += (f", case {cfg.case}, scheme {cfg.scheme.name}, dim {cfg.domain.dim}, "
-                 f"t_end {cfg.time.t_end:g} s")
-    lines.append(head)
+        lines.append(f"{run}: a run, case {cfg.case}, scheme {cfg.scheme.name}, dim "
+                     f"{cfg.domain.dim}, t_end {cfg.time.t_end:g} s")
+    elif any((run / name).is_file() for name in (CHECKPOINT, "config.toml", TIMESERIES)):
+        lines.append(f"{run}: a run (no readable checkpoint or config.toml)")
+    else:
+        lines.append(f"{run}: the snapshots of a run (no checkpoint or config.toml)")
+    pid = holder(run)
+    failure = whole(Path.read_text, run / FAILURE) if pid is None else None
     if ck is not None:
         age = time.time() - (run / CHECKPOINT).stat().st_mtime
-        pid = holder(run)
+        # a failure after a finished run's checkpoint is a resume's, to a later t_end
         state = (f"running now{f' (pid {pid})' if pid else ''}" if pid is not None else
+                 "the run from it failed" if failure is not None else
                  "finished" if reached(ck.t, cfg.time.t_end) else
                  f"not finished: molstress run --resume {run} continues it")
         lines.append(f"  checkpoint: t = {ck.t:.6g} s, step {ck.step}, {ck.n} particles, "
                      f"written {age / 60:.3g} min ago; {state}")
-    if (run / TIMESERIES).is_file():
-        ts = read_timeseries(run / TIMESERIES)
+    if failure is not None:
+        lines.append(f"  failure: {' '.join(failure.split())}")
+    ts = whole(read_timeseries, run / TIMESERIES)
+    if ts is not None:
         if ts["t"].size:
             lines.append(f"  time series: {ts['t'].size} rows, t = {ts['t'][0]:.6g} … "
                          f"{ts['t'][-1]:.6g} s (step {ts['step'][-1]}); there u_rms "
@@ -267,13 +288,14 @@ def _run_info(run: Path) -> list[str]:
             lines.append("  time series: no rows yet")
     snaps = run_snapshots(run)
     if snaps:
-        times = [snapshot_time(q) for q in (snaps[0], snaps[-1])]
-        names = snaps[0].name + (f" … {snaps[-1].name}" if len(snaps) > 1 else "")
-        when = f"{times[0]:.6g}" + (f" … {times[1]:.6g}" if len(snaps) > 1 else "")
+        ends = snaps[:1] + snaps[1:][-1:]
+        times = [whole(snapshot_time, q) for q in ends]
+        names = " … ".join(q.name for q in ends)
+        when = " … ".join("?" if t is None else f"{t:.6g}" for t in times)
         lines.append(f"  snapshots: {len(snaps)}, {names}, t = {when} s")
     else:
         lines.append("  snapshots: none")
-    return lines
+    return lines, faults
 
 
 def nozzle(out: str | Path, a: float = 1.0, spacing: float = 0.01, n_ngb: float = 32.0,

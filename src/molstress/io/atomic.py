@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import secrets
 from collections.abc import Iterator
@@ -21,7 +22,7 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     hides a run from the group that shares its directory.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    make_dir(path.parent)
     tmp = None
     try:
         while True:
@@ -38,6 +39,30 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     finally:
         if tmp is not None and tmp.exists():
             tmp.unlink()
+
+
+def make_dir(path: str | os.PathLike) -> Path:
+    """Make the directory ``path`` and its parents where missing; where a file stands in the
+    way, the error is ``check_dir``'s."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        check_dir(path)
+        raise
+    return path
+
+
+def check_dir(path: str | os.PathLike) -> None:
+    """Raise NotADirectoryError naming the file that stands where the directory ``path`` or
+    one of its parents would be (``--out`` names a file, or a directory inside one): mkdir's
+    own error names the directory it was making and, for ``path`` itself, says "File
+    exists"."""
+    path = Path(path)
+    file = next((p for p in reversed((path, *path.parents)) if p.exists() and not p.is_dir()),
+                None)
+    if file is not None:
+        raise NotADirectoryError(errno.ENOTDIR, "a file, not a directory", str(file))
 
 
 def raise_naming(exc: OSError, path: str | os.PathLike, tmp: Path | None = None) -> NoReturn:

@@ -19,7 +19,7 @@ def columns(dim: int) -> list[str]:
 
 class TimeSeriesWriter:
     """Appends rows to ``path`` (created with a header); ``truncate(step)`` keeps rows <= step
-    (used when a run resumes from a checkpoint)."""
+    (used when a run resumes from a checkpoint) and returns how many."""
 
     def __init__(self, path: str | os.PathLike, dim: int):
         self.path = Path(path)
@@ -35,7 +35,7 @@ class TimeSeriesWriter:
         except OSError as exc:
             raise_naming(exc, self.path)
 
-    def truncate(self, step: int) -> None:
+    def truncate(self, step: int) -> int:
         # a file that is not a time series of this run is an error, not lost
         rows, dim, _ = _checked(self.path)
         if rows[0] != self.cols:
@@ -43,6 +43,7 @@ class TimeSeriesWriter:
         keep = [rows[0]] + [r for r in rows[1:] if int(r[0]) <= step]
         with atomic_path(self.path) as tmp:
             tmp.write_text("".join(",".join(r) + "\n" for r in keep))
+        return len(keep) - 1
 
 
 def _fmt(v) -> str:

@@ -19,7 +19,7 @@ from ..cases.initial import domain, initial_state
 from ..core import validate
 from ..core.box import Box, pad3, padded_box
 from ..integrators import kick_drift_kick
-from ..io.atomic import atomic_path
+from ..io.atomic import atomic_path, check_dir, make_dir
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
 from ..io.gizmo import Snapshot, run_snapshot, run_snapshots, write_snapshot
 from ..io.timeseries import TimeSeriesWriter
@@ -39,6 +39,9 @@ RUNAWAY_MACH = 5.0
 RUNAWAY_DENSITY = 0.5
 TIMESERIES = "timeseries.csv"
 STOP_FILE = "stop"
+#: the message of the failure (blow-up, output) that stopped the run, kept in its directory
+#: for ``molstress info`` until the next run there starts
+FAILURE = "failure.txt"
 
 
 class SimulationError(RuntimeError):
@@ -228,6 +231,7 @@ class Simulation:
         self.cfg = cfg
         self.out = Path(out)
         self.overwrite = overwrite
+        check_dir(self.out)          # before anything is computed
         if state is None and not overwrite:
             old = run_files(self.out)
             if old:
@@ -479,12 +483,27 @@ class Simulation:
     def run(self, max_steps: int | None = None, progress: bool | None = None,
             estimate_after: int = 20) -> RunResult:
         """Advance to time.t_end (or ``max_steps`` more steps, then checkpoint and stop),
-        holding the directory's lock (``simulation.lock``): a second run there is refused."""
-        self.out.mkdir(parents=True, exist_ok=True)
+        holding the directory's lock (``simulation.lock``): a second run there is refused. A
+        SimulationError's message is also kept in ``out/FAILURE`` until the next run there."""
+        make_dir(self.out)
         with RunLock(self.out):
-            return self._run(max_steps, progress, estimate_after)
+            try:
+                return self._run(max_steps, progress, estimate_after)
+            except SimulationError as exc:
+                self._record(exc)
+                raise
+
+    def _record(self, failure: SimulationError) -> None:
+        """Keep the failure's message (with the resume that goes on) in FAILURE, for when the
+        terminal it was told to is gone; on the full disk it may tell of, it is lost."""
+        try:
+            with atomic_path(self.out / FAILURE) as tmp:
+                tmp.write_text(f"{failure}\n")
+        except OSError:
+            pass
 
     def _run(self, max_steps, progress, estimate_after) -> RunResult:
+        (self.out / FAILURE).unlink(missing_ok=True)      # an earlier run's, told already
         if self.fresh:
             # a stop file older than the run is not meant for it (one left by a run that
             # reached t_end before it looked, say)
@@ -520,7 +539,11 @@ class Simulation:
                 self._outputs(self.dt0, series)
                 self.fresh = False           # a later call continues this run
             else:
-                series.truncate(s.step)
+                if series.truncate(s.step) and s.step == 0:
+                    # row 0 gives the step planned at the start, which a resume may have changed
+                    # (after a blow-up, say): this run's, as a run with it from the start has
+                    series.truncate(-1)
+                    series.write(self.diagnostics(self.dt0))
                 # what was due at the checkpoint's step was written before it
                 self._series_step = self._snapshot_step = s.step
             while True:
