@@ -122,6 +122,10 @@ def test_resume_is_bit_identical(tmp_path, variant):
     if "adaptive" in " ".join(sets):
         assert np.ptp(a.state.H) > 0
     assert_same_outputs(tmp_path / "a", tmp_path / "b")
+    # from the checkpoint of step 0 too, whose time-series row the resume writes anew
+    Simulation(small_tgv(tmp_path, *sets, name="c"), tmp_path / "c").run(max_steps=0)
+    Simulation.resume(tmp_path / "c").run()
+    assert_same_outputs(tmp_path / "a", tmp_path / "c")
 
 
 def test_a_finished_run_writes_its_final_state_once(tmp_path):
