@@ -573,13 +573,15 @@ def test_blow_up_stops_with_step_time_and_cause(tmp_path):
     assert np.all(np.isfinite(ck.v3)) and np.all(ck.rho > 0)
 
 
-def test_a_blown_up_run_goes_on_from_its_checkpoint_with_a_smaller_step(tmp_path, capsys):
+def test_a_blown_up_run_goes_on_from_its_checkpoint_with_a_smaller_step(
+        tmp_path, capsys):
     """As GIZMO takes a smaller CourantFac on a restart, a resume may change the time step
     (time.cfl, time.cfl_visc, time.dt). A run resumed past its end with time.cfl = 1.5 blows
     up and says how to go on, on stderr and in the run directory's failure.txt, which info
-    shows and the next run there removes; resumed from its last good checkpoint with the old cfl, it ends
-    with the outputs of the run that never blew up: the blown-up steps' time-series rows are
-    dropped. A resume to a fixed step above the CFL step warns as a new run does."""
+    shows and the next run there removes; resumed from its last good checkpoint with the old
+    cfl, it ends with the outputs of the run that never blew up: the blown-up steps'
+    time-series rows are dropped. A resume to a fixed step above the CFL step warns as a new
+    run does."""
     from molstress.cli import main
 
     runs = {}
