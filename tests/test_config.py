@@ -1,6 +1,7 @@
 """Case files: one source of defaults, overrides, and one-line errors before any compilation."""
 
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -70,6 +71,30 @@ def test_a_case_is_a_name_not_a_path(tmp_path, case):
             config.load(path, sets)
     path.write_text('case = "my case, v2"\n')
     assert config.load(path).output.dir == "runs/my case, v2"
+
+
+@pytest.mark.nojit
+def test_a_relative_initial_snapshot_is_the_working_directorys(tmp_path, monkeypatch):
+    """initial.snapshot, relative, is taken from the working directory (as GIZMO's InitCondFile
+    and output.dir are), in a case file too. Given in a case file elsewhere, beside which the
+    snapshot lies, it is refused with the absolute path that means that one; where neither
+    holds it, the error says where relative paths are taken from."""
+    (tmp_path / "cases").mkdir()
+    case = tmp_path / "cases" / "mine.toml"
+    case.write_text('[initial]\nsnapshot = "ic.hdf5"\n')
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ValueError, match=r"initial.snapshot: no such file .*\(a relative path is "
+                                         r"taken from the working directory\)"):
+        config.load(case)
+    shutil.copy(GIZMO_DATA / "snapshot_000.hdf5", tmp_path / "cases" / "ic.hdf5")
+    beside = config.toml_string(str(tmp_path / "cases" / "ic.hdf5"))
+    with pytest.raises(ValueError, match=re.escape(
+            f"initial.snapshot = 'ic.hdf5' is not in the working directory, {tmp_path}, which a "
+            f"relative path is taken from; the case file's directory holds one: give "
+            f"initial.snapshot = {beside}")):
+        config.load(case)
+    monkeypatch.chdir(tmp_path / "cases")
+    assert config.load("mine.toml").initial.snapshot == str(tmp_path / "cases" / "ic.hdf5")
 
 
 @pytest.mark.nojit

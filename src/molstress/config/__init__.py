@@ -169,9 +169,18 @@ def load(case: str | Path, overrides: list[str] | tuple[str, ...] = (),
     if not cfg.output.dir:
         cfg = replace(cfg, output=replace(cfg.output, dir=f"runs/{cfg.case}"))
     if cfg.initial.snapshot:
+        snap = cfg.initial.snapshot
+        # a relative path is the working directory's, as GIZMO's InitCondFile and output.dir
+        # are; one that only the case file's directory holds was most likely meant from there
+        beside = Path(case_s).parent / snap
+        if (new and case_s not in BUILTIN and not os.path.isabs(snap) and not Path(snap).exists()
+                and beside.exists()):
+            raise ValueError(f"initial.snapshot = {snap!r} is not in the working directory, "
+                             f"{os.getcwd()}, which a relative path is taken from; the case "
+                             f"file's directory holds one: give initial.snapshot = "
+                             f"{toml_string(os.path.abspath(beside))}")
         # the run records where its particles came from wherever it is resumed or read from
-        cfg = replace(cfg, initial=replace(
-            cfg.initial, snapshot=os.path.abspath(cfg.initial.snapshot)))
+        cfg = replace(cfg, initial=replace(cfg.initial, snapshot=os.path.abspath(snap)))
     return check(cfg, new)
 
 
@@ -272,7 +281,8 @@ def check(cfg: Config, new: bool = True) -> Config:
         raise ValueError("scheme.transport_velocity needs kernel.smoothing = \"constant\"")
     # a file, or the snapdir folder of a snapshot in several files
     if new and cfg.initial.snapshot and not Path(cfg.initial.snapshot).exists():
-        raise ValueError(f"initial.snapshot: no such file {cfg.initial.snapshot!r}")
+        raise ValueError(f"initial.snapshot: no such file {cfg.initial.snapshot!r} (a relative "
+                         f"path is taken from the working directory)")
     for a, L in enumerate(d.lengths):
         n = L / cfg.lattice.spacing
         if abs(n - round(n)) > 1e-6 * n:

@@ -35,8 +35,9 @@ class Initial:
     velocity: str = F("rest", "initial velocity: rest | taylor_green | kolmogorov")
     amplitude: float = F(0.0, "amplitude U of the initial velocity field [m/s]")
     snapshot: str = F("", "snapshot to start from: GIZMO-format file or snapdir folder, or PySPH "
-                          "output (read in this box); replaces the lattice and velocity above, "
-                          "and the run starts at its time")
+                          "output (read in this box), relative to the working directory; "
+                          "replaces the lattice and velocity above, and the run starts at its "
+                          "time")
 
 
 @dataclass(frozen=True)
