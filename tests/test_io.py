@@ -257,17 +257,17 @@ def test_bad_files(tmp_path, snap):
         write_snapshot(tmp_path / "x.hdf5", Snapshot(x=snap.x, v=snap.v, m=snap.m, box=snap.box))
 
 
-def split_snapshot(src, folder, sizes, time=None):
+def split_snapshot(src, folder, sizes, time=None, stem="snapshot_000"):
     """GIZMO's own layout of a snapshot in len(sizes) files (NumFilesPerSnapshot):
-    folder/snapshot_000.K.hdf5, K = 0 …, each with the full Header but its own
-    NumPart_ThisFile and its slice of every PartType0 dataset; a file of no gas has no
-    PartType0 group, as GIZMO writes it."""
-    folder.mkdir()
+    folder/STEM.K.hdf5, K = 0 …, each with the full Header but its own NumPart_ThisFile and
+    its slice of every PartType0 dataset; a file of no gas has no PartType0 group, as GIZMO
+    writes it."""
+    folder.mkdir(parents=True)
     paths = []
     with h5py.File(src, "r") as f:
         start = 0
         for k, size in enumerate(sizes):
-            path = folder / f"snapshot_000.{k}.hdf5"
+            path = folder / f"{stem}.{k}.hdf5"
             with h5py.File(path, "w") as g:
                 h = g.create_group("Header")
                 for key, val in f["Header"].attrs.items():
@@ -308,6 +308,38 @@ def test_reads_a_snapshot_gizmo_wrote_in_several_files(tmp_path):
     for a, b in zip(*starts, strict=True):
         np.testing.assert_array_equal(a.lengths if isinstance(a, Box) else a,
                                       b.lengths if isinstance(b, Box) else b)
+
+
+@pytest.mark.nojit
+def test_a_gizmo_output_of_snapshots_in_several_files_is_a_run(tmp_path, capsys):
+    """GIZMO's output directory of snapshots in several files holds snapdir_NNN folders, not
+    snapshot_NNN.hdf5: it is a run directory to info, analyze and vtk as ours is (they said it
+    was neither a run directory nor a multi-file snapshot), its snapshots in the order of their
+    numbers (snapdir_10 after snapdir_2), read as the whole files are. A new run there does not
+    take the folders for a run of its own."""
+    from molstress.cli import main
+    from molstress.commands import snapshot_inputs
+    from molstress.io import run_snapshots
+    from molstress.simulation import run_files
+
+    out = tmp_path / "output"
+    for number, name in ((2, "snapshot_002.hdf5"), (10, "snapshot_000.hdf5")):
+        split_snapshot(gizmo_snapshot(name), out / f"snapdir_{number:03d}", [6000, 4000],
+                       stem=f"snapshot_{number:03d}")
+    (out / "snapdir_xyz").mkdir()                    # not a snapshot's
+    runs = [out / "snapdir_002", out / "snapdir_010"]
+    assert run_snapshots(out) == snapshot_inputs([out]) == runs
+    assert run_files(out) == []
+    for folder, name in zip(runs, ("snapshot_002.hdf5", "snapshot_000.hdf5"), strict=True):
+        whole = read_snapshot(gizmo_snapshot(name))
+        np.testing.assert_array_equal(read_snapshot(folder).v, whole.v)
+    assert main(["info", str(out)]) == 0
+    assert capsys.readouterr().out.splitlines() == [
+        f"{out}: the snapshots of a run (no checkpoint or config.toml)",
+        "  snapshots: 2, snapdir_002 … snapdir_010, t = 0.01 … 0 s"]
+    assert main(["vtk", str(out)]) == 0
+    assert sorted(p.name for p in (out / "vtk").iterdir()) == [
+        "snapdir_002.vtu", "snapdir_010.vtu", "snapshots.pvd"]
 
 
 @pytest.mark.nojit

@@ -142,8 +142,9 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
 
 
 def snapshot_inputs(paths) -> list[Path]:
-    """Snapshots in the order given, a run directory standing for its snapshot_NNN.hdf5 (as
-    the shell's RUN/snapshot_*.hdf5 would, in the order of their numbers)."""
+    """Snapshots in the order given, a run directory standing for its snapshots
+    (``run_snapshots``: its snapshot_NNN.hdf5 and GIZMO's snapdir_NNN folders, in the order of
+    their numbers)."""
     out = []
     for p in map(Path, paths):
         run = run_snapshots(p) if p.is_dir() else []
@@ -183,17 +184,18 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
 
 def info(path: str | Path, domain=None, array: str | None = None,
          periodic: bool | None = None) -> tuple[list[str], list[str]]:
-    """What ``molstress info`` prints: for a run directory (or any folder of snapshot_NNN.hdf5,
-    GIZMO's output too) how far the run is (its configuration, checkpoint, time series and
-    snapshots, read from the files alone, so while it runs too); for a snapshot (anything
-    ``read_snapshot`` reads) what it holds; for a run's checkpoint.hdf5 its run's. Returns
+    """What ``molstress info`` prints: for a run directory (or any folder of snapshot_NNN.hdf5
+    or snapdir_NNN, GIZMO's output too) how far the run is (its configuration, checkpoint,
+    time series and snapshots, read from the files alone, so while it runs too); for a
+    snapshot (anything ``read_snapshot`` reads) what it holds; for a run's checkpoint.hdf5
+    its run's. Returns
     (lines, faults): a run's damaged files (a copy cut short, a disk that ran out) are faults,
     one message each, and the lines describe the files that are whole; a snapshot that cannot
     be read raises ValueError."""
     from .simulation import CHECKPOINT, run_files
 
     path = Path(path)
-    if path.is_dir() and run_files(path):
+    if path.is_dir() and (run_files(path) or run_snapshots(path)):
         return _run_info(path)
     if path.name == CHECKPOINT and path.is_file() and run_files(path.parent):
         return _run_info(path.parent)
@@ -244,8 +246,8 @@ def _run_info(run: Path) -> tuple[list[str], list[str]]:
     faults = []
 
     def whole(read, path: Path):
-        """read(path), or None where the file is missing or damaged (a fault)."""
-        if not path.is_file():
+        """read(path), or None where the file (or snapdir) is missing or damaged (a fault)."""
+        if not path.exists():
             return None
         try:
             return read(path)

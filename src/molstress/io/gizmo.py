@@ -117,18 +117,25 @@ def run_snapshot(run_dir: str | os.PathLike, k: int) -> Path:
 
 
 def run_snapshots(run_dir: str | os.PathLike) -> list[Path]:
-    """The snapshots of a run directory (``run_snapshot``'s names) in the order of their
-    numbers, so snapshot_1000 follows snapshot_999; a multi-file snapshot's parts
-    (snapshot_NNN.K.hdf5) are not among them."""
-    found = [(int(p.stem[9:]), p) for p in Path(run_dir).glob("snapshot_*.hdf5")
-             if p.stem[9:].isdigit()]
+    """The snapshots of a run directory in the order of their numbers, so snapshot_1000
+    follows snapshot_999: the files snapshot_NNN.hdf5 (``run_snapshot``'s names, and GIZMO's
+    for a snapshot in one file) and the folders snapdir_NNN of GIZMO's snapshots in several
+    files (NumFilesPerSnapshot > 1), which ``read_snapshot`` reads as one; the parts
+    snapshot_NNN.K.hdf5 are not among them."""
+    run_dir = Path(run_dir)
+    found = [(int(p.stem[9:]), p) for p in run_dir.glob("snapshot_*.hdf5")
+             if p.stem[9:].isdigit() and p.is_file()]
+    found += [(int(p.name[8:]), p) for p in run_dir.glob("snapdir_*")
+              if p.name[8:].isdigit() and p.is_dir()]
     return [p for _, p in sorted(found)]
 
 
 def snapshot_time(path: str | os.PathLike) -> float:
-    """The time [s] in a GIZMO-format snapshot's header, without reading its particles
-    (ValueError for a file that is not one)."""
+    """The time [s] in a GIZMO-format snapshot's header (a file, or a snapdir folder: its
+    file 0's), without reading its particles (ValueError for a file that is not one)."""
     path = Path(path)
+    if path.is_dir():
+        path = first_part(path)
     try:
         with open_hdf5(path) as f:
             if "Header" not in f or "Time" not in f["Header"].attrs:

@@ -67,7 +67,8 @@ def run_files(out: str | Path) -> list[Path]:
     if not out.is_dir():
         return []
     own = [out / name for name in (TIMESERIES, CHECKPOINT)]
-    return [p for p in own if p.is_file()] + run_snapshots(out)
+    # not GIZMO's snapdir folders, which no run of ours writes (or deletes with --overwrite)
+    return [p for p in own + run_snapshots(out) if p.is_file()]
 
 
 @dataclass
