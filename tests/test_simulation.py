@@ -580,16 +580,20 @@ def test_a_blown_up_run_goes_on_from_its_checkpoint_with_a_smaller_step(
     up and says how to go on, on stderr and in the run directory's failure.txt, which info
     shows and the next run there removes; resumed from its last good checkpoint with the old
     cfl, it ends with the outputs of the run that never blew up: the blown-up steps'
-    time-series rows are dropped. A resume to a fixed step above the CFL step warns as a new
+    time-series rows and snapshots are dropped, so that the directory holds one run's history
+    also while the resume has not come to them. A resume to a fixed step above the CFL step warns as a new
     run does."""
     from molstress.cli import main
 
     runs = {}
     for name in ("a", "b"):
         cfg = small_tgv(tmp_path, "time.t_end=0.1", "output.checkpoint_interval=0.05",
-                        name=name)
+                        "output.snapshot_interval=0.01", name=name)
         runs[name] = Simulation(cfg, cfg.output.dir).run().out
     a, b = runs["a"], runs["b"]
+
+    def times(run):
+        return [read_snapshot(p).time for p in run_snapshots(run)]
     with pytest.raises(SimulationError) as err:
         Simulation.resume(a, ["time.t_end=0.3", "time.cfl=1.5"]).run()
     assert str(err.value).endswith(
@@ -602,7 +606,12 @@ def test_a_blown_up_run_goes_on_from_its_checkpoint_with_a_smaller_step(
     told = capsys.readouterr().out.splitlines()
     assert told[1].endswith("; the run from it failed")
     assert told[2] == f"  failure: {err.value}"
-    assert Simulation.resume(a, ["time.t_end=0.3", "time.cfl=0.1"]).run().finished
+    # the blown-up run's snapshots after the checkpoint go with its rows, when a resume starts
+    assert max(times(a)) > 0.12
+    assert not Simulation.resume(a, ["time.t_end=0.3", "time.cfl=0.1"]).run(max_steps=2).finished
+    t_ck = read_checkpoint(a / CHECKPOINT).t
+    assert 0.1 < t_ck < 0.11 and max(times(a)) == 0.1
+    assert Simulation.resume(a).run().finished
     assert not (a / FAILURE).exists()
     assert Simulation.resume(b, ["time.t_end=0.3"]).run().finished
     assert_same_outputs(a, b)

@@ -21,7 +21,7 @@ from ..core.box import Box, pad3, padded_box
 from ..integrators import kick_drift_kick
 from ..io.atomic import atomic_path, check_dir, make_dir
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
-from ..io.gizmo import Snapshot, run_snapshot, run_snapshots, write_snapshot
+from ..io.gizmo import Snapshot, run_snapshot, run_snapshots, snapshot_time, write_snapshot
 from ..io.timeseries import TimeSeriesWriter
 from ..neighbors import CellList, MotionBound, Staging, _cells, lists_within
 from ..physics.forcing import add_body_acceleration, forcing
@@ -442,6 +442,24 @@ class Simulation:
             sim.warnings += sim._step_warnings()
         return sim
 
+    def _drop_later_snapshots(self) -> None:
+        """Delete the snapshots that a run from this checkpoint wrote after it without a
+        checkpoint since (it blew up, or was killed), as the time series drops their rows:
+        they are of a state this run has not reached, and, where the resume changed the time
+        step, of another run. This run writes them again, under the same numbers, as its
+        schedule comes to them; until then the directory holds one run's history, which a
+        report of it would otherwise mix with another's. A finished run's snapshot at t_end
+        has the checkpoint's time and stays."""
+        first = self.schedules["snapshot"].count      # the next number the checkpoint writes
+        for p in run_snapshots(self.out):
+            if p.is_file() and int(p.stem[9:]) >= first:
+                try:
+                    later = snapshot_time(p) > self.state.t
+                except ValueError:
+                    later = False                     # not ours to judge: left as it is
+                if later:
+                    p.unlink()
+
     def _check(self, dt: float) -> None:
         """Raise SimulationError on a blown-up state; dt is the step the limits allowed."""
         s = self.state
@@ -545,6 +563,7 @@ class Simulation:
                     # (after a blow-up, say): this run's, as a run with it from the start has
                     series.truncate(-1)
                     series.write(self.diagnostics(self.dt0))
+                self._drop_later_snapshots()
                 # what was due at the checkpoint's step was written before it
                 self._series_step = self._snapshot_step = s.step
             while True:
