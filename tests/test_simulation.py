@@ -581,8 +581,8 @@ def test_a_blown_up_run_goes_on_from_its_checkpoint_with_a_smaller_step(
     shows and the next run there removes; resumed from its last good checkpoint with the old
     cfl, it ends with the outputs of the run that never blew up: the blown-up steps'
     time-series rows and snapshots are dropped, so that the directory holds one run's history
-    also while the resume has not come to them. A resume to a fixed step above the CFL step warns as a new
-    run does."""
+    also while the resume has not come to them. A resume to a fixed step above the CFL step
+    warns as a new run does."""
     from molstress.cli import main
 
     runs = {}
