@@ -230,6 +230,7 @@ def test_nozzle_command(tmp_path, capsys):
     (["run", "taylor-green", "--out", "TEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
     (["nozzle", "--out", "INTEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
     (["analyze", "SNAP", "--out", "INTEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
+    (["vtk", "SNAP", "--out", "INTEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_errors_are_one_line(args, msg, tmp_path):
@@ -261,7 +262,7 @@ def test_errors_are_one_line(args, msg, tmp_path):
     msg = msg.replace("TEXT", str(text))
     if args[0] == "analyze" and "--out" not in args:
         args += ["--out", str(tmp_path / "o"), "--no-figures"]
-    if args[0] == "vtk":
+    if args[0] == "vtk" and "--out" not in args:
         args += ["--out", str(tmp_path / "o")]
     r = run(*args)
     assert r.returncode != 0

@@ -12,6 +12,7 @@ from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
 from .io import read_snapshot, run_snapshots, write_fields, write_fields_vtu, write_pvd, write_vtu
 from .io.fields import PRINCIPAL
+from .io.atomic import check_dir
 from .io.gizmo import first_part
 from .io.vtk import snapshot_point_data
 
@@ -98,6 +99,7 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
     and periodic are ``read_snapshot``'s (for PySPH output)."""
     if kernel is not None:
         kernels.get(kernel)  # unknown names fail before any work
+    check_dir(out)           # and a file where the output directory would be
     snap = read_snapshot(snapshot, periodic=periodic, domain=domain, array=array)
     h, how = resolve_H(snap, n_ngb, H)
     kernel, whose = _kernel(snap, kernel)
@@ -172,6 +174,7 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
                          f"different --out folders")
     # beside the first snapshot: in a run directory, or beside a file or snapdir folder
     out = Path(out) if out is not None else inputs[0].parent / "vtk"
+    check_dir(out)
     written, entries = [], []
     for p, name in zip(inputs, names, strict=True):
         snap = read_snapshot(p, periodic=periodic, domain=domain, array=array)
