@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -123,11 +124,20 @@ def run_snapshots(run_dir: str | os.PathLike) -> list[Path]:
     files (NumFilesPerSnapshot > 1), which ``read_snapshot`` reads as one; the parts
     snapshot_NNN.K.hdf5 are not among them."""
     run_dir = Path(run_dir)
-    found = [(int(p.stem[9:]), p) for p in run_dir.glob("snapshot_*.hdf5")
-             if p.stem[9:].isdigit() and p.is_file()]
-    found += [(int(p.name[8:]), p) for p in run_dir.glob("snapdir_*")
-              if p.name[8:].isdigit() and p.is_dir()]
-    return [p for _, p in sorted(found)]
+    if not run_dir.is_dir():
+        return []
+    found = [(snapshot_number(p), p) for p in run_dir.iterdir()]
+    return [p for k, p in sorted((k, p) for k, p in found if k is not None)]
+
+
+def snapshot_number(path: str | os.PathLike) -> int | None:
+    """NNN of the file snapshot_NNN.hdf5 or of the folder snapdir_NNN (``run_snapshots``),
+    else None (for a part snapshot_NNN.K.hdf5 too)."""
+    path = Path(path)
+    m = re.fullmatch(r"snapshot_(\d+)\.hdf5|snapdir_(\d+)", path.name)
+    if m is None or not (path.is_file() if m[1] else path.is_dir()):
+        return None
+    return int(m[1] or m[2])
 
 
 def snapshot_time(path: str | os.PathLike) -> float:

@@ -21,7 +21,8 @@ from ..core.box import Box, pad3, padded_box
 from ..integrators import kick_drift_kick
 from ..io.atomic import atomic_path, check_dir, make_dir
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
-from ..io.gizmo import Snapshot, run_snapshot, run_snapshots, snapshot_time, write_snapshot
+from ..io.gizmo import (Snapshot, run_snapshot, run_snapshots, snapshot_number, snapshot_time,
+                        write_snapshot)
 from ..io.timeseries import TimeSeriesWriter
 from ..neighbors import CellList, MotionBound, Staging, _cells, lists_within
 from ..physics.forcing import add_body_acceleration, forcing
@@ -452,7 +453,7 @@ class Simulation:
         has the checkpoint's time and stays."""
         first = self.schedules["snapshot"].count      # the next number the checkpoint writes
         for p in run_snapshots(self.out):
-            if p.is_file() and int(p.stem[9:]) >= first:
+            if p.is_file() and snapshot_number(p) >= first:
                 try:
                     later = snapshot_time(p) > self.state.t
                 except ValueError:
