@@ -214,9 +214,12 @@ def test_nozzle_command(tmp_path, capsys):
     (["analyze", "SNAP", "--open"], "--open goes with --domain"),
     (["vtk", "PYSPH"], "PySPH output does not record its domain"),
     (["vtk", "TEXT"], "not an HDF5 file"),
-    (["vtk", "EMPTY"], "neither a run directory (no snapshot_NNN.hdf5) nor a multi-file"),
-    (["info", "EMPTY"], "neither a run directory (no snapshot_NNN.hdf5) nor a multi-file"),
-    (["analyze", "EMPTY"], "neither a run directory (no snapshot_NNN.hdf5) nor a multi-file"),
+    (["vtk", "EMPTY"], "neither a run directory (no SNAPSHOTFILEBASE_NNN.hdf5, as "
+     "snapshot_000.hdf5) nor a multi-file"),
+    (["info", "EMPTY"], "neither a run directory (no SNAPSHOTFILEBASE_NNN.hdf5, as "
+     "snapshot_000.hdf5) nor a multi-file"),
+    (["analyze", "EMPTY"], "neither a run directory (no SNAPSHOTFILEBASE_NNN.hdf5, as "
+     "snapshot_000.hdf5) nor a multi-file"),
     (["analyze", "SNAP", "SNAP"], "two snapshots would both be analysed into"),
     (["vtk", "SNAP", "SNAP"], "two inputs would both be written as snapshot_000.vtu"),
     (["vtk", "SNAP", "--open"], "--open goes with --domain"),

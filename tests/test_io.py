@@ -546,6 +546,54 @@ def test_bad_pysph_files(tmp_path):
 
 
 @pytest.mark.nojit
+def test_a_gizmo_output_under_another_snapshot_file_base_is_a_run(tmp_path, capsys):
+    """GIZMO names its snapshots SNAPSHOTFILEBASE_NNN.hdf5 after its parameter file
+    (snap_NNN.hdf5, say) and copies that file into its output directory as
+    parameters-usedvalues: such a directory is a run to info, analyze, vtk and report as one of
+    snapshot_NNN.hdf5 is (they said it was neither a run directory nor a multi-file snapshot).
+    Without the parameter file the one base that the files share is taken, ours (snapshot)
+    among several; of several others none can be chosen, and that is said. A new run there
+    does not take GIZMO's files for a run of its own."""
+    import shutil
+
+    from molstress.cli import main
+    from molstress.commands import snapshot_inputs
+    from molstress.io import output_snapshots, run_snapshots
+    from molstress.io.gizmo import snapshot_base
+    from molstress.simulation import run_files
+
+    out = tmp_path / "output"
+    out.mkdir()
+    for name in ("snapshot_000.hdf5", "snapshot_002.hdf5"):
+        shutil.copy(gizmo_snapshot(name), out / name.replace("snapshot", "snap"))
+    (out / "snap_002.0.hdf5").touch()                # a part's name, and not numbered ones:
+    (out / "snap_final.hdf5").touch()                # neither is a snapshot of the run
+    runs = [out / "snap_000.hdf5", out / "snap_002.hdf5"]
+    assert output_snapshots(out) == snapshot_inputs([out]) == runs
+    assert run_snapshots(out) == [] and run_files(out) == []
+    assert main(["info", str(out)]) == 0
+    assert capsys.readouterr().out.splitlines()[1] == (
+        "  snapshots: 2, snap_000.hdf5 … snap_002.hdf5, t = 0 … 0.01 s")
+    assert main(["vtk", str(out)]) == 0
+    assert sorted(p.name for p in (out / "vtk").iterdir()) == [
+        "snap_000.vtu", "snap_002.vtu", "snapshots.pvd"]
+    shutil.copy(runs[0], out / "ic_000.hdf5")
+    with pytest.raises(ValueError, match=r"several runs \(ic_NNN.hdf5, snap_NNN.hdf5\) and no "
+                                         r"parameters-usedvalues"):
+        output_snapshots(out)
+    assert main(["info", str(out)]) == 1
+    assert "several runs" in capsys.readouterr().err
+    # GIZMO's copy of its parameter file: "Tag value" lines, % starting a comment
+    (out / "parameters-usedvalues").write_text(
+        "%  GIZMO's parameter file\nOutputDir    output\n"
+        "SnapshotFileBase      snap    % the base\nTimeMax  0.01\n")
+    assert snapshot_base(out) == "snap" and output_snapshots(out) == runs
+    (out / "parameters-usedvalues").unlink()
+    shutil.copy(runs[0], out / "snapshot_000.hdf5")
+    assert snapshot_base(out) == "snapshot"
+
+
+@pytest.mark.nojit
 def test_a_run_directory_lists_its_snapshots_by_number(tmp_path):
     """snapshot_1000 follows snapshot_999 (the names' order would put it first); a multi-file
     snapshot's part and other names are not a run's snapshots."""
@@ -642,10 +690,11 @@ def test_info_reads_a_checkpoints_head_not_its_particles(tmp_path, capsys):
 
 @pytest.mark.nojit
 def test_info_of_a_run_with_damaged_files_describes_the_rest(tmp_path, snap, capsys):
-    """A run whose checkpoint, time series or last snapshot is damaged (a copy cut short, a
+    """A run whose checkpoint, time series or any snapshot is damaged (a copy cut short, a
     disk that ran out) is described from the files that are whole, where info used to stop at
     the first damaged one; each damaged file is an error line on stderr, with its fault, and
-    the status is 1. Of several paths, each that cannot be described at all is an error line,
+    the status is 1. A snapshot between the first and the last is read too (only those two
+    were, and a damaged one between them was not found). Of several paths, each that cannot be described at all is an error line,
     the others are described."""
     from molstress.cli import main
     from molstress.simulation import CHECKPOINT, TIMESERIES
@@ -659,7 +708,7 @@ def test_info_of_a_run_with_damaged_files_describes_the_rest(tmp_path, snap, cap
                                                                           new=False).as_dict()))
     series = TimeSeriesWriter(run / TIMESERIES, dim=2)
     series.write(dict.fromkeys(columns(2), 0) | {"step": 0})
-    for k, t in enumerate((0.0, 1.25)):
+    for k, t in enumerate((0.0, 0.5, 1.25)):
         write_snapshot(run / f"snapshot_00{k}.hdf5", replace(snap, time=t))
     def told(status):
         """info's lines (less the checkpoint's age) and error lines, with its status."""
@@ -670,7 +719,7 @@ def test_info_of_a_run_with_damaged_files_describes_the_rest(tmp_path, snap, cap
 
     whole, err = told(0)
     assert len(whole) == 4 and err == []
-    assert whole[-1] == "  snapshots: 2, snapshot_000.hdf5 … snapshot_001.hdf5, t = 0 … 1.25 s"
+    assert whole[-1] == "  snapshots: 3, snapshot_000.hdf5 … snapshot_002.hdf5, t = 0 … 1.25 s"
 
     def cut(path):
         data = path.read_bytes()
@@ -678,20 +727,27 @@ def test_info_of_a_run_with_damaged_files_describes_the_rest(tmp_path, snap, cap
 
     cut(run / "snapshot_001.hdf5")
     out, err = told(1)
-    assert out == whole[:-1] + [
-        "  snapshots: 2, snapshot_000.hdf5 … snapshot_001.hdf5, t = 0 … ? s"]
+    assert out == whole
     assert len(err) == 1
     assert err[0].startswith(f"molstress: error: {run / 'snapshot_001.hdf5'}: unreadable HDF5 "
+                             f"file")
+    cut(run / "snapshot_002.hdf5")
+    out, err = told(1)
+    assert out == whole[:-1] + [
+        "  snapshots: 3, snapshot_000.hdf5 … snapshot_002.hdf5, t = 0 … ? s"]
+    assert len(err) == 2
+    assert err[1].startswith(f"molstress: error: {run / 'snapshot_002.hdf5'}: unreadable HDF5 "
                              f"file")
     cut(run / CHECKPOINT)
     (run / TIMESERIES).write_text("step,t\n0,0\n")
     out, err = told(1)
     assert out == [f"{run}: a run (no readable checkpoint or config.toml)",
                    whole[-1].replace("1.25 s", "? s")]
-    assert len(err) == 3
+    assert len(err) == 4
     assert err[0].startswith(f"molstress: error: {run / CHECKPOINT}: unreadable HDF5 file")
     assert err[1].startswith(f"molstress: error: {run / TIMESERIES}: ")
     assert err[2].startswith(f"molstress: error: {run / 'snapshot_001.hdf5'}: ")
+    assert err[3].startswith(f"molstress: error: {run / 'snapshot_002.hdf5'}: ")
     good = write_snapshot(tmp_path / "good.hdf5", snap)
     assert main(["info", str(tmp_path / "missing.hdf5"), str(good)]) == 1
     out, err = capsys.readouterr()

@@ -1,13 +1,14 @@
 """The report of a short run: it builds, and its numbers are those of the API functions."""
 
 import json
+import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from molstress import config
+from molstress import config, report
 from molstress.analysis import (energy_spectrum, enstrophy, sample_grid, time_average, u_rms,
                                 vorticity)
 from molstress.io import read_snapshot
@@ -15,7 +16,7 @@ from molstress.io.timeseries import read_timeseries
 from molstress.report import build_report
 from molstress.simulation import Simulation
 
-from .conftest import JIT_DISABLED
+from .conftest import JIT_DISABLED, gizmo_snapshot
 
 needs_jit = pytest.mark.skipif(JIT_DISABLED, reason="runs need compiled loops")
 
@@ -131,7 +132,7 @@ def test_taylor_green_run_reports_its_decay(tmp_path, mu):
 
 
 @pytest.mark.nojit
-def test_report_errors(tmp_path):
+def test_report_errors(tmp_path, monkeypatch):
     r = subprocess.run([sys.executable, "-m", "molstress", "report", str(tmp_path)],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 1 and "no snapshot_" in r.stderr
@@ -145,3 +146,15 @@ def test_report_errors(tmp_path):
         assert r.returncode == 1 and r.stderr.strip().splitlines() == [
             f"molstress: error: the averaging interval must be {msg}" if "T0" in msg
             else f"molstress: error: {msg}"], r.stderr
+    # a damaged snapshot (a copy cut short) is said before any snapshot is reduced, where it
+    # was said after those before it, seconds each at 336²
+    for name in ("snapshot_000.hdf5", "snapshot_001.hdf5", "snapshot_002.hdf5"):
+        data = gizmo_snapshot("snapshot_000.hdf5").read_bytes()
+        (tmp_path / name).write_bytes(data[:len(data) // 2] if name.endswith("1.hdf5") else data)
+    def reduced(snap):
+        raise AssertionError("a snapshot was reduced before the damaged one was found")
+
+    monkeypatch.setattr(report, "grid_state", reduced)
+    with pytest.raises(ValueError, match=re.escape(f"{tmp_path / 'snapshot_001.hdf5'}: "
+                                                   f"unreadable HDF5 file")):
+        build_report(tmp_path, progress=False)

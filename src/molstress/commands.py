@@ -10,7 +10,7 @@ import numpy as np
 from . import kernels
 from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
-from .io import read_snapshot, run_snapshots, write_fields, write_fields_vtu, write_pvd, write_vtu
+from .io import output_snapshots, read_snapshot, write_fields, write_fields_vtu, write_pvd, write_vtu
 from .io.fields import PRINCIPAL
 from .io.atomic import check_dir
 from .io.gizmo import first_part
@@ -145,11 +145,11 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
 
 def snapshot_inputs(paths) -> list[Path]:
     """Snapshots in the order given, a run directory standing for its snapshots
-    (``run_snapshots``: its snapshot_NNN.hdf5 and GIZMO's snapdir_NNN folders, in the order of
-    their numbers)."""
+    (``output_snapshots``: its snapshot_NNN.hdf5, or GIZMO's under its SnapshotFileBase, and
+    GIZMO's snapdir_NNN folders, in the order of their numbers)."""
     out = []
     for p in map(Path, paths):
-        run = run_snapshots(p) if p.is_dir() else []
+        run = output_snapshots(p) if p.is_dir() else []
         if p.is_dir() and not run:
             first_part(p)            # a multi-file snapshot's folder, or a ValueError
         out += run or [p]
@@ -188,7 +188,7 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
 def info(path: str | Path, domain=None, array: str | None = None,
          periodic: bool | None = None) -> tuple[list[str], list[str]]:
     """What ``molstress info`` prints: for a run directory (or any folder of snapshot_NNN.hdf5
-    or snapdir_NNN, GIZMO's output too) how far the run is (its configuration, checkpoint,
+    or snapdir_NNN, GIZMO's output under any SnapshotFileBase too) how far the run is (its configuration, checkpoint,
     time series and snapshots, read from the files alone, so while it runs too); for a
     snapshot (anything ``read_snapshot`` reads) what it holds; for a run's checkpoint.hdf5
     its run's. Returns
@@ -198,7 +198,7 @@ def info(path: str | Path, domain=None, array: str | None = None,
     from .simulation import CHECKPOINT, run_files
 
     path = Path(path)
-    if path.is_dir() and (run_files(path) or run_snapshots(path)):
+    if path.is_dir() and (run_files(path) or output_snapshots(path)):
         return _run_info(path)
     if path.name == CHECKPOINT and path.is_file() and run_files(path.parent):
         return _run_info(path.parent)
@@ -291,12 +291,14 @@ def _run_info(run: Path) -> tuple[list[str], list[str]]:
                          f"max|rho/rho_ref - 1| {ts['max_drho'][-1]:.3g}")
         else:
             lines.append("  time series: no rows yet")
-    snaps = run_snapshots(run)
+    snaps = output_snapshots(run)
     if snaps:
-        ends = snaps[:1] + snaps[1:][-1:]
-        times = [whole(snapshot_time, q) for q in ends]
-        names = " … ".join(q.name for q in ends)
-        when = " … ".join("?" if t is None else f"{t:.6g}" for t in times)
+        # every header, so that a damaged snapshot anywhere is a fault (a copy cut short
+        # fails HDF5's check of the file's length): one small read each
+        times = [whole(snapshot_time, q) for q in snaps]
+        ends = [0, len(snaps) - 1][:min(len(snaps), 2)]
+        names = " … ".join(snaps[k].name for k in ends)
+        when = " … ".join("?" if times[k] is None else f"{times[k]:.6g}" for k in ends)
         lines.append(f"  snapshots: {len(snaps)}, {names}, t = {when} s")
     else:
         lines.append("  snapshots: none")

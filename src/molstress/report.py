@@ -26,8 +26,9 @@ from .analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law
                        time_average, u_rms, vorticity)
 from .cases.initial import taylor_green_amplitude, taylor_green_errors, taylor_green_rate
 from .config.schema import Config
-from .io import read_snapshot, run_snapshots
+from .io import output_snapshots, read_snapshot
 from .io.atomic import atomic_path
+from .io.gizmo import snapshot_time
 from .io.timeseries import read_timeseries
 
 #: The schema's defaults, for settings a run's stored configuration lacks.
@@ -146,9 +147,15 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise ValueError(f"{run_dir}: no such run directory")
-    paths = run_snapshots(run_dir)
+    paths = output_snapshots(run_dir)
     if not paths:
-        raise ValueError(f"{run_dir}: no snapshot_NNN.hdf5 in the run directory")
+        raise ValueError(f"{run_dir}: no snapshot_NNN.hdf5 (nor GIZMO's snapshots under "
+                         f"another SnapshotFileBase) in the run directory")
+    for path in paths[1:]:
+        # each header before any snapshot is reduced, so that a damaged one (a copy cut
+        # short fails HDF5's check of the file's length) is said at once, not after the
+        # snapshots before it, seconds each at 336²
+        snapshot_time(path)
     out = Path(out) if out is not None else run_dir / "report"
     first = read_snapshot(paths[0])
     cfg = first.config or {}

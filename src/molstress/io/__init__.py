@@ -2,8 +2,9 @@
 read too (``read_snapshot`` with its domain); VTK ``.vtu``/``.pvd`` for ParaView (``io.vtk``)."""
 
 from .fields import write_fields, write_fields_vtu
-from .gizmo import YT_UNIT_BASE, Snapshot, read_snapshot, run_snapshots, write_snapshot
+from .gizmo import (YT_UNIT_BASE, Snapshot, output_snapshots, read_snapshot, run_snapshots,
+                    write_snapshot)
 from .vtk import write_pvd, write_vtu
 
-__all__ = ["Snapshot", "YT_UNIT_BASE", "read_snapshot", "run_snapshots", "write_fields",
-           "write_fields_vtu", "write_pvd", "write_snapshot", "write_vtu"]
+__all__ = ["Snapshot", "YT_UNIT_BASE", "output_snapshots", "read_snapshot", "run_snapshots",
+           "write_fields", "write_fields_vtu", "write_pvd", "write_snapshot", "write_vtu"]

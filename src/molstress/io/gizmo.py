@@ -111,30 +111,71 @@ class Snapshot:
         return replace(self, time=float(self.time), **out)
 
 
+#: The ``SnapshotFileBase`` of our runs, and of GIZMO's example parameter files.
+BASE = "snapshot"
+#: The copy of its parameter file that GIZMO writes into its OutputDir.
+GIZMO_PARAMETERS = "parameters-usedvalues"
+
+
 def run_snapshot(run_dir: str | os.PathLike, k: int) -> Path:
     """Where a run writes its snapshot number k: RUN_DIR/snapshot_NNN.hdf5 (three digits or
     more)."""
-    return Path(run_dir) / f"snapshot_{k:03d}.hdf5"
+    return Path(run_dir) / f"{BASE}_{k:03d}.hdf5"
 
 
-def run_snapshots(run_dir: str | os.PathLike) -> list[Path]:
+def run_snapshots(run_dir: str | os.PathLike, base: str = BASE) -> list[Path]:
     """The snapshots of a run directory in the order of their numbers, so snapshot_1000
-    follows snapshot_999: the files snapshot_NNN.hdf5 (``run_snapshot``'s names, and GIZMO's
-    for a snapshot in one file) and the folders snapdir_NNN of GIZMO's snapshots in several
-    files (NumFilesPerSnapshot > 1), which ``read_snapshot`` reads as one; the parts
-    snapshot_NNN.K.hdf5 are not among them."""
+    follows snapshot_999: the files BASE_NNN.hdf5 (``run_snapshot``'s names, and GIZMO's
+    for a snapshot in one file, whose BASE is its SnapshotFileBase) and the folders
+    snapdir_NNN of GIZMO's snapshots in several files (NumFilesPerSnapshot > 1), which
+    ``read_snapshot`` reads as one; the parts BASE_NNN.K.hdf5 are not among them."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         return []
-    found = [(snapshot_number(p), p) for p in run_dir.iterdir()]
+    found = [(snapshot_number(p, base), p) for p in run_dir.iterdir()]
     return [p for k, p in sorted((k, p) for k, p in found if k is not None)]
 
 
-def snapshot_number(path: str | os.PathLike) -> int | None:
-    """NNN of the file snapshot_NNN.hdf5 or of the folder snapdir_NNN (``run_snapshots``),
-    else None (for a part snapshot_NNN.K.hdf5 too)."""
+def output_snapshots(folder: str | os.PathLike) -> list[Path]:
+    """``run_snapshots`` of a folder that is ours or any GIZMO run's output directory, under
+    the SnapshotFileBase that ``snapshot_base`` finds there."""
+    return run_snapshots(folder, snapshot_base(folder))
+
+
+def snapshot_base(folder: str | os.PathLike) -> str:
+    """The SnapshotFileBase of the snapshots BASE_NNN.hdf5 in ``folder``: that of GIZMO's
+    parameters-usedvalues there (the copy of its parameter file that GIZMO writes into its
+    OutputDir), else ours, ``snapshot``, where such files are there, else the one BASE that
+    the folder's files BASE_NNN.hdf5 share (ValueError for several, which cannot be told
+    apart), else ``snapshot``."""
+    folder = Path(folder)
+    try:
+        text = (folder / GIZMO_PARAMETERS).read_text(errors="replace")
+    except OSError:
+        text = ""
+    for line in text.splitlines():
+        words = line.split("%")[0].split()       # GIZMO's "Tag value", % starting a comment
+        if len(words) >= 2 and words[0] == "SnapshotFileBase":
+            return words[1]
+    try:
+        names = [p.name for p in folder.iterdir() if p.is_file()]
+    except OSError:
+        return BASE
+    bases = sorted({m[1] for m in map(re.compile(r"([^.]+)_\d+\.hdf5").fullmatch, names)
+                    if m is not None})
+    if len(bases) > 1 and BASE not in bases:
+        raise _fail(folder, "holds the snapshots of several runs (" +
+                            ", ".join(f"{b}_NNN.hdf5" for b in bases) +
+                            f") and no {GIZMO_PARAMETERS} that names its SnapshotFileBase: "
+                            "give the files")
+    return BASE if BASE in bases or not bases else bases[0]
+
+
+def snapshot_number(path: str | os.PathLike, base: str = BASE) -> int | None:
+    """NNN of the file BASE_NNN.hdf5 or of the folder snapdir_NNN (``run_snapshots``),
+    else None (for a part BASE_NNN.K.hdf5 too)."""
     path = Path(path)
-    m = re.fullmatch(r"snapshot_(\d+)\.hdf5|snapdir_(\d+)", path.name)
+    m = re.fullmatch(rf"{re.escape(base)}_(\d+)\.hdf5|snapdir_(\d+)", path.name)
     if m is None or not (path.is_file() if m[1] else path.is_dir()):
         return None
     return int(m[1] or m[2])
@@ -367,13 +408,13 @@ def _ours(f: h5py.File) -> h5py.Group | None:
 def first_part(folder: Path) -> Path:
     """File 0 of the multi-file snapshot in ``folder`` (GIZMO's snapdir_NNN)."""
     first = sorted(folder.glob("*.0.hdf5"))
-    own = run_snapshots(folder)
+    own = output_snapshots(folder)
     if not first and own:
         raise _fail(folder, f"a run directory, which holds {len(own)} snapshot"
                             f"{'s' * (len(own) != 1)}: give one of them, e.g. {own[-1]}")
     if not first:
-        raise _fail(folder, "a folder, but neither a run directory (no snapshot_NNN.hdf5) nor "
-                            "a multi-file snapshot (no *.0.hdf5)")
+        raise _fail(folder, "a folder, but neither a run directory (no SNAPSHOTFILEBASE_NNN.hdf5, "
+                            "as snapshot_000.hdf5) nor a multi-file snapshot (no *.0.hdf5)")
     if len(first) > 1:
         raise _fail(folder, "a folder, but not of one multi-file snapshot (it must hold exactly "
                             f"one file *.0.hdf5, and holds {len(first)})")
