@@ -252,6 +252,10 @@ def test_bad_files(tmp_path):
      "output.checkpoint_wall must be >= 0"),
     (["run", "--resume", "/no/such/run"], "/no/such/run: no such run directory"),
     (["run", "--resume", str(Path(__file__).parent)], "checkpoint.hdf5: no checkpoint there"),
+    # GIZMO's output: a run from its last snapshot goes on from there
+    (["run", "--resume", str(GIZMO_DATA)], f"{GIZMO_DATA}: no checkpoint.hdf5 to resume from; "
+     f"to go on from its last snapshot, start a run from it: molstress run CASE --set "
+     f"initial.snapshot={GIZMO_DATA / 'snapshot_002.hdf5'}"),
     (["run", "--resume", "/no/such/run", "--overwrite"], "--out/--overwrite do not apply"),
     (["run", "--resume", "/no/such/run", "--set", "fluid.nu=0.1"],
      "--set fluid.nu=0.1: a resumed run keeps its configuration but time.t_end, "),

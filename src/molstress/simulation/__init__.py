@@ -21,8 +21,8 @@ from ..core.box import Box, pad3, padded_box
 from ..integrators import kick_drift_kick
 from ..io.atomic import atomic_path, check_dir, make_dir
 from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
-from ..io.gizmo import (Snapshot, run_snapshot, run_snapshots, snapshot_number, snapshot_time,
-                        write_snapshot)
+from ..io.gizmo import (Snapshot, output_snapshots, run_snapshot, run_snapshots, snapshot_number,
+                        snapshot_time, write_snapshot)
 from ..io.timeseries import TimeSeriesWriter
 from ..neighbors import CellList, MotionBound, Staging, _cells, lists_within
 from ..physics.forcing import add_body_acceleration, forcing
@@ -429,6 +429,13 @@ class Simulation:
         _config.resumable(overrides)
         if not Path(out).is_dir():
             raise ValueError(f"{out}: no such run directory")
+        snaps = [] if (Path(out) / CHECKPOINT).exists() else output_snapshots(out)
+        if snaps:
+            # GIZMO's output (its restart files are its own), or a run whose checkpoint is
+            # gone: a run from a snapshot starts at its time, as GIZMO's RestartFlag 2 does
+            raise ValueError(f"{out}: no {CHECKPOINT} to resume from; to go on from its last "
+                             f"snapshot, start a run from it: molstress run CASE --set "
+                             f"initial.snapshot={snaps[-1]}")
         ck = read_checkpoint(Path(out) / CHECKPOINT)
         was = _config.from_dict(ck.config, f"{out}/{CHECKPOINT}")
         cfg = _config.resumed(was, overrides)
