@@ -594,6 +594,42 @@ def test_a_gizmo_output_under_another_snapshot_file_base_is_a_run(tmp_path, caps
 
 
 @pytest.mark.nojit
+def test_a_pysph_output_directory_is_a_run(tmp_path, capsys):
+    """PySPH's output directory, NAME_NNNNN.hdf5 or .npz numbered by iteration, is a run to
+    info (the times from solver_data), analyze and vtk (given the domain, which PySPH does not
+    record), as GIZMO's is; report, which needs the fluid and the box, says it takes
+    GIZMO-format runs. Before, info took the .hdf5 dumps for GIZMO snapshots without a Header
+    (and the .npz for no run)."""
+    import shutil
+
+    from molstress.cli import main
+    from molstress.io import output_snapshots
+
+    out = tmp_path / "taylor_green_output"
+    out.mkdir()
+    for k in (27, 0):
+        shutil.copy(PYSPH_DATA / "taylor_green_00027.npz", out / f"taylor_green_{k:05d}.npz")
+    (out / "taylor_green.info").write_text('{"fname": "taylor_green"}')   # PySPH's, beside
+    runs = [out / "taylor_green_00000.npz", out / "taylor_green_00027.npz"]
+    assert output_snapshots(out) == runs
+    assert main(["info", str(out)]) == 0
+    assert capsys.readouterr().out.splitlines()[1] == (
+        "  snapshots: 2, taylor_green_00000.npz … taylor_green_00027.npz, t = 0.05 … 0.05 s")
+    assert main(["vtk", str(out), "--domain", "0", "1", "0", "1"]) == 0
+    assert sorted(p.name for p in (out / "vtk").iterdir()) == [
+        "snapshots.pvd", "taylor_green_00000.vtu", "taylor_green_00027.vtu"]
+    assert main(["report", str(out)]) == 1
+    assert "PySPH output, which records neither its domain nor its fluid" in \
+        capsys.readouterr().err
+    h5 = tmp_path / "h5"
+    h5.mkdir()
+    shutil.copy(PYSPH_DATA / "taylor_green_00027.hdf5", h5)
+    assert main(["info", str(h5)]) == 0
+    assert capsys.readouterr().out.splitlines()[1] == (
+        "  snapshots: 1, taylor_green_00027.hdf5, t = 0.05 s")
+
+
+@pytest.mark.nojit
 def test_a_run_directory_lists_its_snapshots_by_number(tmp_path):
     """snapshot_1000 follows snapshot_999 (the names' order would put it first); a multi-file
     snapshot's part and other names are not a run's snapshots."""

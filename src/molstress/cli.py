@@ -13,8 +13,8 @@ EXIT_ERROR = 1
 EXIT_PIPE = 128 + signal.SIGPIPE
 #: what analyze and vtk take
 SNAPSHOTS = ("snapshot files or snapdir folders (GIZMO format, or PySPH's output), or run "
-             "directories (their snapshot_NNN.hdf5, or GIZMO's under its SnapshotFileBase, and "
-             "GIZMO's snapdir_NNN folders)")
+             "directories (their snapshot_NNN.hdf5, GIZMO's under its SnapshotFileBase and its "
+             "snapdir_NNN folders, or PySPH's dumps)")
 
 
 class _Parser(argparse.ArgumentParser):

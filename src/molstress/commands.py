@@ -146,7 +146,7 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
 def snapshot_inputs(paths) -> list[Path]:
     """Snapshots in the order given, a run directory standing for its snapshots
     (``output_snapshots``: its snapshot_NNN.hdf5, or GIZMO's under its SnapshotFileBase, and
-    GIZMO's snapdir_NNN folders, in the order of their numbers)."""
+    GIZMO's snapdir_NNN folders, or PySPH's dumps, in the order of their numbers)."""
     out = []
     for p in map(Path, paths):
         run = output_snapshots(p) if p.is_dir() else []
@@ -188,7 +188,7 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
 def info(path: str | Path, domain=None, array: str | None = None,
          periodic: bool | None = None) -> tuple[list[str], list[str]]:
     """What ``molstress info`` prints: for a run directory (or any folder of snapshot_NNN.hdf5
-    or snapdir_NNN, GIZMO's output under any SnapshotFileBase too) how far the run is (its configuration, checkpoint,
+    or snapdir_NNN, GIZMO's output under any SnapshotFileBase and PySPH's too) how far the run is (its configuration, checkpoint,
     time series and snapshots, read from the files alone, so while it runs too); for a
     snapshot (anything ``read_snapshot`` reads) what it holds; for a run's checkpoint.hdf5
     its run's. Returns

@@ -151,6 +151,12 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     if not paths:
         raise ValueError(f"{run_dir}: no snapshot_NNN.hdf5 (nor GIZMO's snapshots under "
                          f"another SnapshotFileBase) in the run directory")
+    from .io import pysph
+
+    if paths[0].is_file() and pysph.is_pysph(paths[0]):
+        raise ValueError(f"{run_dir}: PySPH output, which records neither its domain nor its "
+                         f"fluid: report takes runs of GIZMO-format snapshots (analyze and vtk "
+                         f"read PySPH's, given --domain)")
     for path in paths[1:]:
         # each header before any snapshot is reduced, so that a damaged one (a copy cut
         # short fails HDF5's check of the file's length) is said at once, not after the

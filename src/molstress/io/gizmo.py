@@ -123,31 +123,39 @@ def run_snapshot(run_dir: str | os.PathLike, k: int) -> Path:
     return Path(run_dir) / f"{BASE}_{k:03d}.hdf5"
 
 
-def run_snapshots(run_dir: str | os.PathLike, base: str = BASE) -> list[Path]:
+def run_snapshots(run_dir: str | os.PathLike, base: str = BASE,
+                  suffixes: str = "hdf5") -> list[Path]:
     """The snapshots of a run directory in the order of their numbers, so snapshot_1000
     follows snapshot_999: the files BASE_NNN.hdf5 (``run_snapshot``'s names, and GIZMO's
-    for a snapshot in one file, whose BASE is its SnapshotFileBase) and the folders
-    snapdir_NNN of GIZMO's snapshots in several files (NumFilesPerSnapshot > 1), which
-    ``read_snapshot`` reads as one; the parts BASE_NNN.K.hdf5 are not among them."""
+    for a snapshot in one file, whose BASE is its SnapshotFileBase; ``suffixes``, as
+    "hdf5|npz", adds others) and the folders snapdir_NNN of GIZMO's snapshots in several
+    files (NumFilesPerSnapshot > 1), which ``read_snapshot`` reads as one; the parts
+    BASE_NNN.K.hdf5 are not among them."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         return []
-    found = [(snapshot_number(p, base), p) for p in run_dir.iterdir()]
+    found = [(snapshot_number(p, base, suffixes), p) for p in run_dir.iterdir()]
     return [p for k, p in sorted((k, p) for k, p in found if k is not None)]
 
 
+#: The files of another code's output that ``output_snapshots`` takes: GIZMO's, and PySPH's
+#: NAME_NNNNN.hdf5 or .npz (its output directory's dumps, numbered by iteration).
+OUTPUT_SUFFIXES = "hdf5|npz"
+
+
 def output_snapshots(folder: str | os.PathLike) -> list[Path]:
-    """``run_snapshots`` of a folder that is ours or any GIZMO run's output directory, under
-    the SnapshotFileBase that ``snapshot_base`` finds there."""
-    return run_snapshots(folder, snapshot_base(folder))
+    """``run_snapshots`` of a folder that is ours, any GIZMO run's output directory, or
+    PySPH's, under the base name that ``snapshot_base`` finds there."""
+    base = snapshot_base(folder)
+    return run_snapshots(folder, base, "hdf5" if base == BASE else OUTPUT_SUFFIXES)
 
 
 def snapshot_base(folder: str | os.PathLike) -> str:
-    """The SnapshotFileBase of the snapshots BASE_NNN.hdf5 in ``folder``: that of GIZMO's
-    parameters-usedvalues there (the copy of its parameter file that GIZMO writes into its
-    OutputDir), else ours, ``snapshot``, where such files are there, else the one BASE that
-    the folder's files BASE_NNN.hdf5 share (ValueError for several, which cannot be told
-    apart), else ``snapshot``."""
+    """The base name of the snapshots BASE_NNN.hdf5 in ``folder``: the SnapshotFileBase of
+    GIZMO's parameters-usedvalues there (the copy of its parameter file that GIZMO writes
+    into its OutputDir), else ours, ``snapshot``, where such files are there, else the one
+    BASE that the folder's files BASE_NNN.hdf5 and BASE_NNN.npz (PySPH's) share (ValueError
+    for several, which cannot be told apart), else ``snapshot``."""
     folder = Path(folder)
     try:
         text = (folder / GIZMO_PARAMETERS).read_text(errors="replace")
@@ -161,8 +169,8 @@ def snapshot_base(folder: str | os.PathLike) -> str:
         names = [p.name for p in folder.iterdir() if p.is_file()]
     except OSError:
         return BASE
-    bases = sorted({m[1] for m in map(re.compile(r"([^.]+)_\d+\.hdf5").fullmatch, names)
-                    if m is not None})
+    bases = sorted({m[1] for m in map(re.compile(rf"([^.]+)_\d+\.(?:{OUTPUT_SUFFIXES})")
+                                      .fullmatch, names) if m is not None})
     if len(bases) > 1 and BASE not in bases:
         raise _fail(folder, "holds the snapshots of several runs (" +
                             ", ".join(f"{b}_NNN.hdf5" for b in bases) +
@@ -171,11 +179,12 @@ def snapshot_base(folder: str | os.PathLike) -> str:
     return BASE if BASE in bases or not bases else bases[0]
 
 
-def snapshot_number(path: str | os.PathLike, base: str = BASE) -> int | None:
-    """NNN of the file BASE_NNN.hdf5 or of the folder snapdir_NNN (``run_snapshots``),
-    else None (for a part BASE_NNN.K.hdf5 too)."""
+def snapshot_number(path: str | os.PathLike, base: str = BASE,
+                    suffixes: str = "hdf5") -> int | None:
+    """NNN of the file BASE_NNN.hdf5 (or another of ``suffixes``) or of the folder
+    snapdir_NNN (``run_snapshots``), else None (for a part BASE_NNN.K.hdf5 too)."""
     path = Path(path)
-    m = re.fullmatch(rf"{re.escape(base)}_(\d+)\.hdf5|snapdir_(\d+)", path.name)
+    m = re.fullmatch(rf"{re.escape(base)}_(\d+)\.(?:{suffixes})|snapdir_(\d+)", path.name)
     if m is None or not (path.is_file() if m[1] else path.is_dir()):
         return None
     return int(m[1] or m[2])
@@ -183,11 +192,16 @@ def snapshot_number(path: str | os.PathLike, base: str = BASE) -> int | None:
 
 def snapshot_time(path: str | os.PathLike) -> float:
     """The time [s] in a GIZMO-format snapshot's header (a file, or a snapdir folder: its
-    file 0's), without reading its particles (ValueError for a file that is not one)."""
+    file 0's), or in PySPH output's solver_data, without reading its particles (ValueError
+    for a file that is neither)."""
+    from . import pysph
+
     path = Path(path)
     if path.is_dir():
         path = first_part(path)
     try:
+        if path.is_file() and pysph.is_pysph(path):
+            return pysph.read_time(path)
         with open_hdf5(path) as f:
             if "Header" not in f or "Time" not in f["Header"].attrs:
                 raise _fail(path, "not a GIZMO snapshot (no Header with a Time)")

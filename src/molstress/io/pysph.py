@@ -153,11 +153,25 @@ def _domain(domain, periodic) -> tuple[np.ndarray, Box]:
     return from_domain(domain, periodic)
 
 
+def read_time(path: Path) -> float:
+    """The time t [s] of PySPH output (either format), from its solver_data alone."""
+    if zipfile.is_zipfile(path):
+        with zipfile.ZipFile(path) as z:
+            return _time(_member(z, _members(z, path)["solver_data"], path), path)
+    with open_hdf5(path) as f:
+        _check_hdf5(f, path)
+        return _time(dict(f["solver_data"].attrs), path)
+
+
+def _check_hdf5(f: h5py.File, path: Path) -> None:
+    if "particles" not in f or "solver_data" not in f:
+        raise ValueError(f"{path}: not PySPH output (needs the groups particles and "
+                         "solver_data)")
+
+
 def _read_hdf5(path: Path) -> tuple[float, dict]:
     with open_hdf5(path) as f:
-        if "particles" not in f or "solver_data" not in f:
-            raise ValueError(f"{path}: not PySPH output (needs the groups particles and "
-                             "solver_data)")
+        _check_hdf5(f, path)
         t = _time(dict(f["solver_data"].attrs), path)
         arrays = {}
         for name, grp in f["particles"].items():
@@ -170,10 +184,7 @@ def _read_hdf5(path: Path) -> tuple[float, dict]:
 
 def _read_npz(path: Path) -> tuple[float, dict]:
     with zipfile.ZipFile(path) as z:
-        members = {m.removesuffix(".npy"): m for m in z.namelist()}
-        if "version" not in members or "solver_data" not in members:
-            raise ValueError(f"{path}: a zip file, but not PySPH output (needs version and "
-                             "solver_data)")
+        members = _members(z, path)
         version = int(_member(z, members["version"], path))
         solver = _member(z, members["solver_data"], path)
         if version == 2 and "particles" in members:
@@ -185,6 +196,15 @@ def _read_npz(path: Path) -> tuple[float, dict]:
         else:
             raise ValueError(f"{path}: PySPH output of unknown format version {version}")
     return _time(solver, path), arrays
+
+
+def _members(z: zipfile.ZipFile, path: Path) -> dict[str, str]:
+    """The archive's .npy files by name, version and solver_data among them."""
+    members = {m.removesuffix(".npy"): m for m in z.namelist()}
+    if "version" not in members or "solver_data" not in members:
+        raise ValueError(f"{path}: a zip file, but not PySPH output (needs version and "
+                         "solver_data)")
+    return members
 
 
 def _member(z: zipfile.ZipFile, name: str, path: Path):
