@@ -551,8 +551,9 @@ def test_a_gizmo_output_under_another_snapshot_file_base_is_a_run(tmp_path, caps
     (snap_NNN.hdf5, say) and copies that file into its output directory as
     parameters-usedvalues: such a directory is a run to info, analyze, vtk and report as one of
     snapshot_NNN.hdf5 is (they said it was neither a run directory nor a multi-file snapshot).
-    Without the parameter file the one base that the files share is taken, ours (snapshot)
-    among several; of several others none can be chosen, and that is said. A new run there
+    Without the parameter file (or where it names a base that no file has) the one base that
+    the files share is taken, ours (snapshot) among several; of several others none can be
+    chosen, and that is said. A new run there
     does not take GIZMO's files for a run of its own."""
     import shutil
 
@@ -588,6 +589,10 @@ def test_a_gizmo_output_under_another_snapshot_file_base_is_a_run(tmp_path, caps
         "%  GIZMO's parameter file\nOutputDir    output\n"
         "SnapshotFileBase      snap    % the base\nTimeMax  0.01\n")
     assert snapshot_base(out) == "snap" and output_snapshots(out) == runs
+    # one that names a base no file has (the files were renamed, say) is passed over
+    (out / "parameters-usedvalues").write_text("SnapshotFileBase  snapshot\n")
+    (out / "ic_000.hdf5").unlink()
+    assert snapshot_base(out) == "snap"
     (out / "parameters-usedvalues").unlink()
     shutil.copy(runs[0], out / "snapshot_000.hdf5")
     assert snapshot_base(out) == "snapshot"

@@ -151,26 +151,27 @@ def output_snapshots(folder: str | os.PathLike) -> list[Path]:
 
 
 def snapshot_base(folder: str | os.PathLike) -> str:
-    """The base name of the snapshots BASE_NNN.hdf5 in ``folder``: the SnapshotFileBase of
-    GIZMO's parameters-usedvalues there (the copy of its parameter file that GIZMO writes
-    into its OutputDir), else ours, ``snapshot``, where such files are there, else the one
-    BASE that the folder's files BASE_NNN.hdf5 and BASE_NNN.npz (PySPH's) share (ValueError
-    for several, which cannot be told apart), else ``snapshot``."""
+    """The base name of the snapshots BASE_NNN.hdf5 in ``folder``, among the bases that its
+    files BASE_NNN.hdf5 and BASE_NNN.npz (PySPH's) have: the SnapshotFileBase of GIZMO's
+    parameters-usedvalues there (the copy of its parameter file that GIZMO writes into its
+    OutputDir), else ours, ``snapshot``, else the one base there is (ValueError for several,
+    which cannot be told apart); ``snapshot`` where there is none."""
     folder = Path(folder)
-    try:
-        text = (folder / GIZMO_PARAMETERS).read_text(errors="replace")
-    except OSError:
-        text = ""
-    for line in text.splitlines():
-        words = line.split("%")[0].split()       # GIZMO's "Tag value", % starting a comment
-        if len(words) >= 2 and words[0] == "SnapshotFileBase":
-            return words[1]
     try:
         names = [p.name for p in folder.iterdir() if p.is_file()]
     except OSError:
         return BASE
     bases = sorted({m[1] for m in map(re.compile(rf"([^.]+)_\d+\.(?:{OUTPUT_SUFFIXES})")
                                       .fullmatch, names) if m is not None})
+    if GIZMO_PARAMETERS in names:
+        try:
+            text = (folder / GIZMO_PARAMETERS).read_text(errors="replace")
+        except OSError:
+            text = ""                            # unreadable: as if it were not there
+        for line in text.splitlines():
+            words = line.split("%")[0].split()   # GIZMO's "Tag value", % starting a comment
+            if len(words) >= 2 and words[0] == "SnapshotFileBase" and words[1] in bases:
+                return words[1]
     if len(bases) > 1 and BASE not in bases:
         raise _fail(folder, "holds the snapshots of several runs (" +
                             ", ".join(f"{b}_NNN.hdf5" for b in bases) +
