@@ -157,13 +157,19 @@ def snapshot_inputs(paths) -> list[Path]:
 
 
 def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None = None,
-           periodic: bool | None = None) -> list[Path]:
+           periodic: bool | None = None, progress: bool = True) -> list[Path]:
     """Each snapshot (GIZMO format, ours or GIZMO's, a snapdir folder, or PySPH's output with
     ``read_snapshot``'s domain, array and periodic) as ``OUT/NAME.vtu`` with its particles' v,
     m, rho, p, H, a and IDs where it has them, and all of them in ``OUT/snapshots.pvd`` with
     their times, which ParaView opens as one time series. A run directory stands for its
     snapshots. out defaults to ``vtk/`` in that run directory or beside the first file or folder.
-    Returns the paths written, the collection last."""
+    Each header is read before any snapshot is converted, so that a damaged one is said before
+    the others are written without their collection. ``progress``: a bar over the snapshots on
+    a terminal. Returns the paths written, the collection last."""
+    from tqdm import tqdm
+
+    from .io.gizmo import snapshot_time
+
     inputs = snapshot_inputs(paths)
     if not inputs:
         raise ValueError("no snapshot to convert")
@@ -175,8 +181,11 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
     # beside the first snapshot: in a run directory, or beside a file or snapdir folder
     out = Path(out) if out is not None else inputs[0].parent / "vtk"
     check_dir(out)
+    for p in inputs:
+        snapshot_time(p)
     written, entries = [], []
-    for p, name in zip(inputs, names, strict=True):
+    for p, name in tqdm(list(zip(inputs, names, strict=True)), desc="vtk", unit="snapshot",
+                        leave=False, disable=None if progress else True):
         snap = read_snapshot(p, periodic=periodic, domain=domain, array=array)
         written.append(write_vtu(out / name, snap.x, snap.box, snapshot_point_data(snap),
                                  time=snap.time))

@@ -38,6 +38,8 @@ YT_UNIT_BASE = {"length": (1.0, "m"), "velocity": (1.0, "m/s"), "mass": (1.0, "k
 
 #: Our own group in the files we write.
 GROUP = "molstress"
+#: What a file that is neither is.
+NOT_HDF5 = "not an HDF5 file (nor PySPH's .npz), so not a GIZMO or PySPH snapshot"
 
 
 @dataclass(frozen=True)
@@ -200,9 +202,13 @@ def snapshot_time(path: str | os.PathLike) -> float:
     path = Path(path)
     if path.is_dir():
         path = first_part(path)
+    if not path.is_file():
+        raise _fail(path, "no such file")
+    if pysph.is_pysph(path):
+        return pysph.read_time(path)
+    if not h5py.is_hdf5(path):
+        raise _fail(path, NOT_HDF5)
     try:
-        if path.is_file() and pysph.is_pysph(path):
-            return pysph.read_time(path)
         with open_hdf5(path) as f:
             if "Header" not in f or "Time" not in f["Header"].attrs:
                 raise _fail(path, "not a GIZMO snapshot (no Header with a Time)")
@@ -384,8 +390,7 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=
     if pysph.is_pysph(path):
         return pysph.read_pysph(path, domain, True if periodic is None else periodic, array)
     if not h5py.is_hdf5(path):
-        raise _fail(path, "not an HDF5 file (nor PySPH's .npz), so not a GIZMO or PySPH "
-                          "snapshot")
+        raise _fail(path, NOT_HDF5)
     if array is not None:
         raise _fail(path, "a GIZMO snapshot holds one gas: array is for PySPH output")
     try:
