@@ -225,7 +225,7 @@ def test_nozzle_command(tmp_path, capsys):
     (["vtk", "SNAP", "--open"], "--open goes with --domain"),
     (["info", "TEXT"], "not an HDF5 file"),
     (["info", "PYSPH"], "PySPH output does not record its domain"),
-    (["info", "BADRUN"], "snapshot_000.hdf5: unreadable HDF5 file"),
+    (["info", "BADRUN"], "snapshot_000.hdf5: not an HDF5 file"),
     (["analyze", "TRUNC"], "half.hdf5: unreadable HDF5 file (Unable to"),
     (["vtk", "TRUNC"], "half.hdf5: unreadable HDF5 file (Unable to"),
     (["analyze", "NEGM"], "negative.hdf5: m must be > 0 (index 3 is -1)"),

@@ -110,12 +110,13 @@ def test_the_vtk_command_converts_a_run_directory(tmp_path, capsys, rng):
         np.testing.assert_array_equal(point["v"][:, :2], (1 + k) * v)
     assert not (run / "vtk" / "checkpoint.vtu").exists()
     # a damaged snapshot (a copy cut short) is said before any is converted: the others
-    # were written without the collection that names them
+    # were written without the collection that names them (and analysed, for analyze)
     data = (run / "snapshot_002.hdf5").read_bytes()
     (run / "snapshot_002.hdf5").write_bytes(data[:len(data) // 2])
-    assert main(["vtk", str(run), "--out", str(tmp_path / "cut")]) == 1
-    assert "snapshot_002.hdf5: unreadable HDF5 file" in capsys.readouterr().err
-    assert not (tmp_path / "cut").exists()
+    for command in ("vtk", "analyze"):                   # analyze: none of them is analysed
+        assert main([command, str(run), "--out", str(tmp_path / "cut")]) == 1
+        assert "snapshot_002.hdf5: unreadable HDF5 file" in capsys.readouterr().err
+        assert not (tmp_path / "cut").exists()
 
 
 def test_the_vtk_command_reads_gizmo_and_pysph_output(tmp_path, capsys):

@@ -146,13 +146,19 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
 def snapshot_inputs(paths) -> list[Path]:
     """Snapshots in the order given, a run directory standing for its snapshots
     (``output_snapshots``: its snapshot_NNN.hdf5, or GIZMO's under its SnapshotFileBase, and
-    GIZMO's snapdir_NNN folders, or PySPH's dumps, in the order of their numbers)."""
+    GIZMO's snapdir_NNN folders, or PySPH's dumps, in the order of their numbers). Each one's
+    header is read (``snapshot_time``), so that a damaged one (a copy cut short) is a
+    ValueError before any is analysed or converted, not after those before it."""
+    from .io.gizmo import snapshot_time
+
     out = []
     for p in map(Path, paths):
         run = output_snapshots(p) if p.is_dir() else []
         if p.is_dir() and not run:
             first_part(p)            # a multi-file snapshot's folder, or a ValueError
         out += run or [p]
+    for p in out:
+        snapshot_time(p)
     return out
 
 
@@ -163,12 +169,10 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
     m, rho, p, H, a and IDs where it has them, and all of them in ``OUT/snapshots.pvd`` with
     their times, which ParaView opens as one time series. A run directory stands for its
     snapshots. out defaults to ``vtk/`` in that run directory or beside the first file or folder.
-    Each header is read before any snapshot is converted, so that a damaged one is said before
-    the others are written without their collection. ``progress``: a bar over the snapshots on
-    a terminal. Returns the paths written, the collection last."""
+    A damaged snapshot is said before any is converted (``snapshot_inputs``), not after the
+    others are written without their collection. ``progress``: a bar over the snapshots on a
+    terminal. Returns the paths written, the collection last."""
     from tqdm import tqdm
-
-    from .io.gizmo import snapshot_time
 
     inputs = snapshot_inputs(paths)
     if not inputs:
@@ -181,8 +185,6 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
     # beside the first snapshot: in a run directory, or beside a file or snapdir folder
     out = Path(out) if out is not None else inputs[0].parent / "vtk"
     check_dir(out)
-    for p in inputs:
-        snapshot_time(p)
     written, entries = [], []
     for p, name in tqdm(list(zip(inputs, names, strict=True)), desc="vtk", unit="snapshot",
                         leave=False, disable=None if progress else True):

@@ -210,8 +210,9 @@ def snapshot_time(path: str | os.PathLike) -> float:
         raise _fail(path, NOT_HDF5)
     try:
         with open_hdf5(path) as f:
-            if "Header" not in f or "Time" not in f["Header"].attrs:
-                raise _fail(path, "not a GIZMO snapshot (no Header with a Time)")
+            _file_count(f, path)                 # a Header, as read_snapshot names its lack
+            if "Time" not in f["Header"].attrs:
+                raise _fail(path, "not a GIZMO snapshot (no Time in its Header)")
             return float(np.ravel(f["Header"].attrs["Time"])[0])
     except OSError as exc:
         raise _fail(path, f"unreadable HDF5 file ({exc})") from None
