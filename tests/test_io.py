@@ -735,8 +735,8 @@ def test_info_of_a_run_with_damaged_files_describes_the_rest(tmp_path, snap, cap
     disk that ran out) is described from the files that are whole, where info used to stop at
     the first damaged one; each damaged file is an error line on stderr, with its fault, and
     the status is 1. A snapshot between the first and the last is read too (only those two
-    were, and a damaged one between them was not found). Of several paths, each that cannot be described at all is an error line,
-    the others are described."""
+    were, and a damaged one between them was not found). Of several paths, each that cannot
+    be described at all is an error line, the others are described."""
     from molstress.cli import main
     from molstress.simulation import CHECKPOINT, TIMESERIES
 

@@ -10,7 +10,8 @@ import numpy as np
 from . import kernels
 from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
-from .io import output_snapshots, read_snapshot, write_fields, write_fields_vtu, write_pvd, write_vtu
+from .io import (output_snapshots, read_snapshot, write_fields, write_fields_vtu, write_pvd,
+                 write_vtu)
 from .io.fields import PRINCIPAL
 from .io.atomic import check_dir
 from .io.gizmo import first_part
@@ -199,13 +200,12 @@ def to_vtk(paths, out: str | Path | None = None, domain=None, array: str | None 
 def info(path: str | Path, domain=None, array: str | None = None,
          periodic: bool | None = None) -> tuple[list[str], list[str]]:
     """What ``molstress info`` prints: for a run directory (or any folder of snapshot_NNN.hdf5
-    or snapdir_NNN, GIZMO's output under any SnapshotFileBase and PySPH's too) how far the run is (its configuration, checkpoint,
-    time series and snapshots, read from the files alone, so while it runs too); for a
-    snapshot (anything ``read_snapshot`` reads) what it holds; for a run's checkpoint.hdf5
-    its run's. Returns
-    (lines, faults): a run's damaged files (a copy cut short, a disk that ran out) are faults,
-    one message each, and the lines describe the files that are whole; a snapshot that cannot
-    be read raises ValueError."""
+    or snapdir_NNN, GIZMO's output under any SnapshotFileBase and PySPH's too) how far the
+    run is (its configuration, checkpoint, time series and snapshots, read from the files
+    alone, so while it runs too); for a snapshot (anything ``read_snapshot`` reads) what it
+    holds; for a run's checkpoint.hdf5 its run's. Returns (lines, faults): a run's damaged
+    files (a copy cut short, a disk that ran out) are faults, one message each, and the lines
+    describe the files that are whole; a snapshot that cannot be read raises ValueError."""
     from .simulation import CHECKPOINT, run_files
 
     path = Path(path)
