@@ -199,15 +199,9 @@ def snapshot_time(path: str | os.PathLike) -> float:
     for a file that is neither)."""
     from . import pysph
 
-    path = Path(path)
-    if path.is_dir():
-        path = first_part(path)
-    if not path.is_file():
-        raise _fail(path, "no such file")
-    if pysph.is_pysph(path):
+    path, is_pysph = _snapshot_file(path)
+    if is_pysph:
         return pysph.read_time(path)
-    if not h5py.is_hdf5(path):
-        raise _fail(path, NOT_HDF5)
     try:
         with open_hdf5(path) as f:
             _file_count(f, path)                 # a Header, as read_snapshot names its lack
@@ -381,17 +375,11 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=
     missing file, a non-HDF5 file, a file that is not a gas snapshot, or a multi-file snapshot
     with a part missing, a part from another snapshot or a particle count short of its total.
     """
-    path = Path(path)
-    if path.is_dir():
-        path = first_part(path)
-    if not path.is_file():
-        raise _fail(path, "no such file")
     from . import pysph
 
-    if pysph.is_pysph(path):
+    path, is_pysph = _snapshot_file(path)
+    if is_pysph:
         return pysph.read_pysph(path, domain, True if periodic is None else periodic, array)
-    if not h5py.is_hdf5(path):
-        raise _fail(path, NOT_HDF5)
     if array is not None:
         raise _fail(path, "a GIZMO snapshot holds one gas: array is for PySPH output")
     try:
@@ -405,6 +393,23 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=
                          periodic, domain)
     except OSError as exc:
         raise _fail(path, f"unreadable HDF5 file ({exc})") from None
+
+
+def _snapshot_file(path: str | os.PathLike) -> tuple[Path, bool]:
+    """The file to read of the snapshot at ``path`` (a snapdir folder's file 0) and whether it
+    is PySPH's output; ValueError where it is missing or is not HDF5 (nor PySPH's .npz)."""
+    from . import pysph
+
+    path = Path(path)
+    if path.is_dir():
+        path = first_part(path)
+    if not path.is_file():
+        raise _fail(path, "no such file")
+    if pysph.is_pysph(path):
+        return path, True
+    if not h5py.is_hdf5(path):
+        raise _fail(path, NOT_HDF5)
+    return path, False
 
 
 def records_box(path: str | os.PathLike) -> bool:
