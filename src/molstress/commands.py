@@ -254,7 +254,7 @@ def _run_info(run: Path) -> tuple[list[str], list[str]]:
     from .io.checkpoint import read_head
     from .io.gizmo import snapshot_time
     from .io.timeseries import read_timeseries
-    from .simulation import CHECKPOINT, FAILURE, TIMESERIES, reached
+    from .simulation import CHECKPOINT, FAILURE, TIMESERIES, reached, resume_command
     from .simulation.lock import holder
 
     faults = []
@@ -288,7 +288,7 @@ def _run_info(run: Path) -> tuple[list[str], list[str]]:
         state = (f"running now{f' (pid {pid})' if pid else ''}" if pid is not None else
                  "the run from it failed" if failure is not None else
                  "finished" if reached(ck.t, cfg.time.t_end) else
-                 f"not finished: molstress run --resume {run} continues it")
+                 f"not finished: {resume_command(run)} continues it")
         lines.append(f"  checkpoint: t = {ck.t:.6g} s, step {ck.step}, {ck.n} particles, "
                      f"written {age / 60:.3g} min ago; {state}")
     if failure is not None:

@@ -26,7 +26,7 @@ from .analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law
                        time_average, u_rms, vorticity)
 from .cases.initial import taylor_green_amplitude, taylor_green_errors, taylor_green_rate
 from .config.schema import Config
-from .io import output_snapshots, read_snapshot
+from .io import output_snapshots, pysph, read_snapshot
 from .io.atomic import atomic_path
 from .io.gizmo import snapshot_time
 from .io.timeseries import read_timeseries
@@ -149,10 +149,8 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
         raise ValueError(f"{run_dir}: no such run directory")
     paths = output_snapshots(run_dir)
     if not paths:
-        raise ValueError(f"{run_dir}: no snapshot_NNN.hdf5 (nor GIZMO's snapshots under "
-                         f"another SnapshotFileBase) in the run directory")
-    from .io import pysph
-
+        raise ValueError(f"{run_dir}: no snapshot_NNN.hdf5 (nor another code's snapshots) in "
+                         f"the run directory")
     if paths[0].is_file() and pysph.is_pysph(paths[0]):
         raise ValueError(f"{run_dir}: PySPH output, which records neither its domain nor its "
                          f"fluid: report takes runs of GIZMO-format snapshots (analyze and vtk "

@@ -439,8 +439,9 @@ def first_part(folder: Path) -> Path:
         raise _fail(folder, f"a run directory, which holds {len(own)} snapshot"
                             f"{'s' * (len(own) != 1)}: give one of them, e.g. {own[-1]}")
     if not first:
-        raise _fail(folder, "a folder, but neither a run directory (no SNAPSHOTFILEBASE_NNN.hdf5, "
-                            "as snapshot_000.hdf5) nor a multi-file snapshot (no *.0.hdf5)")
+        raise _fail(folder, "a folder, but neither a run directory (no "
+                            "SNAPSHOTFILEBASE_NNN.hdf5, as snapshot_000.hdf5) nor a multi-file "
+                            "snapshot (no *.0.hdf5)")
     if len(first) > 1:
         raise _fail(folder, "a folder, but not of one multi-file snapshot (it must hold exactly "
                             f"one file *.0.hdf5, and holds {len(first)})")

@@ -5,6 +5,7 @@ rates, the integrator advances, writers write; this module only decides when."""
 from __future__ import annotations
 
 import math
+import shlex
 import signal
 import time
 from dataclasses import dataclass, replace
@@ -43,6 +44,12 @@ STOP_FILE = "stop"
 #: the message of the failure (blow-up, output) that stopped the run, kept in its directory
 #: for ``molstress info`` until the next run there starts
 FAILURE = "failure.txt"
+
+
+def resume_command(out: str | Path) -> str:
+    """The command line that resumes the run in ``out``, quoted for a shell where it must be
+    (a directory with a space)."""
+    return f"molstress run --resume {shlex.quote(str(out))}"
 
 
 class SimulationError(RuntimeError):
@@ -242,7 +249,7 @@ class Simulation:
                 held += [f"{snaps} snapshot{'s' * (snaps != 1)}"] if snaps else []
                 raise ValueError(
                     f"{self.out} already holds a run ({', '.join(held)}): continue it with "
-                    f"molstress run --resume {self.out}, or replace it with --overwrite "
+                    f"{resume_command(self.out)}, or replace it with --overwrite "
                     f"(overwrite=True in Python)")
         self.scheme = schemes.make(cfg)
         self.box, self.H = domain(cfg)
@@ -435,7 +442,7 @@ class Simulation:
             # gone: a run from a snapshot starts at its time, as GIZMO's RestartFlag 2 does
             raise ValueError(f"{out}: no {CHECKPOINT} to resume from; to go on from its last "
                              f"snapshot, start a run from it: molstress run CASE --set "
-                             f"initial.snapshot={snaps[-1]}")
+                             f"{shlex.quote(f'initial.snapshot={snaps[-1]}')}")
         ck = read_checkpoint(Path(out) / CHECKPOINT)
         was = _config.from_dict(ck.config, f"{out}/{CHECKPOINT}")
         cfg = _config.resumed(was, overrides)
@@ -497,7 +504,7 @@ class Simulation:
                     smaller = f"time.dt={t.dt / 2:g} goes on from it with half the step"
                 else:
                     smaller = f"time.cfl={t.cfl / 2:g} goes on from it with half the step"
-                msg += f"; molstress run --resume {self.out} --set {smaller}"
+                msg += f"; {resume_command(self.out)} --set {smaller}"
             raise SimulationError(msg)
 
     def _last_good(self) -> str:
@@ -585,7 +592,7 @@ class Simulation:
                     stop_file.unlink(missing_ok=True)
                     raise Interrupted(
                         f"{how} at step {s.step}, t = {s.t:.6g} s; checkpoint written: "
-                        f"continue with molstress run --resume {self.out}")
+                        f"continue with {resume_command(self.out)}")
                 if max_steps is not None and steps >= max_steps:
                     break
                 every = self.cfg.scheme.sort_interval
