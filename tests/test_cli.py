@@ -183,6 +183,28 @@ def test_info_on_gizmo_data(capsys):
     assert f"m {s.m.min():.4g} … {s.m.max():.4g} kg" in out[4]
 
 
+@pytest.mark.nojit
+def test_info_on_pysph_output_without_its_domain(capsys):
+    """PySPH output records no domain, so it cannot be read as a snapshot without one, but
+    info describes what it holds (it said only that the domain was missing): its time, each
+    particle array with its particles and the properties PySPH kept, and where they lie, to
+    choose --domain from; with --domain, as a snapshot."""
+    npz, h5 = PYSPH_DATA / "taylor_green_00027.npz", PYSPH_DATA / "taylor_green_00027.hdf5"
+    assert main(["info", str(npz), str(h5)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == (f"{npz}: pysph output, t = 0.05 s; its domain is not recorded: --domain "
+                      f"XMIN XMAX [YMIN YMAX ...] reads it as a snapshot")
+    assert out[1] == "  array fluid: 144 particles; properties V, h, m, p, pavg, rho, u, v, w, " \
+                     "x, y, z"          # the .npz of the run without --detailed-output
+    s = read_snapshot(npz, domain=[(0, 1), (0, 1)])
+    assert out[2] == f"  x {s.x[:, 0].min():.4g} … {s.x[:, 0].max():.4g} m; y " \
+                     f"{s.x[:, 1].min():.4g} … {s.x[:, 1].max():.4g} m"
+    assert out[3].startswith(f"{h5}: pysph output") and "au, auhat, av" in out[4]
+    assert main(["info", str(npz), "--domain", "0", "1", "0", "1"]) == 0
+    assert capsys.readouterr().out.startswith(f"{npz}: pysph snapshot, t = 0.05 s, 144 "
+                                              f"particles, dim 2, box 1 x 1 m (periodic)")
+
+
 def test_nozzle_command(tmp_path, capsys):
     assert main(["nozzle", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
@@ -224,7 +246,6 @@ def test_nozzle_command(tmp_path, capsys):
     (["vtk", "SNAP", "SNAP"], "two inputs would both be written as snapshot_000.vtu"),
     (["vtk", "SNAP", "--open"], "--open goes with --domain"),
     (["info", "TEXT"], "not an HDF5 file"),
-    (["info", "PYSPH"], "PySPH output does not record its domain"),
     (["info", "BADRUN"], "snapshot_000.hdf5: not an HDF5 file"),
     (["analyze", "TRUNC"], "half.hdf5: unreadable HDF5 file (Unable to"),
     (["vtk", "TRUNC"], "half.hdf5: unreadable HDF5 file (Unable to"),

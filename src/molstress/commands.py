@@ -208,13 +208,35 @@ def info(path: str | Path, domain=None, array: str | None = None,
     describe the files that are whole; a snapshot that cannot be read raises ValueError."""
     from .simulation import CHECKPOINT, run_files
 
+    from .io import pysph
+
     path = Path(path)
     if path.is_dir() and (run_files(path) or output_snapshots(path)):
         return _run_info(path)
     if path.name == CHECKPOINT and path.is_file() and run_files(path.parent):
         return _run_info(path.parent)
+    if domain is None and path.is_file() and pysph.is_pysph(path):
+        return _pysph_info(path), []
     snap = read_snapshot(path, periodic, domain, array)
     return _snapshot_info(path, snap), []
+
+
+def _pysph_info(path: Path) -> list[str]:
+    """PySPH output without its domain, which it does not record: its time and arrays, their
+    particles, properties and the range of their positions (to choose the domain from)."""
+    from .io import pysph
+
+    t, arrays = pysph.read_arrays(path)
+    lines = [f"{path}: pysph output, t = {t:.6g} s; its domain is not recorded: --domain XMIN "
+             f"XMAX [YMIN YMAX ...] reads it as a snapshot"]
+    for name, props in sorted(arrays.items()):
+        kept = {k: np.asarray(a) for k, a in props.items() if np.size(a)}  # empty: not kept
+        n = kept["x"].shape[0] if "x" in kept else 0
+        lines.append(f"  array {name}: {n} particles; properties {', '.join(sorted(kept))}")
+        where = [_ranges(ax, kept[ax], "m") for ax in "xyz" if ax in kept and np.any(kept[ax])]
+        if where:
+            lines.append("  " + "; ".join(where))
+    return lines
 
 
 def _ranges(name: str, a, unit: str) -> str:

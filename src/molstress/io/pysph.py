@@ -87,10 +87,7 @@ def read_pysph(path: str | Path, domain, periodic=True, array: str | None = None
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None
     dim = box.dim
-    if zipfile.is_zipfile(path):
-        t, arrays = _read_npz(path)
-    else:
-        t, arrays = _read_hdf5(path)
+    t, arrays = read_arrays(path)
     if not arrays:
         raise ValueError(f"{path}: PySPH output without particle arrays")
     if array is None:
@@ -151,6 +148,12 @@ def _domain(domain, periodic) -> tuple[np.ndarray, Box]:
         raise ValueError("PySPH output does not record its domain: give it as "
                          "domain=((xmin, xmax), ...) (CLI: --domain XMIN XMAX [YMIN YMAX ...])")
     return from_domain(domain, periodic)
+
+
+def read_arrays(path: Path) -> tuple[float, dict[str, dict[str, np.ndarray]]]:
+    """PySPH output's time t [s] and its particle arrays, each {property: values} (an empty
+    array for a property that PySPH did not keep), as the file holds them."""
+    return _read_npz(path) if zipfile.is_zipfile(path) else _read_hdf5(path)
 
 
 def read_time(path: Path) -> float:
