@@ -446,3 +446,24 @@ def test_a_finished_run_is_done_when_its_line_cannot_be_printed(tmp_path, stdout
         os.close(slave)
     assert r.returncode == 0 and "error" not in r.stderr, r.stderr
     assert run("info", str(run_dir)).stdout.splitlines()[1].endswith("; finished")
+
+
+@pytest.mark.nojit
+def test_the_commands_a_run_prints_survive_a_shell(tmp_path):
+    """The commands that messages give (resume this run, start one from that snapshot) are
+    quoted for a shell: a run directory with a space in its name was printed bare, and the
+    command copied from the message named two paths."""
+    import shlex
+    import shutil
+
+    from molstress.simulation import Simulation, resume_command
+
+    run = tmp_path / "my runs" / "tg 1"
+    assert shlex.split(resume_command(run)) == ["molstress", "run", "--resume", str(run)]
+    run.mkdir(parents=True)
+    shutil.copy(gizmo_snapshot("snapshot_002.hdf5"), run / "snap_002.hdf5")   # GIZMO's output
+    with pytest.raises(ValueError, match="no checkpoint.hdf5 to resume from") as err:
+        Simulation.resume(run)
+    command = str(err.value).split("start a run from it: ")[1]
+    assert shlex.split(command) == ["molstress", "run", "CASE", "--set",
+                                    f"initial.snapshot={run / 'snap_002.hdf5'}"]

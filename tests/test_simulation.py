@@ -23,7 +23,7 @@ from molstress.neighbors import grid_shape
 from molstress.simulation import (CHECKPOINT, FAILURE, PER_PARTICLE, STOP_FILE, Interrupted,
                                   Simulation, SimulationError)
 
-from .conftest import JIT_DISABLED, gizmo_snapshot
+from .conftest import JIT_DISABLED
 
 pytestmark = pytest.mark.skipif(JIT_DISABLED, reason="runs need compiled loops")
 
@@ -981,23 +981,3 @@ def test_delta_sph_damps_a_sound_wave_at_its_diffusion_rate(tmp_path, delta):
         D = delta * 0.5 * sim.H * c
         assert np.log(ratio) / (-D * k**2 * s.t) == pytest.approx(1.0, abs=0.25)
 
-
-@pytest.mark.nojit
-def test_the_commands_a_run_prints_survive_a_shell(tmp_path):
-    """The commands that messages give (resume this run, start one from that snapshot) are
-    quoted for a shell: a run directory with a space in its name was printed bare, and the
-    command copied from the message named two paths."""
-    import shlex
-    import shutil
-
-    from molstress.simulation import resume_command
-
-    run = tmp_path / "my runs" / "tg 1"
-    assert shlex.split(resume_command(run)) == ["molstress", "run", "--resume", str(run)]
-    run.mkdir(parents=True)
-    shutil.copy(gizmo_snapshot("snapshot_002.hdf5"), run / "snap_002.hdf5")   # GIZMO's output
-    with pytest.raises(ValueError, match="no checkpoint.hdf5 to resume from") as err:
-        Simulation.resume(run)
-    command = str(err.value).split("start a run from it: ")[1]
-    assert shlex.split(command) == ["molstress", "run", "CASE", "--set",
-                                    f"initial.snapshot={run / 'snap_002.hdf5'}"]
