@@ -10,8 +10,8 @@ import numpy as np
 from . import kernels
 from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
-from .io import (output_snapshots, read_snapshot, write_fields, write_fields_vtu, write_pvd,
-                 write_vtu)
+from .io import (output_snapshots, pysph, read_snapshot, write_fields, write_fields_vtu,
+                 write_pvd, write_vtu)
 from .io.fields import PRINCIPAL
 from .io.atomic import check_dir
 from .io.gizmo import first_part
@@ -208,8 +208,6 @@ def info(path: str | Path, domain=None, array: str | None = None,
     describe the files that are whole; a snapshot that cannot be read raises ValueError."""
     from .simulation import CHECKPOINT, run_files
 
-    from .io import pysph
-
     path = Path(path)
     if path.is_dir() and (run_files(path) or output_snapshots(path)):
         return _run_info(path)
@@ -224,8 +222,6 @@ def info(path: str | Path, domain=None, array: str | None = None,
 def _pysph_info(path: Path) -> list[str]:
     """PySPH output without its domain, which it does not record: its time and arrays, their
     particles, properties and the range of their positions (to choose the domain from)."""
-    from .io import pysph
-
     t, arrays = pysph.read_arrays(path)
     lines = [f"{path}: pysph output, t = {t:.6g} s; its domain is not recorded: --domain XMIN "
              f"XMAX [YMIN YMAX ...] reads it as a snapshot"]
@@ -329,7 +325,7 @@ def _run_info(run: Path) -> tuple[list[str], list[str]]:
         # every header, so that a damaged snapshot anywhere is a fault (a copy cut short
         # fails HDF5's check of the file's length): one small read each
         times = [whole(snapshot_time, q) for q in snaps]
-        ends = [0, len(snaps) - 1][:min(len(snaps), 2)]
+        ends = sorted({0, len(snaps) - 1})             # one index where there is one
         names = " … ".join(snaps[k].name for k in ends)
         when = " … ".join("?" if times[k] is None else f"{times[k]:.6g}" for k in ends)
         lines.append(f"  snapshots: {len(snaps)}, {names}, t = {when} s")

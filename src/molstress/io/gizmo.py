@@ -143,6 +143,8 @@ def run_snapshots(run_dir: str | os.PathLike, base: str = BASE,
 #: The files of another code's output that ``output_snapshots`` takes: GIZMO's, and PySPH's
 #: NAME_NNNNN.hdf5 or .npz (its output directory's dumps, numbered by iteration).
 OUTPUT_SUFFIXES = "hdf5|npz"
+#: Such a file's name, its base the group (no dot in it: a part BASE_NNN.K.hdf5 is none).
+NUMBERED = re.compile(rf"([^.]+)_\d+\.(?:{OUTPUT_SUFFIXES})")
 
 
 def output_snapshots(folder: str | os.PathLike) -> list[Path]:
@@ -163,8 +165,7 @@ def snapshot_base(folder: str | os.PathLike) -> str:
         names = [p.name for p in folder.iterdir() if p.is_file()]
     except OSError:
         return BASE
-    bases = sorted({m[1] for m in map(re.compile(rf"([^.]+)_\d+\.(?:{OUTPUT_SUFFIXES})")
-                                      .fullmatch, names) if m is not None})
+    bases = sorted({m[1] for m in map(NUMBERED.fullmatch, names) if m is not None})
     if GIZMO_PARAMETERS in names:
         try:
             text = (folder / GIZMO_PARAMETERS).read_text(errors="replace")
