@@ -702,6 +702,95 @@ def test_a_truncated_checkpoint_is_named(tmp_path):
 
 
 @pytest.mark.nojit
+def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
+    """HDF5 files whose parts cannot be read (a link to nothing, as h5py leaves when a byte of
+    the metadata is changed, or to a missing file; a type where a dataset should be; a header's
+    unit of 0) fail with a ValueError that names the file, which the CLI prints as one line.
+    h5py raises KeyError ('Unable to synchronously open object (component not found)') and
+    TypeError for them, and the unit divided by zero: each was a traceback. A KeyError of our
+    own code in read_hdf5's block passes as it is. A dataset's fault (NaN in Density) names the
+    file once, where it named it twice."""
+    import shutil
+
+    from molstress.io.checkpoint import read_head
+    from molstress.io.hdf5 import read_hdf5
+
+    def damaged(source, change):
+        path = tmp_path / f"damaged{source.suffix}"
+        shutil.copy(source, path)
+        path.chmod(0o644)
+        with h5py.File(path, "r+") as f:
+            change(f)
+        return path
+
+    def relink(name, link):
+        def change(f):
+            del f[name]
+            f[name] = link
+        return change
+
+    gizmo = gizmo_snapshot("snapshot_000.hdf5")
+    for change, why in [
+            (relink("PartType0/Velocities", h5py.SoftLink("/nowhere")),
+             r"unreadable HDF5 file \(Unable to synchronously open object \(component not "
+             r"found\)\)"),
+            (relink("PartType0/Velocities", h5py.ExternalLink("gone.hdf5", "/v")),
+             r"unreadable HDF5 file \(.*can't open file"),
+            (relink("PartType0/Density", np.dtype("f8")), "PartType0/Density is not a dataset"),
+            (relink("PartType0/Density", np.full(10_000, np.nan)),  # its path was said twice
+             "PartType0/Density contains NaN or inf"),
+            (lambda f: f["Header"].attrs.modify("UnitLength_In_CGS", 0.0),
+             "its Header's UnitLength_In_CGS is 0, not a positive size of a unit")]:
+        path = damaged(gizmo, change)
+        with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: {why}"):
+            read_snapshot(path)
+    n = 4
+    ck = write_checkpoint(tmp_path / "checkpoint.hdf5", Checkpoint(
+        x3=np.zeros((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)), ab3=np.zeros((n, 3)),
+        rho=np.ones(n), p=np.ones(n), m=np.ones(n), H=np.ones(n), vsig=None,
+        ids=np.arange(n), t=0.5, step=7, counters={}, config={"case": "x"}))
+    for change, why in [(relink("m", h5py.SoftLink("/nowhere")), "its dataset m is missing"),
+                        (lambda f: f.attrs.modify("config", "{case"), "its config is not JSON")]:
+        path = damaged(ck, change)
+        for read in (read_head, read_checkpoint):
+            with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged "
+                                                 f"checkpoint \\({why}"):
+                read(path)
+    path = damaged(PYSPH_DATA / "taylor_green_00027.hdf5",
+                   relink("particles/fluid", h5py.SoftLink("/nowhere")))
+    with pytest.raises(ValueError, match="particles/fluid has no group arrays"):
+        read_snapshot(path, domain=UNIT_SQUARE)
+    with pytest.raises(KeyError, match="ours"), read_hdf5(gizmo):
+        raise KeyError("ours")
+
+
+def test_a_byte_changed_anywhere_in_pysphs_npz_is_an_error_naming_it(tmp_path):
+    """PySPH's .npz with one byte changed anywhere (a bad copy, a failing disk), every byte in
+    turn, is read as it was or fails with a ValueError that names it. zipfile raised
+    BadZipFile (the CRC, checked only at a member's end), NotImplementedError (the compression
+    method) or an OSError without the path (an offset beyond the file), and the unpickler read
+    the garbage before the CRC was checked. zipfile is Python, so no byte can crash the
+    process, as HDF5's C library can (a byte of a variable-length string attribute, say):
+    this is why the HDF5 files are damaged by hand above rather than byte by byte."""
+    from molstress.io import pysph
+
+    data = (PYSPH_DATA / "taylor_green_00027.npz").read_bytes()
+    path = tmp_path / "damaged.npz"
+    failed = 0
+    for offset in range(len(data)):
+        damaged = bytearray(data)
+        damaged[offset] ^= 0xFF
+        path.write_bytes(damaged)
+        try:
+            pysph.read_time(path)
+            read_snapshot(path, domain=UNIT_SQUARE)
+        except ValueError as exc:
+            assert str(exc).startswith(f"{path}: "), (offset, str(exc))
+            failed += 1
+    assert failed > 0.9 * len(data)      # the CRC covers the members; the headers' dates not
+
+
+@pytest.mark.nojit
 def test_info_reads_a_checkpoints_head_not_its_particles(tmp_path, capsys):
     """info of a run takes t, step, N and the configuration from its checkpoint without its
     particles: one of 10¹² particles (datasets never written, which HDF5 stores as nothing)

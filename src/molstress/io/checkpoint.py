@@ -11,7 +11,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from .hdf5 import open_hdf5, write_hdf5
+from .hdf5 import read_hdf5, write_hdf5
 
 PREFIX = "molstress-checkpoint-"    # the format attribute of every version's checkpoints
 MAGIC = PREFIX + "2"
@@ -82,33 +82,48 @@ def read_checkpoint(path: str | os.PathLike) -> Checkpoint:
 def read_head(path: str | os.PathLike) -> Head:
     """The checkpoint's ``Head``, without reading its particles: ``molstress info`` of a
     running 256³ run would read all 2.4 GB of them, in the memory the run uses."""
-    return _reading(path, lambda f: Head(float(f.attrs["t"]), int(f.attrs["step"]),
-                                         f["m"].shape[0], json.loads(f.attrs["config"])))
+    return _reading(path, lambda f, path: Head(
+        float(f.attrs["t"]), int(f.attrs["step"]), _dataset(f, "m", path).shape[0],
+        _json(f, "config", path)))
 
 
 def _reading(path: str | os.PathLike, read):
-    """read(f) of the checkpoint at ``path`` open as f, once it is known to be one."""
+    """read(f, path) of the checkpoint at ``path`` open as f, once it is known to be one."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"{path}: no checkpoint there")
     if not h5py.is_hdf5(path):
         raise ValueError(f"{path}: not an HDF5 file, so not a checkpoint")
-    try:
-        with open_hdf5(path) as f:
-            if f.attrs.get("format") != MAGIC:
-                fmt = f.attrs.get("format")
-                if is_checkpoint(f):
-                    raise ValueError(f"{path}: checkpoint format {fmt!r} of another molstress "
-                                     f"version; this one reads {MAGIC!r}")
-                raise ValueError(f"{path}: not a molstress checkpoint")
-            return read(f)
-    except OSError as exc:  # truncated, or a dataset HDF5 cannot read
-        raise ValueError(f"{path}: unreadable HDF5 file ({exc})") from None
+    with read_hdf5(path) as f:       # truncated, or damaged where HDF5 reads it
+        if f.attrs.get("format") != MAGIC:
+            fmt = f.attrs.get("format")
+            if is_checkpoint(f):
+                raise ValueError(f"{path}: checkpoint format {fmt!r} of another molstress "
+                                 f"version; this one reads {MAGIC!r}")
+            raise ValueError(f"{path}: not a molstress checkpoint")
+        return read(f, path)
 
 
-def _whole(f: h5py.File) -> Checkpoint:
-    arrays = {name: f[name][()] for name in ARRAYS}
-    arrays.update({name: f[name][()] if name in f else None for name in OPTIONAL})
+def _whole(f: h5py.File, path: Path) -> Checkpoint:
+    arrays = {name: _dataset(f, name, path)[()] for name in ARRAYS}
+    arrays.update({name: _dataset(f, name, path)[()] if name in f else None
+                   for name in OPTIONAL})
     return Checkpoint(**arrays, t=float(f.attrs["t"]), step=int(f.attrs["step"]),
-                      counters=json.loads(f.attrs["counters"]),
-                      config=json.loads(f.attrs["config"]))
+                      counters=_json(f, "counters", path), config=_json(f, "config", path))
+
+
+# A checkpoint of this format always has what these two read: where it is not there, the file
+# was damaged after it was written, and the error says which part.
+def _dataset(f: h5py.File, name: str, path: Path) -> h5py.Dataset:
+    ds = f.get(name)
+    if not isinstance(ds, h5py.Dataset):
+        raise ValueError(f"{path}: a damaged checkpoint (its dataset {name} is missing)")
+    return ds
+
+
+def _json(f: h5py.File, key: str, path: Path):
+    try:
+        return json.loads(f.attrs[key])
+    except ValueError as exc:                     # JSONDecodeError, UnicodeDecodeError
+        raise ValueError(f"{path}: a damaged checkpoint (its {key} is not JSON: "
+                         f"{exc})") from None

@@ -27,7 +27,7 @@ import numpy as np
 from ..core import validate
 from ..core.box import Box, from_domain, pad3
 from .checkpoint import is_checkpoint
-from .hdf5 import open_hdf5, write_hdf5
+from .hdf5 import read_hdf5, write_hdf5
 
 #: GIZMO snapshot format revision we follow (``GIZMO_version`` in the header: year of the code).
 GIZMO_FORMAT_VERSION = 2022
@@ -203,14 +203,11 @@ def snapshot_time(path: str | os.PathLike) -> float:
     path, is_pysph = _snapshot_file(path)
     if is_pysph:
         return pysph.read_time(path)
-    try:
-        with open_hdf5(path) as f:
-            _file_count(f, path)                 # a Header, as read_snapshot names its lack
-            if "Time" not in f["Header"].attrs:
-                raise _fail(path, "not a GIZMO snapshot (no Time in its Header)")
-            return float(np.ravel(f["Header"].attrs["Time"])[0])
-    except OSError as exc:
-        raise _fail(path, f"unreadable HDF5 file ({exc})") from None
+    with read_hdf5(path) as f:
+        _file_count(f, path)                     # a Header, as read_snapshot names its lack
+        if "Time" not in f["Header"].attrs:
+            raise _fail(path, "not a GIZMO snapshot (no Time in its Header)")
+        return float(np.ravel(f["Header"].attrs["Time"])[0])
 
 
 def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
@@ -383,17 +380,14 @@ def read_snapshot(path: str | os.PathLike, periodic: bool | None = None, domain=
         return pysph.read_pysph(path, domain, True if periodic is None else periodic, array)
     if array is not None:
         raise _fail(path, "a GIZMO snapshot holds one gas: array is for PySPH output")
-    try:
-        with open_hdf5(path) as f:
-            count = _file_count(f, path)
-            if count == 1:
-                return _read([f], [path], periodic, domain)
-        parts = _parts(path, count)
-        with ExitStack() as files:
-            return _read([files.enter_context(open_hdf5(q)) for q in parts], parts,
-                         periodic, domain)
-    except OSError as exc:
-        raise _fail(path, f"unreadable HDF5 file ({exc})") from None
+    with read_hdf5(path) as f:
+        count = _file_count(f, path)
+        if count == 1:
+            return _read([f], [path], periodic, domain)
+    parts = _parts(path, count)
+    with ExitStack() as files:       # a damaged part is named, not file 0
+        return _read([files.enter_context(read_hdf5(q)) for q in parts], parts,
+                     periodic, domain)
 
 
 def _snapshot_file(path: str | os.PathLike) -> tuple[Path, bool]:
@@ -420,9 +414,9 @@ def records_box(path: str | os.PathLike) -> bool:
     if path.is_dir():
         return False                 # a multi-file snapshot: GIZMO's
     try:
-        with open_hdf5(path) as f:
+        with read_hdf5(path) as f:
             return _ours(f) is not None
-    except OSError:
+    except ValueError:
         return False                 # read_snapshot names what is wrong with it
 
 
@@ -473,6 +467,15 @@ def _parts(path: Path, count: int) -> list[Path]:
         if not q.is_file() or not h5py.is_hdf5(q):
             raise _fail(path, f"file {j} of the snapshot's {count} is missing or not HDF5: {q}")
     return parts
+
+
+def _unit(hdr, key: str, cgs: float, path: Path) -> float:
+    """The SI value of the code unit ``key`` of a Header (``cgs``, that unit's size in cgs, is
+    1 m, 1 kg or 1 m/s: the default, and the divisor of a header's value)."""
+    value = float(np.ravel(hdr.get(key, cgs))[0])
+    if not (np.isfinite(value) and value > 0):
+        raise _fail(path, f"its Header's {key} is {value:g}, not a positive size of a unit")
+    return value / cgs
 
 
 #: Header attributes that every file of one snapshot shares.
@@ -529,6 +532,8 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
                            "files have")
         out = []
         for grp, q, k in held:
+            if not isinstance(grp[name], h5py.Dataset):
+                raise _fail(q, f"PartType0/{name} is not a dataset")
             arr = np.asarray(grp[name][()], dtype=dtype)
             shape = (k,) if cols is None else (k, cols)
             if arr.shape != shape:
@@ -548,7 +553,7 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
         mass = np.full(n, table)
 
     # Convert GIZMO code units to SI (ours are SI already: the factors are 1).
-    ul = float(hdr.get("UnitLength_In_CGS", 100.0)) / 100.0
+    ul = _unit(hdr, "UnitLength_In_CGS", 100.0, path)
     ours = _ours(f) if len(files) == 1 else None
     lo = 0.0
     if ours is not None:
@@ -568,8 +573,8 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
         config = {}
         source = "gizmo"
 
-    um = float(hdr.get("UnitMass_In_CGS", 1000.0)) / 1000.0
-    uv = float(hdr.get("UnitVelocity_In_CGS", 100.0)) / 100.0
+    um = _unit(hdr, "UnitMass_In_CGS", 1000.0, path)
+    uv = _unit(hdr, "UnitVelocity_In_CGS", 100.0, path)
     ut = ul / uv
     rho_u = um / ul**dim
     p_u = um * ul ** (2 - dim) / ut**2
@@ -579,14 +584,15 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
 
     acc = dataset("Acceleration", 3, required=False)
     ids = dataset("ParticleIDs", None, required=False, dtype=None)
+    # read before the try, whose errors get the path: dataset's name their file already
+    H = scaled(dataset("SmoothingLength", None, required=False), ul)
+    rho = scaled(dataset("Density", None, required=False), rho_u)
+    p = scaled(dataset("Pressure", None, required=False), p_u)
     try:
         snap = Snapshot(
             x=coords[:, :dim] * ul - lo, v=vel[:, :dim] * uv, m=mass * um,
             box=Box(lengths, per), time=float(np.ravel(hdr.get("Time", 0.0))[0]) * ut,
-            H=scaled(dataset("SmoothingLength", None, required=False), ul),
-            rho=scaled(dataset("Density", None, required=False), rho_u),
-            p=scaled(dataset("Pressure", None, required=False), p_u),
-            a=None if acc is None else acc[:, :dim] * (uv / ut),
+            H=H, rho=rho, p=p, a=None if acc is None else acc[:, :dim] * (uv / ut),
             ids=ids, config=config, source=source, **_kernel_of(hdr, config))
         return snap.validated()
     except ValueError as exc:

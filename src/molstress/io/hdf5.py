@@ -18,6 +18,11 @@ file without the lock instead, as that variable would. A lock that another proce
 (EAGAIN: GIZMO writing a snapshot in place, or an h5py session that has the file open to
 write) is still refused, and said to be. Our own files need no lock: they are renamed into
 place whole, so no reader meets one half written.
+
+A damaged file (a copy cut short, a byte changed in its metadata) fails as HDF5 comes to the
+part it cannot parse: h5py raises an OSError, a KeyError or RuntimeError ("Unable to
+synchronously open object (message type not found)"), or a ValueError of a datatype it cannot
+represent. ``read_hdf5`` turns each of them into one ValueError that names the file.
 """
 
 from __future__ import annotations
@@ -48,6 +53,33 @@ def open_hdf5(path: str | os.PathLike) -> h5py.File:
             raise ValueError(f"{path}: another process has it open to write (HDF5's file lock "
                              "is taken); let it close the file, then try again") from None
         return h5py.File(path, "r", locking=False)
+
+
+@contextlib.contextmanager
+def read_hdf5(path: str | os.PathLike) -> Iterator[h5py.File]:
+    """``open_hdf5(path)`` for a block that reads it (``with read_hdf5(path) as f:``), in which
+    HDF5's failure to read the file is a ValueError ``PATH: unreadable HDF5 file (why)``: an
+    OSError, or the KeyError, RuntimeError, ValueError or TypeError that h5py itself raises
+    for metadata it cannot parse. Other exceptions, and those of our own code, pass as they
+    are."""
+    try:
+        with open_hdf5(path) as f:
+            yield f
+    except OSError as exc:
+        raise ValueError(f"{path}: unreadable HDF5 file ({exc})") from None
+    except (KeyError, RuntimeError, ValueError, TypeError) as exc:
+        if not _raised_by_h5py(exc):     # ours, which names the file where it should
+            raise
+        why = exc.args[0] if len(exc.args) == 1 else exc    # a KeyError's str() adds quotes
+        raise ValueError(f"{path}: unreadable HDF5 file ({why})") from None
+
+
+def _raised_by_h5py(exc: BaseException) -> bool:
+    """Whether the innermost frame of ``exc``'s traceback is h5py's (its .pyx or .py files)."""
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    return tb is not None and "h5py" in Path(tb.tb_frame.f_code.co_filename).parts
 
 
 @contextlib.contextmanager

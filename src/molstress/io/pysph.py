@@ -21,8 +21,11 @@ scalars and the builtin containers, and refuses anything else: a file cannot run
 
 from __future__ import annotations
 
+import contextlib
 import pickle
 import zipfile
+import zlib
+from collections.abc import Iterator
 from pathlib import Path
 
 import h5py
@@ -32,7 +35,7 @@ from numpy.lib import format as npy
 from .._errors import did_you_mean
 from ..core.box import Box, from_domain
 from .gizmo import Snapshot
-from .hdf5 import open_hdf5
+from .hdf5 import read_hdf5
 
 try:  # numpy >= 2
     from numpy._core import multiarray as _multiarray
@@ -51,12 +54,16 @@ _PICKLE_GLOBALS = {
 } | {("numpy", "ndarray"): np.ndarray, ("numpy", "dtype"): np.dtype}
 
 
+class _Refused(pickle.UnpicklingError):
+    """A pickle that would build something other than arrays."""
+
+
 class _ArraysOnly(pickle.Unpickler):
     def find_class(self, module, name):
         try:
             return _PICKLE_GLOBALS[(module, name)]
         except KeyError:
-            raise pickle.UnpicklingError(f"{module}.{name} is not an array") from None
+            raise _Refused(f"{module}.{name} is not an array") from None
 
 
 def is_pysph(path: Path) -> bool:
@@ -68,9 +75,9 @@ def is_pysph(path: Path) -> bool:
     if not h5py.is_hdf5(path):
         return False
     try:
-        with open_hdf5(path) as f:
+        with read_hdf5(path) as f:
             return "particles" in f and "solver_data" in f
-    except OSError:
+    except ValueError:
         return False
 
 
@@ -159,26 +166,26 @@ def read_arrays(path: Path) -> tuple[float, dict[str, dict[str, np.ndarray]]]:
 def read_time(path: Path) -> float:
     """The time t [s] of PySPH output (either format), from its solver_data alone."""
     if zipfile.is_zipfile(path):
-        with zipfile.ZipFile(path) as z:
+        with _open_zip(path) as z:
             return _time(_member(z, _members(z, path)["solver_data"], path), path)
-    with open_hdf5(path) as f:
+    with read_hdf5(path) as f:
         _check_hdf5(f, path)
         return _time(dict(f["solver_data"].attrs), path)
 
 
 def _check_hdf5(f: h5py.File, path: Path) -> None:
-    if "particles" not in f or "solver_data" not in f:
+    if not all(isinstance(f.get(g), h5py.Group) for g in ("particles", "solver_data")):
         raise ValueError(f"{path}: not PySPH output (needs the groups particles and "
                          "solver_data)")
 
 
 def _read_hdf5(path: Path) -> tuple[float, dict]:
-    with open_hdf5(path) as f:
+    with read_hdf5(path) as f:
         _check_hdf5(f, path)
         t = _time(dict(f["solver_data"].attrs), path)
         arrays = {}
         for name, grp in f["particles"].items():
-            if "arrays" not in grp:
+            if not isinstance(grp, h5py.Group) or not isinstance(grp.get("arrays"), h5py.Group):
                 raise ValueError(f"{path}: particles/{name} has no group arrays")
             arrays[name] = {p: ds[()] for p, ds in grp["arrays"].items()
                             if isinstance(ds, h5py.Dataset)}
@@ -186,7 +193,7 @@ def _read_hdf5(path: Path) -> tuple[float, dict]:
 
 
 def _read_npz(path: Path) -> tuple[float, dict]:
-    with zipfile.ZipFile(path) as z:
+    with _open_zip(path) as z:
         members = _members(z, path)
         version = int(_member(z, members["version"], path))
         solver = _member(z, members["solver_data"], path)
@@ -199,6 +206,24 @@ def _read_npz(path: Path) -> tuple[float, dict]:
         else:
             raise ValueError(f"{path}: PySPH output of unknown format version {version}")
     return _time(solver, path), arrays
+
+
+@contextlib.contextmanager
+def _open_zip(path: Path) -> Iterator[zipfile.ZipFile]:
+    """The zip archive ``path`` (a .npz), once each member has passed its CRC check; a damaged
+    archive is a ValueError naming ``path``. zipfile checks a member's CRC only at its end,
+    after the unpickler has read garbage, so the whole archive is checked first (CRC-32 runs
+    at about 1 GB/s: a ms per MB of PySPH output)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            bad = z.testzip()
+            if bad is not None:
+                raise ValueError(f"{path}: damaged zip file ({bad} fails its CRC check)")
+            yield z
+    except (zipfile.BadZipFile, zlib.error, NotImplementedError, EOFError, OSError) as exc:
+        # NotImplementedError: a compression method that zipfile does not have; OSError: a
+        # member's offset beyond the file (EINVAL), as well as a failing disk
+        raise ValueError(f"{path}: unreadable zip file ({exc})") from None
 
 
 def _members(z: zipfile.ZipFile, path: Path) -> dict[str, str]:
@@ -222,10 +247,12 @@ def _member(z: zipfile.ZipFile, name: str, path: Path):
                 a = np.frombuffer(fh.read(count * dtype.itemsize), dtype=dtype, count=count)
                 return a.reshape(shape, order="F" if fortran else "C")
             obj = _ArraysOnly(fh).load()
-        except pickle.UnpicklingError as exc:
+        except _Refused as exc:
             raise ValueError(f"{path}: {name} holds more than arrays ({exc}); not reading "
                              "it") from None
-        except (ValueError, EOFError) as exc:
+        except Exception as exc:  # noqa: BLE001 - bytes that passed the CRC but are no pickle
+            # of arrays (the unpickler builds nothing else) fail as the unpickler stops:
+            # UnpicklingError, EOFError, ValueError, TypeError, ...
             raise ValueError(f"{path}: {name} is not a NumPy array file ({exc})") from None
     if isinstance(obj, np.ndarray) and obj.dtype.hasobject and obj.size == 1:
         obj = obj.reshape(()).item()
