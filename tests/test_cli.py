@@ -184,11 +184,12 @@ def test_info_on_gizmo_data(capsys):
 
 
 @pytest.mark.nojit
-def test_info_on_pysph_output_without_its_domain(capsys):
+def test_info_on_pysph_output_without_its_domain(tmp_path, capsys):
     """PySPH output records no domain, so it cannot be read as a snapshot without one, but
     info describes what it holds (it said only that the domain was missing): its time, each
     particle array with its particles and the properties PySPH kept, and where they lie, to
-    choose --domain from; with --domain, as a snapshot."""
+    choose --domain from; with --domain, as a snapshot. --array NAME describes that array
+    alone (it was ignored), and a name the file lacks is an error with a did-you-mean."""
     npz, h5 = PYSPH_DATA / "taylor_green_00027.npz", PYSPH_DATA / "taylor_green_00027.hdf5"
     assert main(["info", str(npz), str(h5)]) == 0
     out = capsys.readouterr().out.splitlines()
@@ -203,6 +204,17 @@ def test_info_on_pysph_output_without_its_domain(capsys):
     assert main(["info", str(npz), "--domain", "0", "1", "0", "1"]) == 0
     assert capsys.readouterr().out.startswith(f"{npz}: pysph snapshot, t = 0.05 s, 144 "
                                               f"particles, dim 2, box 1 x 1 m (periodic)")
+    two = tmp_path / "dam_break_00010.hdf5"         # PySPH's layout, a fluid and a wall
+    with h5py.File(two, "w") as f:
+        f.create_group("solver_data").attrs["t"] = 0.5
+        for name, x in (("fluid", [0.1, 0.2]), ("wall", [-0.1, 1.1, 1.2])):
+            f.create_group(f"particles/{name}/arrays")["x"] = np.array(x)
+    assert main(["info", str(two), "--array", "wall"]) == 0
+    assert capsys.readouterr().out.splitlines()[1:] == ["  array wall: 3 particles; "
+                                                        "properties x", "  x -0.1 … 1.2 m"]
+    assert main(["info", str(two), "--array", "walls"]) == 1
+    assert capsys.readouterr().err == (f"molstress: error: {two}: no particle array 'walls' "
+                                       "(did you mean 'wall'?); it holds fluid, wall\n")
 
 
 def test_nozzle_command(tmp_path, capsys):

@@ -214,15 +214,18 @@ def info(path: str | Path, domain=None, array: str | None = None,
     if path.name == CHECKPOINT and path.is_file() and run_files(path.parent):
         return _run_info(path.parent)
     if domain is None and path.is_file() and pysph.is_pysph(path):
-        return _pysph_info(path), []
+        return _pysph_info(path, array), []
     snap = read_snapshot(path, periodic, domain, array)
     return _snapshot_info(path, snap), []
 
 
-def _pysph_info(path: Path) -> list[str]:
-    """PySPH output without its domain, which it does not record: its time and arrays, their
-    particles, properties and the range of their positions (to choose the domain from)."""
+def _pysph_info(path: Path, array: str | None = None) -> list[str]:
+    """PySPH output without its domain, which it does not record: its time and arrays (or the
+    one named ``array``), their particles, properties and the range of their positions (to
+    choose the domain from)."""
     t, arrays = pysph.read_arrays(path)
+    if array is not None:
+        arrays = {array: pysph.named_array(path, arrays, array)}
     lines = [f"{path}: pysph output, t = {t:.6g} s; its domain is not recorded: --domain XMIN "
              f"XMAX [YMIN YMAX ...] reads it as a snapshot"]
     for name, props in sorted(arrays.items()):

@@ -105,11 +105,9 @@ def read_pysph(path: str | Path, domain, periodic=True, array: str | None = None
         else:
             raise ValueError(f"{path}: holds the particle arrays {', '.join(sorted(arrays))}; "
                              "say which (array=, CLI --array)")
-    if array not in arrays:
-        raise ValueError(f"{path}: no particle array {array!r}{did_you_mean(array, arrays)}; "
-                         f"it holds {', '.join(sorted(arrays))}")
     # PySPH stores an empty array for a property it did not keep
-    props = {name: np.asarray(a) for name, a in arrays[array].items() if np.size(a)}
+    props = {name: np.asarray(a) for name, a in named_array(path, arrays, array).items()
+             if np.size(a)}
     if "x" not in props:
         raise ValueError(f"{path}: particle array {array!r} lacks the property x")
     n = props["x"].shape[0]
@@ -148,6 +146,15 @@ def read_pysph(path: str | Path, domain, periodic=True, array: str | None = None
             ids=ids, source="pysph").validated()
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None
+
+
+def named_array(path: Path, arrays: dict[str, dict], array: str) -> dict[str, np.ndarray]:
+    """``arrays[array]`` of ``read_arrays(path)``; ValueError, with a did-you-mean and the
+    arrays there are, where the file has no such particle array."""
+    if array not in arrays:
+        raise ValueError(f"{path}: no particle array {array!r}{did_you_mean(array, arrays)}; "
+                         f"it holds {', '.join(sorted(arrays))}")
+    return arrays[array]
 
 
 def _domain(domain, periodic) -> tuple[np.ndarray, Box]:
