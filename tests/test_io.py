@@ -226,6 +226,27 @@ def test_code_units_are_converted_to_si(tmp_path, snap):
 
 
 @pytest.mark.nojit
+def test_a_headers_time_is_in_its_code_units(tmp_path, snap, capsys):
+    """A GIZMO header's Time is in code units of UnitLength_In_CGS / UnitVelocity_In_CGS, as
+    read_snapshot converts it: snapshot_time, which info and report read (and the run's
+    listing of its snapshots' times), does the same, where it gave the code value in s."""
+    from molstress.cli import main
+    from molstress.io.gizmo import snapshot_time
+
+    path = write_snapshot(tmp_path / "snapshot_000.hdf5", snap)
+    with h5py.File(path, "a") as f:
+        del f["molstress"]
+        h = f["Header"].attrs
+        h["UnitVelocity_In_CGS"] = 1e4       # 100 m/s, with 1 m: a time unit of 0.01 s
+        h["Time"] = 125.0
+    assert read_snapshot(path).time == pytest.approx(1.25, rel=1e-14)
+    assert snapshot_time(path) == pytest.approx(1.25, rel=1e-14)
+    assert main(["info", str(tmp_path)]) == 0
+    assert capsys.readouterr().out.splitlines()[1] == (
+        "  snapshots: 1, snapshot_000.hdf5, t = 1.25 s")
+
+
+@pytest.mark.nojit
 def test_bad_files(tmp_path, snap):
     with pytest.raises(ValueError, match="no such file"):
         read_snapshot(tmp_path / "missing.hdf5")
@@ -596,6 +617,43 @@ def test_a_gizmo_output_under_another_snapshot_file_base_is_a_run(tmp_path, caps
     (out / "parameters-usedvalues").unlink()
     shutil.copy(runs[0], out / "snapshot_000.hdf5")
     assert snapshot_base(out) == "snapshot"
+
+
+@pytest.mark.nojit
+def test_info_of_gizmos_output_says_whether_it_reached_time_max(tmp_path, capsys):
+    """info of GIZMO's output directory reads TimeMax from its parameters-usedvalues (in the
+    code units that the file gives) and says whether the last snapshot, which GIZMO writes at
+    TimeMax as its run ends, has reached it: it said only 'the snapshots of a run'. Without
+    the units, or for a comoving run (whose TimeMax is a scale factor), it says what it did."""
+    import shutil
+
+    from molstress.cli import main
+    from molstress.io.gizmo import time_max
+
+    out = tmp_path / "output"
+    out.mkdir()
+    for name in ("snapshot_000.hdf5", "snapshot_002.hdf5"):
+        shutil.copy(gizmo_snapshot(name), out / name)
+    units = "UnitLength_in_cm   100\nUnitVelocity_in_cm_per_s 100   % m/s\n"
+
+    def told(parameters):
+        (out / "parameters-usedvalues").write_text(parameters)
+        assert main(["info", str(out)]) == 0
+        return capsys.readouterr().out.splitlines()
+
+    snapshots = "  snapshots: 2, snapshot_000.hdf5 … snapshot_002.hdf5, t = 0 … 0.01 s"
+    assert told(f"TimeMax 0.02\n{units}") == [
+        f"{out}: GIZMO's output, TimeMax 0.02 s (its parameters-usedvalues)",
+        f"{snapshots}; TimeMax not reached"]
+    assert told(f"TimeMax 0.01\n{units}")[1] == f"{snapshots}; TimeMax reached"
+    # 0.2 code units of time, each 5 cm / (100 cm/s) = 0.05 s: 0.01 s
+    assert told("TimeMax 0.2\nUnitLength_in_cm 5\nUnitVelocity_in_cm_per_s 100\n")[0] == (
+        f"{out}: GIZMO's output, TimeMax 0.01 s (its parameters-usedvalues)")
+    for other in ("TimeMax 0.02\n", f"TimeMax 1.0\nComovingIntegrationOn 1\n{units}",
+                  f"TimeMax soon\n{units}"):
+        assert told(other) == [f"{out}: the snapshots of a run (no checkpoint or config.toml)",
+                               snapshots]
+        assert time_max(out) is None
 
 
 @pytest.mark.nojit

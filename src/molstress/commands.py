@@ -273,7 +273,7 @@ def _run_info(run: Path) -> tuple[list[str], list[str]]:
 
     from . import config
     from .io.checkpoint import read_head
-    from .io.gizmo import snapshot_time
+    from .io.gizmo import GIZMO_PARAMETERS, snapshot_time, time_max
     from .io.timeseries import read_timeseries
     from .simulation import CHECKPOINT, FAILURE, TIMESERIES, reached, resume_command
     from .simulation.lock import holder
@@ -290,7 +290,7 @@ def _run_info(run: Path) -> tuple[list[str], list[str]]:
             faults.append(str(exc))
             return None
 
-    lines = []
+    lines, t_max = [], None
     ck = whole(read_head, run / CHECKPOINT)
     cfg = config.from_dict(ck.config, str(run / CHECKPOINT)) if ck is not None else \
         whole(lambda p: config.load(p, new=False), run / "config.toml")
@@ -299,6 +299,8 @@ def _run_info(run: Path) -> tuple[list[str], list[str]]:
                      f"{cfg.domain.dim}, t_end {cfg.time.t_end:g} s")
     elif any((run / name).is_file() for name in (CHECKPOINT, "config.toml", TIMESERIES)):
         lines.append(f"{run}: a run (no readable checkpoint or config.toml)")
+    elif (t_max := time_max(run)) is not None:
+        lines.append(f"{run}: GIZMO's output, TimeMax {t_max:.6g} s (its {GIZMO_PARAMETERS})")
     else:
         lines.append(f"{run}: the snapshots of a run (no checkpoint or config.toml)")
     pid = holder(run)
@@ -331,7 +333,10 @@ def _run_info(run: Path) -> tuple[list[str], list[str]]:
         ends = sorted({0, len(snaps) - 1})             # one index where there is one
         names = " … ".join(snaps[k].name for k in ends)
         when = " … ".join("?" if times[k] is None else f"{times[k]:.6g}" for k in ends)
-        lines.append(f"  snapshots: {len(snaps)}, {names}, t = {when} s")
+        # GIZMO writes a last snapshot at TimeMax when its run ends
+        end = "" if t_max is None or times[-1] is None else \
+            "; TimeMax reached" if reached(times[-1], t_max) else "; TimeMax not reached"
+        lines.append(f"  snapshots: {len(snaps)}, {names}, t = {when} s{end}")
     else:
         lines.append("  snapshots: none")
     return lines, faults

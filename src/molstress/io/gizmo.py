@@ -166,21 +166,43 @@ def snapshot_base(folder: str | os.PathLike) -> str:
     except OSError:
         return BASE
     bases = sorted({m[1] for m in map(NUMBERED.fullmatch, names) if m is not None})
-    if GIZMO_PARAMETERS in names:
-        try:
-            text = (folder / GIZMO_PARAMETERS).read_text(errors="replace")
-        except OSError:
-            text = ""                            # unreadable: as if it were not there
-        for line in text.splitlines():
-            words = line.split("%")[0].split()   # GIZMO's "Tag value", % starting a comment
-            if len(words) >= 2 and words[0] == "SnapshotFileBase" and words[1] in bases:
-                return words[1]
+    named = output_parameters(folder).get("SnapshotFileBase") if bases else None
+    if named in bases:
+        return named
     if len(bases) > 1 and BASE not in bases:
         raise _fail(folder, "holds the snapshots of several runs (" +
                             ", ".join(f"{b}_NNN.hdf5" for b in bases) +
                             f") and no {GIZMO_PARAMETERS} that names its SnapshotFileBase: "
                             "give the files")
     return BASE if BASE in bases or not bases else bases[0]
+
+
+def output_parameters(folder: str | os.PathLike) -> dict[str, str]:
+    """GIZMO's parameters-usedvalues in ``folder`` (the copy of its parameter file that GIZMO
+    writes into its OutputDir) as {tag: value}, each as written; {} where there is none or it
+    cannot be read."""
+    try:
+        text = (Path(folder) / GIZMO_PARAMETERS).read_text(errors="replace")
+    except OSError:
+        return {}                                # missing or unreadable: as if not there
+    words = (line.split("%")[0].split() for line in text.splitlines())  # "Tag value", % a comment
+    return {w[0]: w[1] for w in words if len(w) >= 2}
+
+
+def time_max(folder: str | os.PathLike) -> float | None:
+    """The TimeMax [s] of GIZMO's run whose output ``folder`` is, from its parameters-usedvalues
+    in code units (UnitLength_in_cm / UnitVelocity_in_cm_per_s, as the snapshots' times are
+    converted); None where it is not there or not a time (a comoving run's is a scale factor)."""
+    par = output_parameters(folder)
+    try:
+        if int(par.get("ComovingIntegrationOn", "0")) != 0:
+            return None
+        t, ul, uv = (float(par[k]) for k in ("TimeMax", "UnitLength_in_cm",
+                                             "UnitVelocity_in_cm_per_s"))
+    except (KeyError, ValueError):
+        return None
+    ut = (ul / 100.0) / (uv / 100.0)
+    return t * ut if np.isfinite(t * ut) and ul > 0 and uv > 0 else None
 
 
 def snapshot_number(path: str | os.PathLike, base: str = BASE,
@@ -207,7 +229,7 @@ def snapshot_time(path: str | os.PathLike) -> float:
         _file_count(f, path)                     # a Header, as read_snapshot names its lack
         if "Time" not in f["Header"].attrs:
             raise _fail(path, "not a GIZMO snapshot (no Time in its Header)")
-        return float(np.ravel(f["Header"].attrs["Time"])[0])
+        return _time(f["Header"].attrs, path)
 
 
 def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
@@ -478,6 +500,13 @@ def _unit(hdr, key: str, cgs: float, path: Path) -> float:
     return value / cgs
 
 
+def _time(hdr, path: Path) -> float:
+    """A Header's Time [s]: in code units, of UnitLength_In_CGS / UnitVelocity_In_CGS."""
+    ut = _unit(hdr, "UnitLength_In_CGS", 100.0, path) / _unit(hdr, "UnitVelocity_In_CGS",
+                                                              100.0, path)
+    return float(np.ravel(hdr.get("Time", 0.0))[0]) * ut
+
+
 #: Header attributes that every file of one snapshot shares.
 SHARED = ("BoxSize", "Time", "NumFilesPerSnapshot", "MassTable", "UnitLength_In_CGS",
           "UnitMass_In_CGS", "UnitVelocity_In_CGS")
@@ -591,7 +620,7 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
     try:
         snap = Snapshot(
             x=coords[:, :dim] * ul - lo, v=vel[:, :dim] * uv, m=mass * um,
-            box=Box(lengths, per), time=float(np.ravel(hdr.get("Time", 0.0))[0]) * ut,
+            box=Box(lengths, per), time=_time(hdr, path),
             H=H, rho=rho, p=p, a=None if acc is None else acc[:, :dim] * (uv / ut),
             ids=ids, config=config, source=source, **_kernel_of(hdr, config))
         return snap.validated()
