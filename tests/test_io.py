@@ -767,7 +767,8 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
     h5py raises KeyError ('Unable to synchronously open object (component not found)') and
     TypeError for them, and the unit divided by zero: each was a traceback. A KeyError of our
     own code in read_hdf5's block passes as it is. A dataset's fault (NaN in Density) names the
-    file once, where it named it twice."""
+    file once, where it named it twice. A dataset of strings or records is said to be one, where
+    numpy's conversion raised a ValueError without the path or a TypeError."""
     import shutil
 
     from molstress.io.checkpoint import read_head
@@ -797,6 +798,10 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
             (relink("PartType0/Density", np.dtype("f8")), "PartType0/Density is not a dataset"),
             (relink("PartType0/Density", np.full(10_000, np.nan)),  # its path was said twice
              "PartType0/Density contains NaN or inf"),
+            (relink("PartType0/Masses", np.full(10_000, b"kg")),   # numpy's ValueError
+             r"PartType0/Masses holds \|S2, not numbers"),
+            (relink("PartType0/Velocities", np.zeros((10_000, 3), "f8, i4")),   # TypeError
+             r"PartType0/Velocities holds \[\('f0', '<f8'\), \('f1', '<i4'\)\], not numbers"),
             (lambda f: f["Header"].attrs.modify("UnitLength_In_CGS", 0.0),
              "its Header's UnitLength_In_CGS is 0, not a positive size of a unit")]:
         path = damaged(gizmo, change)
@@ -817,6 +822,10 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
     path = damaged(PYSPH_DATA / "taylor_green_00027.hdf5",
                    relink("particles/fluid", h5py.SoftLink("/nowhere")))
     with pytest.raises(ValueError, match="particles/fluid has no group arrays"):
+        read_snapshot(path, domain=UNIT_SQUARE)
+    path = damaged(PYSPH_DATA / "taylor_green_00027.hdf5", relink(
+        "particles/fluid/arrays/rho", np.full(144, b"dense")))
+    with pytest.raises(ValueError, match=r"property rho of 'fluid' holds \|S5, not numbers"):
         read_snapshot(path, domain=UNIT_SQUARE)
     with pytest.raises(KeyError, match="ours"), read_hdf5(gizmo):
         raise KeyError("ours")

@@ -561,12 +561,16 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
                            "files have")
         out = []
         for grp, q, k in held:
-            if not isinstance(grp[name], h5py.Dataset):
+            ds = grp[name]
+            if not isinstance(ds, h5py.Dataset):
                 raise _fail(q, f"PartType0/{name} is not a dataset")
-            arr = np.asarray(grp[name][()], dtype=dtype)
+            kinds, what = ("iu", "integers") if dtype is None else ("iuf", "numbers")
+            if ds.dtype.kind not in kinds:
+                raise _fail(q, f"PartType0/{name} holds {ds.dtype}, not {what}")
             shape = (k,) if cols is None else (k, cols)
-            if arr.shape != shape:
-                raise _fail(q, f"PartType0/{name} has shape {arr.shape}, expected {shape}")
+            if ds.shape != shape:        # before reading it: a wrong count may be huge
+                raise _fail(q, f"PartType0/{name} has shape {ds.shape}, expected {shape}")
+            arr = np.asarray(ds[()], dtype=dtype)
             if dtype is np.float64 and not np.all(np.isfinite(arr)):
                 raise _fail(q, f"PartType0/{name} contains NaN or inf")
             out.append(arr)

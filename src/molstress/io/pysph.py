@@ -116,6 +116,9 @@ def read_pysph(path: str | Path, domain, periodic=True, array: str | None = None
         if name in props and props[name].shape != (n,):
             raise ValueError(f"{path}: property {name} of {array!r} has shape "
                              f"{props[name].shape}, expected ({n},)")
+        if name in props and props[name].dtype.kind not in "iuf":
+            raise ValueError(f"{path}: property {name} of {array!r} holds "
+                             f"{props[name].dtype}, not numbers")
     # real particles only (PySPH's tag 0), as its output keeps them by default
     keep = props["tag"] == 0 if "tag" in props else slice(None)
 
