@@ -557,6 +557,23 @@ def test_bad_pysph_files(tmp_path):
     np.savez(other, data=np.zeros(3))
     with pytest.raises(ValueError, match="a zip file, but not PySPH output"):
         read_snapshot(other, domain=UNIT_SQUARE)
+    # PySPH's names holding other things: a ValueError without the path, an AttributeError,
+    # or (an array for solver_data) 'without the time t'; now each says what it holds
+    fluid = np.array({"fluid": {"arrays": {"x": np.zeros(2)}}}, dtype=object)
+    for members, why in [
+            ({"version": 2, "solver_data": np.array({"t": "soon"}, dtype=object)},
+             "its solver_data's time t is 'soon', not a finite number"),
+            ({"version": 2, "solver_data": np.array([0.5])},
+             r"its solver_data is not what PySPH writes \(a dict\)"),
+            ({"version": "two", "solver_data": np.array({"t": 0.5}, dtype=object)},
+             "of unknown format version array\\('two'"),
+            ({"version": 2, "solver_data": np.array({"t": 0.5}, dtype=object),
+              "particles": np.array({"fluid": [1, 2]}, dtype=object)},
+             r"its particles is not what PySPH writes \(a dict of dicts\)")]:
+        odd = tmp_path / "odd.npz"
+        np.savez(odd, **({"particles": fluid} | members))
+        with pytest.raises(ValueError, match=f"^{re.escape(str(odd))}: .*{why}"):
+            read_snapshot(odd, domain=UNIT_SQUARE)
     # an HDF5 file with PySPH's groups but without the time
     h5 = tmp_path / "no_time.hdf5"
     with h5py.File(h5, "w") as f:
@@ -768,10 +785,12 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
     TypeError for them, and the unit divided by zero: each was a traceback. A KeyError of our
     own code in read_hdf5's block passes as it is. A dataset's fault (NaN in Density) names the
     file once, where it named it twice. A dataset of strings or records is said to be one, where
-    numpy's conversion raised a ValueError without the path or a TypeError."""
+    numpy's conversion raised a ValueError without the path or a TypeError; so is a header's
+    attribute that is not a number, and our group's configuration that is not JSON."""
     import shutil
 
     from molstress.io.checkpoint import read_head
+    from molstress.io.gizmo import snapshot_time
     from molstress.io.hdf5 import read_hdf5
 
     def damaged(source, change):
@@ -807,6 +826,32 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
         path = damaged(gizmo, change)
         with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: {why}"):
             read_snapshot(path)
+
+    def header(key, value):
+        def change(f):
+            f["Header"].attrs[key] = value
+        return change
+
+    # a header's attribute that is not a number: ValueError without the path, IndexError
+    for change, why, reads in [
+            (header("Time", b"soon"), "its Header's Time is 'soon', not a finite number",
+             (snapshot_time, read_snapshot)),
+            (header("NumFilesPerSnapshot", 1.5), "its Header's NumFilesPerSnapshot is 1.5, not "
+             "a whole number", (snapshot_time, read_snapshot)),
+            (header("NumPart_ThisFile", np.zeros(0, int)), "its Header's NumPart_ThisFile is "
+             r"\[\], not a whole number", (read_snapshot,)),
+            (header("BoxSize", np.nan), "its Header's BoxSize is nan", (read_snapshot,))]:
+        path = damaged(gizmo, change)
+        for read in reads:
+            with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: {why}"):
+                read(path)
+    ours = write_snapshot(tmp_path / "ours.hdf5", Snapshot(
+        x=np.array([[0.25, 0.25], [0.75, 0.75]]), v=np.zeros((2, 2)), m=np.ones(2),
+        box=Box([1.0, 1.0]), time=0.5, H=np.full(2, 0.4), rho=np.ones(2)))
+    path = damaged(ours, lambda f: f["molstress"].attrs.modify("config", "{case"))
+    with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: its group molstress is "
+                                         "damaged"):
+        read_snapshot(path)
     n = 4
     ck = write_checkpoint(tmp_path / "checkpoint.hdf5", Checkpoint(
         x3=np.zeros((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)), ab3=np.zeros((n, 3)),

@@ -352,11 +352,11 @@ def _kernel_of(hdr: dict, config: dict) -> dict:
     positive number."""
     from ..kernels import KERNELS, from_gizmo_id
 
-    k = from_gizmo_id(int(np.ravel(hdr["Kernel_Function_ID"])[0])) \
-        if "Kernel_Function_ID" in hdr else None
+    kid = _number(hdr, "Kernel_Function_ID")
+    k = from_gizmo_id(int(kid)) if kid is not None and kid == int(kid) else None
     name = k.name if k is not None else None
-    n_ngb = float(np.ravel(hdr.get("Effective_Kernel_NeighborNumber", [np.nan]))[0])
-    n_ngb = n_ngb if np.isfinite(n_ngb) and n_ngb > 0 else None
+    n_ngb = _number(hdr, "Effective_Kernel_NeighborNumber")
+    n_ngb = n_ngb if n_ngb is not None and n_ngb > 0 else None
     run = config.get("kernel", {}) if isinstance(config.get("kernel"), dict) else {}
     if name is None and run.get("name") in KERNELS:
         name = run["name"]
@@ -472,7 +472,7 @@ def _file_count(f: h5py.File, path: Path) -> int:
                               "are the snapshot_NNN.hdf5 beside it (molstress run --resume "
                               "continues the run)")
         raise _fail(path, "not a GIZMO snapshot (needs the groups Header and PartType0)")
-    count = int(np.ravel(f["Header"].attrs.get("NumFilesPerSnapshot", 1))[0])
+    count = _first(f["Header"].attrs, "NumFilesPerSnapshot", path, 1, integer=True)
     if count < 1:
         raise _fail(path, f"NumFilesPerSnapshot is {count}")
     return count
@@ -494,8 +494,8 @@ def _parts(path: Path, count: int) -> list[Path]:
 def _unit(hdr, key: str, cgs: float, path: Path) -> float:
     """The SI value of the code unit ``key`` of a Header (``cgs``, that unit's size in cgs, is
     1 m, 1 kg or 1 m/s: the default, and the divisor of a header's value)."""
-    value = float(np.ravel(hdr.get(key, cgs))[0])
-    if not (np.isfinite(value) and value > 0):
+    value = _first(hdr, key, path, cgs)
+    if not value > 0:
         raise _fail(path, f"its Header's {key} is {value:g}, not a positive size of a unit")
     return value / cgs
 
@@ -504,7 +504,37 @@ def _time(hdr, path: Path) -> float:
     """A Header's Time [s]: in code units, of UnitLength_In_CGS / UnitVelocity_In_CGS."""
     ut = _unit(hdr, "UnitLength_In_CGS", 100.0, path) / _unit(hdr, "UnitVelocity_In_CGS",
                                                               100.0, path)
-    return float(np.ravel(hdr.get("Time", 0.0))[0]) * ut
+    return _first(hdr, "Time", path, 0.0) * ut
+
+
+def _number(hdr, key: str) -> float | None:
+    """The first value of a Header attribute (GIZMO writes scalars and arrays per particle
+    type alike) as a finite float; None where it is missing, empty, not a number or not
+    finite."""
+    if key not in hdr:
+        return None
+    a = np.ravel(hdr[key])
+    if a.size == 0 or a.dtype.kind not in "iuf" or not np.isfinite(a[0]):
+        return None
+    return float(a[0])
+
+
+def _first(hdr, key: str, path: Path, default: float | None = None,
+           integer: bool = False) -> float | int:
+    """``_number`` of a Header attribute that must be a number (a whole one where
+    ``integer``): ``default`` where it is missing (ValueError without a default), and
+    ValueError, naming the file and the attribute, where it is anything else."""
+    if key not in hdr and default is not None:
+        return default
+    if key not in hdr:
+        raise _fail(path, f"Header lacks the attribute {key}")
+    value = _number(hdr, key)
+    if value is None or (integer and value != int(value)):
+        a = np.ravel(hdr[key])
+        shown = a[0].item() if a.size == 1 else a.tolist()
+        raise _fail(path, f"its Header's {key} is {shown!r}, not "
+                          f"{'a whole number' if integer else 'a finite number'}")
+    return int(value) if integer else value
 
 
 #: Header attributes that every file of one snapshot shares.
@@ -519,10 +549,9 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
     f, path = files[0], paths[0]
     hdrs = [dict(g["Header"].attrs) if "Header" in g else None for g in files]
     hdr = hdrs[0]
-    for key in ("NumPart_ThisFile", "BoxSize"):
-        if key not in hdr:
-            raise _fail(path, f"Header lacks the attribute {key}")
-    if int(np.ravel(hdr.get("ComovingIntegrationOn", 0))[0]) != 0:
+    _first(hdr, "NumPart_ThisFile", path, integer=True)     # both present, and numbers
+    _first(hdr, "BoxSize", path)
+    if _first(hdr, "ComovingIntegrationOn", path, 0) != 0:
         raise _fail(path, "cosmological (comoving) snapshots are not supported")
     for h, q in zip(hdrs[1:], paths[1:], strict=True):
         if h is None or "NumPart_ThisFile" not in h:
@@ -530,13 +559,14 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
         for key in SHARED:
             if not np.array_equal(h.get(key), hdr.get(key)):
                 raise _fail(q, f"does not belong with {path}: its Header's {key} differs")
-    counts = [int(np.ravel(h["NumPart_ThisFile"])[0]) for h in hdrs]
+    counts = [_first(h, "NumPart_ThisFile", q, integer=True)
+              for h, q in zip(hdrs, paths, strict=True)]
     n = sum(counts)
     if n <= 0:
         raise _fail(path, "PartType0 holds no particles")
     if len(files) > 1 and "NumPart_Total" in hdr:
-        total = int(np.ravel(hdr["NumPart_Total"])[0]) + (
-            int(np.ravel(hdr.get("NumPart_Total_HighWord", [0]))[0]) << 32)
+        total = _first(hdr, "NumPart_Total", path, integer=True) + (
+            _first(hdr, "NumPart_Total_HighWord", path, 0, integer=True) << 32)
         if total != n:
             raise _fail(path, f"its {len(files)} files hold {n} gas particles, the header's "
                               f"NumPart_Total {total}")
@@ -580,7 +610,7 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
     vel = dataset("Velocities", 3)
     mass = dataset("Masses", None, required=False)
     if mass is None:
-        table = float(np.ravel(hdr.get("MassTable", [0.0]))[0])
+        table = _first(hdr, "MassTable", path, 0.0)
         if table <= 0:
             raise _fail(path, "PartType0 lacks Masses and MassTable[0] is zero")
         mass = np.full(n, table)
@@ -593,15 +623,19 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
         if domain is not None:
             raise _fail(path, "a snapshot of ours records its own box: domain is for GIZMO's "
                               "and PySPH's")
-        dim = int(ours.attrs["dim"])
-        lengths = np.asarray(ours.attrs["box_lengths"], dtype=np.float64) * ul     # SI
-        per = np.asarray(ours.attrs["periodic"]).astype(bool) if periodic is None else periodic
-        config = json.loads(ours.attrs.get("config", "{}"))
+        try:
+            dim = int(ours.attrs["dim"])
+            lengths = np.asarray(ours.attrs["box_lengths"], dtype=np.float64) * ul     # SI
+            per = np.asarray(ours.attrs["periodic"]).astype(bool) if periodic is None else \
+                periodic
+            config = json.loads(ours.attrs.get("config", "{}"))
+        except (KeyError, TypeError, ValueError) as exc:    # what we write is none of these
+            raise _fail(path, f"its group {GROUP} is damaged ({exc})") from None
         source = "molstress"
     else:
         dim = _detect_dim(coords)
         lo, lengths, per = _gizmo_box(path, coords[:, :dim] * ul, dim,
-                                      float(np.ravel(hdr["BoxSize"])[0]) * ul, periodic,
+                                      _first(hdr, "BoxSize", path) * ul, periodic,
                                       domain)
         config = {}
         source = "gizmo"
@@ -621,10 +655,11 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
     H = scaled(dataset("SmoothingLength", None, required=False), ul)
     rho = scaled(dataset("Density", None, required=False), rho_u)
     p = scaled(dataset("Pressure", None, required=False), p_u)
+    time = _time(hdr, path)
     try:
         snap = Snapshot(
             x=coords[:, :dim] * ul - lo, v=vel[:, :dim] * uv, m=mass * um,
-            box=Box(lengths, per), time=_time(hdr, path),
+            box=Box(lengths, per), time=time,
             H=H, rho=rho, p=p, a=None if acc is None else acc[:, :dim] * (uv / ut),
             ids=ids, config=config, source=source, **_kernel_of(hdr, config))
         return snap.validated()

@@ -205,17 +205,29 @@ def _read_hdf5(path: Path) -> tuple[float, dict]:
 def _read_npz(path: Path) -> tuple[float, dict]:
     with _open_zip(path) as z:
         members = _members(z, path)
-        version = int(_member(z, members["version"], path))
-        solver = _member(z, members["solver_data"], path)
+        held = _member(z, members["version"], path)
+        version = int(held) if np.shape(held) == () and np.asarray(held).dtype.kind in "iu" \
+            else None
+        solver = _dict(_member(z, members["solver_data"], path), "solver_data", path)
         if version == 2 and "particles" in members:
-            particles = _member(z, members["particles"], path)
-            arrays = {name: dict(info.get("arrays", {})) for name, info in particles.items()}
+            particles = _dict(_member(z, members["particles"], path), "particles", path, True)
+            arrays = {name: _dict(info.get("arrays", {}), f"particles' {name} arrays", path)
+                      for name, info in particles.items()}
         elif version == 1 and "arrays" in members:
-            arrays = {name: dict(props) for name, props in
-                      _member(z, members["arrays"], path).items()}
+            arrays = _dict(_member(z, members["arrays"], path), "arrays", path, True)
         else:
-            raise ValueError(f"{path}: PySPH output of unknown format version {version}")
+            raise ValueError(f"{path}: PySPH output of unknown format version {held!r}")
     return _time(solver, path), arrays
+
+
+def _dict(obj, name: str, path: Path, of_dicts: bool = False) -> dict:
+    """``obj``, a member of a .npz, checked to be what PySPH pickles there: a dict (of dicts,
+    where ``of_dicts``)."""
+    if not isinstance(obj, dict) or (of_dicts and not all(isinstance(v, dict)
+                                                          for v in obj.values())):
+        raise ValueError(f"{path}: its {name} is not what PySPH writes (a dict"
+                         f"{' of dicts' if of_dicts else ''})")
+    return dict(obj)
 
 
 @contextlib.contextmanager
@@ -272,4 +284,11 @@ def _member(z: zipfile.ZipFile, name: str, path: Path):
 def _time(solver: dict, path: Path) -> float:
     if "t" not in solver:
         raise ValueError(f"{path}: PySPH output without the time t in its solver_data")
-    return float(solver["t"])
+    try:
+        t = float(solver["t"])
+    except (TypeError, ValueError):
+        t = np.nan
+    if not np.isfinite(t):
+        raise ValueError(f"{path}: its solver_data's time t is {solver['t']!r}, not a finite "
+                         "number")
+    return t
