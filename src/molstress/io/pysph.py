@@ -234,8 +234,8 @@ def _dict(obj, name: str, path: Path, of_dicts: bool = False) -> dict:
 def _open_zip(path: Path) -> Iterator[zipfile.ZipFile]:
     """The zip archive ``path`` (a .npz), once each member has passed its CRC check; a damaged
     archive is a ValueError naming ``path``. zipfile checks a member's CRC only at its end,
-    after the unpickler has read garbage, so the whole archive is checked first (CRC-32 runs
-    at about 1 GB/s: a ms per MB of PySPH output)."""
+    after the unpickler has read garbage, so the whole archive is checked first (an archive
+    of 96 MB, twelve properties of 10⁶ particles, takes 35 ms here, from the page cache)."""
     try:
         with zipfile.ZipFile(path) as z:
             bad = z.testzip()
