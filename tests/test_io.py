@@ -786,7 +786,8 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
     own code in read_hdf5's block passes as it is. A dataset's fault (NaN in Density) names the
     file once, where it named it twice. A dataset of strings or records is said to be one, where
     numpy's conversion raised a ValueError without the path or a TypeError; so is a header's
-    attribute that is not a number, and our group's configuration that is not JSON."""
+    attribute that is not a number, our group's configuration that is not JSON, and a
+    checkpoint's t, step or configuration of another type."""
     import shutil
 
     from molstress.io.checkpoint import read_head
@@ -857,8 +858,16 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
         x3=np.zeros((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)), ab3=np.zeros((n, 3)),
         rho=np.ones(n), p=np.ones(n), m=np.ones(n), H=np.ones(n), vsig=None,
         ids=np.arange(n), t=0.5, step=7, counters={}, config={"case": "x"}))
+    def attr(key, value):
+        def change(f):
+            f.attrs[key] = value
+        return change
+
     for change, why in [(relink("m", h5py.SoftLink("/nowhere")), "its dataset m is missing"),
-                        (lambda f: f.attrs.modify("config", "{case"), "its config is not JSON")]:
+                        (lambda f: f.attrs.modify("config", "{case"), "its config is not JSON"),
+                        (attr("config", "[1]"), "its config is not a JSON object"),
+                        (attr("t", b"soon"), "its t is 'soon'"),
+                        (attr("step", 7.5), r"its step is 7.5\)")]:
         path = damaged(ck, change)
         for read in (read_head, read_checkpoint):
             with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged "

@@ -83,7 +83,7 @@ def read_head(path: str | os.PathLike) -> Head:
     """The checkpoint's ``Head``, without reading its particles: ``molstress info`` of a
     running 256³ run would read all 2.4 GB of them, in the memory the run uses."""
     return _reading(path, lambda f, path: Head(
-        float(f.attrs["t"]), int(f.attrs["step"]), _dataset(f, "m", path).shape[0],
+        _scalar(f, "t", path), int(_scalar(f, "step", path)), _dataset(f, "m", path).shape[0],
         _json(f, "config", path)))
 
 
@@ -95,8 +95,8 @@ def _reading(path: str | os.PathLike, read):
     if not h5py.is_hdf5(path):
         raise ValueError(f"{path}: not an HDF5 file, so not a checkpoint")
     with read_hdf5(path) as f:       # truncated, or damaged where HDF5 reads it
-        if f.attrs.get("format") != MAGIC:
-            fmt = f.attrs.get("format")
+        fmt = f.attrs.get("format")
+        if not (isinstance(fmt, str) and fmt == MAGIC):
             if is_checkpoint(f):
                 raise ValueError(f"{path}: checkpoint format {fmt!r} of another molstress "
                                  f"version; this one reads {MAGIC!r}")
@@ -108,12 +108,12 @@ def _whole(f: h5py.File, path: Path) -> Checkpoint:
     arrays = {name: _dataset(f, name, path)[()] for name in ARRAYS}
     arrays.update({name: _dataset(f, name, path)[()] if name in f else None
                    for name in OPTIONAL})
-    return Checkpoint(**arrays, t=float(f.attrs["t"]), step=int(f.attrs["step"]),
+    return Checkpoint(**arrays, t=_scalar(f, "t", path), step=int(_scalar(f, "step", path)),
                       counters=_json(f, "counters", path), config=_json(f, "config", path))
 
 
-# A checkpoint of this format always has what these two read: where it is not there, the file
-# was damaged after it was written, and the error says which part.
+# A checkpoint of this format always has what these three read: where it is not there, the
+# file was damaged (or edited) after it was written, and the error says which part.
 def _dataset(f: h5py.File, name: str, path: Path) -> h5py.Dataset:
     ds = f.get(name)
     if not isinstance(ds, h5py.Dataset):
@@ -121,9 +121,24 @@ def _dataset(f: h5py.File, name: str, path: Path) -> h5py.Dataset:
     return ds
 
 
-def _json(f: h5py.File, key: str, path: Path):
+def _json(f: h5py.File, key: str, path: Path) -> dict:
+    text = f.attrs.get(key)
     try:
-        return json.loads(f.attrs[key])
-    except ValueError as exc:                     # JSONDecodeError, UnicodeDecodeError
+        value = json.loads(text) if isinstance(text, str) else None
+    except ValueError as exc:                     # JSONDecodeError
         raise ValueError(f"{path}: a damaged checkpoint (its {key} is not JSON: "
                          f"{exc})") from None
+    if not isinstance(value, dict):
+        raise ValueError(f"{path}: a damaged checkpoint (its {key} is not a JSON object)")
+    return value
+
+
+def _scalar(f: h5py.File, key: str, path: Path) -> float:
+    """The attribute t [s] or step: a finite number, and for the step a whole one ≥ 0."""
+    value = f.attrs.get(key)
+    ok = np.ndim(value) == 0 and np.asarray(value).dtype.kind in "iuf" and \
+        np.isfinite(value) and (key != "step" or (value >= 0 and value == int(value)))
+    if not ok:
+        shown = value.item() if isinstance(value, np.generic) else value
+        raise ValueError(f"{path}: a damaged checkpoint (its {key} is {shown!r})")
+    return float(value)
