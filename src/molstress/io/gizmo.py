@@ -549,8 +549,8 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
     f, path = files[0], paths[0]
     hdrs = [dict(g["Header"].attrs) if "Header" in g else None for g in files]
     hdr = hdrs[0]
-    _first(hdr, "NumPart_ThisFile", path, integer=True)     # both present, and numbers
-    _first(hdr, "BoxSize", path)
+    _first(hdr, "NumPart_ThisFile", path, integer=True)     # present, and a whole number
+    box_size = _first(hdr, "BoxSize", path)
     if _first(hdr, "ComovingIntegrationOn", path, 0) != 0:
         raise _fail(path, "cosmological (comoving) snapshots are not supported")
     for h, q in zip(hdrs[1:], paths[1:], strict=True):
@@ -590,11 +590,11 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
             raise _fail(q, f"PartType0 lacks the dataset {name} that the snapshot's other "
                            "files have")
         out = []
+        kinds, what = ("iu", "integers") if dtype is None else ("iuf", "numbers")
         for grp, q, k in held:
             ds = grp[name]
             if not isinstance(ds, h5py.Dataset):
                 raise _fail(q, f"PartType0/{name} is not a dataset")
-            kinds, what = ("iu", "integers") if dtype is None else ("iuf", "numbers")
             if ds.dtype.kind not in kinds:
                 raise _fail(q, f"PartType0/{name} holds {ds.dtype}, not {what}")
             shape = (k,) if cols is None else (k, cols)
@@ -635,8 +635,7 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
     else:
         dim = _detect_dim(coords)
         lo, lengths, per = _gizmo_box(path, coords[:, :dim] * ul, dim,
-                                      _first(hdr, "BoxSize", path) * ul, periodic,
-                                      domain)
+                                      box_size * ul, periodic, domain)
         config = {}
         source = "gizmo"
 
