@@ -3,6 +3,7 @@ conservation, restart, threads, blow-up."""
 
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -195,6 +196,38 @@ def test_a_run_from_a_snapshot_does_not_need_it_again(tmp_path, monkeypatch):
     assert Simulation.resume("../run").run().finished
     with pytest.raises(ValueError, match="initial.snapshot: no such file"):
         config.load("taylor-green", [f'initial.snapshot="{tmp_path / "start.hdf5"}"'])
+
+
+def test_a_resume_from_positions_outside_the_box_is_refused(tmp_path):
+    """A checkpoint whose particle lies outside the run's box (a run folds its positions into
+    [0, L] every step), or that has a position or velocity on the third axis of a 2-D run, is
+    a damaged one, named with the particle: one at x = 5.3 in the periodic 1 m box ran on
+    without an error, the compiled loops taking it for one inside."""
+    Simulation(small_tgv(tmp_path), tmp_path / "run").run()
+    path = tmp_path / "run" / CHECKPOINT
+    with h5py.File(path) as f:
+        x3, v3 = f["x3"][()], f["v3"][()]
+    for name, i, axis, value, why in [
+            ("x3", 7, 0, 5.3, r"its x3 at particle 7, \[5.3, .*\] m, lies outside the run's "
+             r"Box\(lengths=\[1.0, 1.0\], periodic=True\)\)"),
+            ("x3", 0, 1, -1e-9, r"its x3 at particle 0, \[.*, -1e-09\] m, lies outside"),
+            ("x3", 3, 2, 0.1, r"its x3 at particle 3, \[.*, 0.1\], is not 0 beyond the "
+             r"run's 2 dimensions\)"),
+            ("v3", 5, 2, 0.1, r"its v3 at particle 5, \[.*, 0.1\], is not 0 beyond")]:
+        a = (x3 if name == "x3" else v3).copy()
+        a[i, axis] = value
+        with h5py.File(path, "r+") as f:
+            f[name][...] = a
+        with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged checkpoint "
+                                             f"\\({why}"):
+            Simulation.resume(tmp_path / "run", ["time.t_end=0.1"])
+        with h5py.File(path, "r+") as f:
+            f["x3"][...], f["v3"][...] = x3, v3
+    with h5py.File(path, "r+") as f:         # L itself is where a fold can leave a particle
+        a = x3.copy()
+        a[0, 0] = 1.0
+        f["x3"][...] = a
+    assert Simulation.resume(tmp_path / "run", ["time.t_end=0.06"]).run().finished
 
 
 def test_a_lattice_the_kernel_sees_badly_is_warned_of_and_goes_unstable(tmp_path):

@@ -17,6 +17,7 @@ PREFIX = "molstress-checkpoint-"    # the format attribute of every version's ch
 MAGIC = PREFIX + "2"
 ARRAYS = ("x3", "v3", "a3", "ab3", "rho", "p", "m", "H", "ids")
 OPTIONAL = ("vsig",)      # stored only by the schemes that have them
+POSITIVE = ("m", "rho", "H")
 
 
 @dataclass
@@ -83,7 +84,7 @@ def read_head(path: str | os.PathLike) -> Head:
     """The checkpoint's ``Head``, without reading its particles: ``molstress info`` of a
     running 256³ run would read all 2.4 GB of them, in the memory the run uses."""
     return _reading(path, lambda f, path: Head(
-        _scalar(f, "t", path), int(_scalar(f, "step", path)), _dataset(f, "m", path).shape[0],
+        _scalar(f, "t", path), int(_scalar(f, "step", path)), _count(f, path),
         _json(f, "config", path)))
 
 
@@ -105,20 +106,79 @@ def _reading(path: str | os.PathLike, read):
 
 
 def _whole(f: h5py.File, path: Path) -> Checkpoint:
-    arrays = {name: _dataset(f, name, path)[()] for name in ARRAYS}
-    arrays.update({name: _dataset(f, name, path)[()] if name in f else None
+    n = _count(f, path)
+    arrays = {name: _array(f, name, n, path) for name in ARRAYS}
+    arrays.update({name: _array(f, name, n, path) if name in f else None
                    for name in OPTIONAL})
     return Checkpoint(**arrays, t=_scalar(f, "t", path), step=int(_scalar(f, "step", path)),
                       counters=_json(f, "counters", path), config=_json(f, "config", path))
 
 
-# A checkpoint of this format always has what these three read: where it is not there, the
-# file was damaged (or edited) after it was written, and the error says which part.
+# A checkpoint of this format always has what these read, as write_checkpoint wrote it: where
+# it is not so, the file was damaged (or edited) after it was written, and the error says which
+# part. A run resumed from arrays of another shape or type would fail steps later, in compiled
+# code or as a blow-up, or, from float32, go on where its run would not have.
 def _dataset(f: h5py.File, name: str, path: Path) -> h5py.Dataset:
     ds = f.get(name)
     if not isinstance(ds, h5py.Dataset):
         raise ValueError(f"{path}: a damaged checkpoint (its dataset {name} is missing)")
     return ds
+
+
+def check_in_box(ck: Checkpoint, box, path: str | os.PathLike) -> None:
+    """Raise ValueError, naming ``path``, where the checkpoint's positions do not lie in the
+    run's box (``box``, from its config) as a run leaves them: in [0, L] on every axis (a run
+    folds them back each step on periodic ones), and 0, as are the velocities, on the axes
+    beyond box.dim of the padded (N, 3) arrays. The compiled loops take a particle outside
+    for one inside: one at x = 5.3 in a periodic box of 1 m ran on without an error."""
+    d = box.dim
+    outside = ~np.all((ck.x3[:, :d] >= 0.0) & (ck.x3[:, :d] <= box.lengths), axis=1)
+    if outside.any():
+        i = int(np.argmax(outside))
+        raise ValueError(f"{path}: a damaged checkpoint (its x3 at particle {i}, "
+                         f"{ck.x3[i, :d].tolist()} m, lies outside the run's {box})")
+    for name in ("x3", "v3"):
+        off = np.any(getattr(ck, name)[:, d:] != 0.0, axis=1)
+        if off.any():
+            i = int(np.argmax(off))
+            raise ValueError(f"{path}: a damaged checkpoint (its {name} at particle {i}, "
+                             f"{getattr(ck, name)[i].tolist()}, is not 0 beyond the run's "
+                             f"{d} dimensions)")
+
+
+def _count(f: h5py.File, path: Path) -> int:
+    """N, the number of particles: the length of the masses m, which every array shares."""
+    shape = _dataset(f, "m", path).shape
+    if len(shape) != 1 or shape[0] == 0:
+        raise ValueError(f"{path}: a damaged checkpoint (its m has shape {shape}, not (N,) "
+                         f"with N > 0)")
+    return shape[0]
+
+
+def _array(f: h5py.File, name: str, n: int, path: Path) -> np.ndarray:
+    """The dataset ``name`` of n particles as write_checkpoint wrote it: float64 (integers for
+    the IDs) of shape (n, 3) for the vectors and (n,) otherwise, finite, and positive for the
+    masses, densities and smoothing lengths; its shape and type checked before it is read."""
+    ds = _dataset(f, name, path)
+    shape = (n, 3) if name.endswith("3") else (n,)
+    if ds.shape != shape:
+        raise ValueError(f"{path}: a damaged checkpoint (its {name} has shape {ds.shape}, "
+                         f"expected {shape})")
+    ints = name == "ids"
+    if not (ds.dtype.kind in "iu" if ints else (ds.dtype.kind == "f" and ds.dtype.itemsize == 8)):
+        raise ValueError(f"{path}: a damaged checkpoint (its {name} holds {ds.dtype}, not "
+                         f"{'integers' if ints else 'float64'})")
+    a = ds[()]
+    if ints:
+        return a
+    a = a.astype(np.float64, copy=False)     # native byte order
+    bad = ~np.isfinite(a) if name not in POSITIVE else ~(a > 0) | ~np.isfinite(a)
+    if bad.any():
+        i = int(np.argmax(bad.reshape(n, -1).any(axis=1)))
+        what = "is not finite" if name not in POSITIVE else "is not a finite number > 0"
+        raise ValueError(f"{path}: a damaged checkpoint (its {name} {what} at particle {i}: "
+                         f"{a[i].tolist()})")
+    return a
 
 
 def _json(f: h5py.File, key: str, path: Path) -> dict:

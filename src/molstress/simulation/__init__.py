@@ -21,7 +21,7 @@ from ..core import validate
 from ..core.box import Box, pad3, padded_box
 from ..integrators import kick_drift_kick
 from ..io.atomic import atomic_path, check_dir, make_dir
-from ..io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
+from ..io.checkpoint import Checkpoint, check_in_box, read_checkpoint, write_checkpoint
 from ..io.gizmo import (Snapshot, output_snapshots, run_snapshot, run_snapshots, snapshot_number,
                         snapshot_time, write_snapshot)
 from ..io.timeseries import TimeSeriesWriter
@@ -445,6 +445,7 @@ class Simulation:
                              f"{shlex.quote(f'initial.snapshot={snaps[-1]}')}")
         ck = read_checkpoint(Path(out) / CHECKPOINT)
         was = _config.from_dict(ck.config, f"{out}/{CHECKPOINT}")
+        check_in_box(ck, domain(was)[0], Path(out) / CHECKPOINT)
         cfg = _config.resumed(was, overrides)
         if cfg.time.t_end < ck.t:
             raise ValueError(f"time.t_end = {cfg.time.t_end:g} s is before the checkpoint's "
