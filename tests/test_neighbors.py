@@ -175,6 +175,26 @@ def test_bad_input():
         neighbor_lists(x, np.zeros((5, 3)), 0.1, box)
     with pytest.raises(ValueError, match="outside the non-periodic box"):
         neighbor_lists(x + 1.0, x, 0.1, Box([1.0, 1.0], periodic=False))
+    with pytest.raises(ValueError, match=r"H = 1e-100 m is too small for float64: the "
+                                         r"kernel's 1/H\^3 overflows below 2.15e-97 m"):
+        neighbor_lists(x, x, 1e-100, box)
+
+
+@pytest.mark.nojit
+def test_a_tiny_cell_gives_the_grid_the_limit_of_cells():
+    """Cells of 1e-30 m (or 1e-300 m, a tiny H) in a 1 m box are more than int64 counts: the
+    count per axis is clipped to the limit before its cast, and the halving stops at the limit
+    as for any fine grid. The cast's undefined value (-2^63 here) made the grid a ValueError
+    ('negative dimensions not allowed'), a hang, or a crash of the compiled binning."""
+    for dim, limit in ((1, 8), (2, 1000), (3, 10**6)):
+        box = Box(np.ones(dim))
+        for cell in (1e-30, 1e-300, 5e-324):
+            n3 = neighbors.grid_shape(box, cell, limit)
+            assert np.all(n3[:dim] >= 1) and np.all(n3[dim:] == 1)
+            assert limit // 2**dim < np.prod(n3) <= limit, (dim, cell, n3)
+    # a fine grid of a normal size is what it was: the floor of L / cell, halved to the limit
+    np.testing.assert_array_equal(neighbors.grid_shape(Box([1.0, 2.0]), 0.1, 1000), [10, 20, 1])
+    np.testing.assert_array_equal(neighbors.grid_shape(Box([1.0, 2.0]), 0.01, 1000), [12, 25, 1])
 
 
 def test_sorted_rows(rng):

@@ -2,9 +2,25 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .box import Box
+
+
+#: The smallest support radius [m] per dim whose 1/H^(dim+1) stays below 1e290.
+SMALLEST_H = {dim: 10.0 ** (-290 / (dim + 1)) for dim in (1, 2, 3)}
+
+
+def countable(what: str, counts) -> None:
+    """ValueError, beginning with ``what``, where a lattice of counts[a] sites per axis (floats,
+    L_a / Δl) holds more than an int64 can count: no array of it could be indexed (Python's
+    int() of such a count raised OverflowError, and numpy 'Maximum allowed size exceeded')."""
+    n = math.prod(counts)
+    if not n < 2.0**62:
+        shown = f"{n:.3g}" if math.isfinite(n) else "more than 1e308"
+        raise ValueError(f"{what} makes {shown} particles, more than an int64 counts")
 
 
 def check_box(box) -> Box:
@@ -58,7 +74,14 @@ def contained(name: str, x: np.ndarray, box: Box) -> None:
 
 
 def support_fits(H: np.ndarray, box: Box) -> None:
-    """H must not exceed half of any periodic box length (one image per neighbour)."""
+    """H must not exceed half of any periodic box length (one image per neighbour), nor be so
+    small that the kernel's normalisation of its gradient, 1/H^(dim+1), overflows float64
+    (H below 2e-97 m in 2-D, 3e-73 m in 3-D): every sum would then be inf or NaN, and the
+    stress of an element holding one particle a number of 1e272."""
+    hmin = float(H.min(initial=np.inf))
+    if hmin < SMALLEST_H[box.dim]:
+        raise ValueError(f"H = {hmin:g} m is too small for float64: the kernel's 1/H^"
+                         f"{box.dim + 1} overflows below {SMALLEST_H[box.dim]:.3g} m")
     hmax = float(H.max(initial=0.0))
     for a in range(box.dim):
         if box.periodic[a] and hmax > 0.5 * box.lengths[a]:

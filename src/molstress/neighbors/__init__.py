@@ -25,8 +25,12 @@ def grid_shape(box: Box, cell_size: float, limit: int) -> np.ndarray:
     """Cells per axis (3,) int64, padded with 1: cells of side >= cell_size [m], halved on every
     axis until there are at most ``limit`` of them."""
     ncell3 = np.ones(3, dtype=np.int64)
-    ncell3[:box.dim] = np.maximum(1, np.floor(box.lengths / cell_size)).astype(np.int64)
-    while np.prod(ncell3) > limit:
+    # clipped to the limit before the cast: a tiny cell (an H of 1e-150 m) gives a count past
+    # int64, whose cast is undefined (negative here: a ValueError, a hang or a crash later),
+    # and three such axes' product must not wrap either
+    with np.errstate(over="ignore"):                 # to inf, then clipped
+        ncell3[:box.dim] = np.clip(np.floor(box.lengths / cell_size), 1, limit).astype(np.int64)
+    while math.prod(ncell3.tolist()) > limit:
         ncell3[:box.dim] = np.maximum(1, ncell3[:box.dim] // 2)
     return ncell3
 
