@@ -263,6 +263,22 @@ def test_nozzle_command(tmp_path, capsys):
     (["vtk", "TRUNC"], "half.hdf5: unreadable HDF5 file (Unable to"),
     (["analyze", "NEGM"], "negative.hdf5: m must be > 0 (index 3 is -1)"),
     (["nozzle", "--spacing", "0"], "spacing must be finite and > 0"),
+    # a² beyond float64: an OverflowError's traceback, and a deviation of '100 %' or 'nan %'
+    (["nozzle", "--a", "1e200"], "a = 1e+200 1/(m s) and H = 0.0319 m put tau_mol,11 (about "
+     "rho_ref a² sigma² x1², Eq. 15) outside the range of float64"),
+    (["nozzle", "--a", "1e-160"], "outside the range of float64"),
+    # an H of 5.6e-153 m (its cells past int64: the binning crashed or hung)
+    (["nozzle", "--n-ngb", "1e-300"], "H = 5.6419e-153 m is too small for float64"),
+    (["nozzle", "--n-ngb", "3"], "nozzle: H = 0.00977 m from N_NGB = 3 is not larger than the "
+     "spacing 0.01 m, so each kernel element holds its own particle alone"),
+    (["analyze", "SNAP", "--H", "1e-120"], "H = 1e-120 m is too small for float64"),
+    # a count past int64: OverflowError's traceback, numpy's 'Maximum allowed size exceeded'
+    (["nozzle", "--spacing", "1e-30"], "nozzle: spacing 1e-30 m along length 1 m makes 8e+30 "
+     "particles, more than an int64 counts"),
+    (["nozzle", "--spacing", "5e-324"], "makes more than 1e308 particles"),
+    (["run", "taylor-green", "--set", "lattice.spacing=1e-300"], "lattice.spacing = 1e-300 m "
+     "in domain.lengths = [1.0, 1.0] m makes more than 1e308 particles"),
+    (["check", "taylor-green", "--set", "lattice.spacing=1e-10"], "makes 1e+20 particles"),
     (["run", "taylor-green", "--out", "TEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
     (["nozzle", "--out", "INTEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
     (["analyze", "SNAP", "--out", "INTEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
@@ -298,13 +314,37 @@ def test_errors_are_one_line(args, msg, tmp_path):
     msg = msg.replace("TEXT", str(text))
     if args[0] == "analyze" and "--out" not in args:
         args += ["--out", str(tmp_path / "o"), "--no-figures"]
-    if args[0] == "vtk" and "--out" not in args:
+    if args[0] in ("vtk", "nozzle") and "--out" not in args:
         args += ["--out", str(tmp_path / "o")]
     r = run(*args)
     assert r.returncode != 0
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
     assert msg in lines[0] and "Traceback" not in r.stderr
+
+
+@pytest.mark.nojit
+def test_out_of_memory_is_one_line(monkeypatch, capsys):
+    """A MemoryError (a lattice of 10^12 particles: numpy's 'Unable to allocate 7.28 TiB for an
+    array …') is one line with numpy's words, where it was a traceback; one without words
+    says 'out of memory' alone."""
+    from molstress import commands
+
+    def greedy(*args, **kwargs):
+        return np.empty((10**7, 10**7))
+
+    monkeypatch.setattr(commands, "nozzle", greedy)
+    assert main(["nozzle"]) == 1
+    assert capsys.readouterr().err == ("molstress: error: out of memory (Unable to allocate "
+                                       "728. TiB for an array with shape (10000000, 10000000) "
+                                       "and data type float64)\n")
+
+    def bare(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(commands, "nozzle", bare)
+    assert main(["nozzle"]) == 1
+    assert capsys.readouterr().err == "molstress: error: out of memory\n"
 
 
 @pytest.mark.nojit

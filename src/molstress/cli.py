@@ -295,9 +295,12 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - the CLI's one-line contract
         from .simulation import Interrupted, SimulationError
 
-        if not isinstance(exc, (ValueError, OSError, SimulationError, Interrupted)):
+        if not isinstance(exc, (ValueError, OSError, SimulationError, Interrupted,
+                                MemoryError)):
             raise
         msg = " ".join(str(exc).split())
+        if isinstance(exc, MemoryError):      # numpy's says how much: "Unable to allocate …"
+            msg = f"out of memory{f' ({msg})' if msg else ''}"
         if isinstance(exc, Interrupted):
             _tell(f"molstress: {msg}")
             return 130

@@ -20,8 +20,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import kernels as _kernels
+from ..core import validate
 from ..core.box import Box
 from .fields import kernel_fields
+
+#: The smallest stress scale [N/m] whose squares of velocities keep float64's full precision
+#: (its smallest normal number over its epsilon).
+TINY = np.finfo(np.float64).tiny / np.finfo(np.float64).eps
+HUGE = np.finfo(np.float64).max
 
 
 @dataclass(frozen=True)
@@ -65,17 +71,34 @@ def nozzle_profile(a: float = 1.0, spacing: float = 0.01, length: float = 1.0,
 
     a [1/(m s)], spacing Δl [m], length [m], rho_ref [kg/m²]; H from N_NGB (2D). The profile is
     evaluated at the particles of the centre row whose support stays inside the channel.
+    ValueError for an H not above Δl (each element holds its own particle alone), or an a or
+    H that puts tau_11 beyond float64.
     """
     for name, val in (("a", a), ("spacing", spacing), ("length", length), ("rho_ref", rho_ref)):
         if not (np.isfinite(val) and val > 0):
             raise ValueError(f"nozzle: {name} must be finite and > 0, got {val!r}")
     k = _kernels.get(kernel)
     H = _kernels.support_radius(n_ngb, spacing, 2)
+    validate.countable(f"nozzle: spacing {spacing:g} m along length {length:g} m",
+                       [length / spacing, max(8.0, 2.5 * H / spacing)])
     n1 = int(round(length / spacing))
     n2 = max(8, int(np.ceil(2.5 * H / spacing)))
     if n1 * spacing < 4 * H:
         raise ValueError(f"nozzle: length {length} m is too short for H = {H:g} m")
     box = Box([n1 * spacing, n2 * spacing], periodic=[False, True])
+    validate.support_fits(np.array([H]), box)
+    if H <= spacing:            # no other lattice site within r < H: tau is round-off alone
+        raise ValueError(f"nozzle: H = {H:.3g} m from N_NGB = {n_ngb:g} is not larger than the "
+                         f"spacing {spacing:g} m, so each kernel element holds its own particle "
+                         f"alone")
+    # tau_11 grows as a²: beyond float64's range (a = 1e200 overflowed, a = 1e-160 underflowed
+    # to a "100 %" deviation) the comparison means nothing
+    with np.errstate(over="ignore", under="ignore"):
+        scale = rho_ref * np.float64(a) ** 2 * np.array([k.second_moment(H, 2) ** 2,
+                                                         k.second_moment(H, 2) * length**2])
+    if not (np.all(np.isfinite(scale)) and scale.min() > TINY and scale.max() < HUGE):
+        raise ValueError(f"nozzle: a = {a:g} 1/(m s) and H = {H:.3g} m put tau_mol,11 (about "
+                         f"rho_ref a² sigma² x1², Eq. 15) outside the range of float64")
     g1 = (np.arange(n1) + 0.5) * spacing
     g2 = (np.arange(n2) + 0.5) * spacing
     X1, X2 = np.meshgrid(g1, g2, indexing="ij")

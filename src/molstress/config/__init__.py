@@ -15,6 +15,7 @@ from importlib import resources
 from pathlib import Path
 
 from .._errors import did_you_mean, unknown
+from ..core import validate
 from .schema import SECTIONS, Config
 
 BUILTIN = ("kolmogorov", "kolmogorov-laminar", "kolmogorov-demo", "taylor-green")
@@ -283,8 +284,10 @@ def check(cfg: Config, new: bool = True) -> Config:
     if new and cfg.initial.snapshot and not Path(cfg.initial.snapshot).exists():
         raise ValueError(f"initial.snapshot: no such file {cfg.initial.snapshot!r} (a relative "
                          f"path is taken from the working directory)")
-    for a, L in enumerate(d.lengths):
-        n = L / cfg.lattice.spacing
+    counts = [L / cfg.lattice.spacing for L in d.lengths]
+    validate.countable(f"lattice.spacing = {cfg.lattice.spacing:g} m in domain.lengths = "
+                       f"{list(d.lengths)} m", counts)
+    for a, (L, n) in enumerate(zip(d.lengths, counts)):
         if abs(n - round(n)) > 1e-6 * n:
             raise ValueError(f"domain.lengths[{a}] = {L} m is not a whole number of "
                              f"lattice.spacing = {cfg.lattice.spacing} m")
