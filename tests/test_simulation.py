@@ -606,6 +606,19 @@ def test_blow_up_stops_with_step_time_and_cause(tmp_path):
     assert np.all(np.isfinite(ck.v3)) and np.all(ck.rho > 0)
 
 
+def test_a_blow_up_to_positions_past_float32_is_quiet(tmp_path):
+    """A background pressure of 1e100 Pa throws the particles 1e95 m in the first step: the
+    lists' float32 copies of those positions overflow, which numpy warned of ('overflow
+    encountered in cast', twice) on stderr before the run's one line of the blow-up."""
+    r = subprocess.run([sys.executable, "-m", "molstress", "run", "taylor-green", "--set",
+                        "lattice.spacing=0.05", "--set", "fluid.p_ref=1e100", "--set",
+                        "time.t_end=0.05", "--out", str(tmp_path / "run"), "--quiet"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 1
+    assert r.stderr.startswith("molstress: error: blow-up at step 1, t = ") and \
+        r.stderr.count("\n") == 1, r.stderr
+
+
 def test_a_blown_up_run_goes_on_from_its_checkpoint_with_a_smaller_step(
         tmp_path, capsys):
     """As GIZMO takes a smaller CourantFac on a restart, a resume may change the time step

@@ -237,8 +237,10 @@ class MotionBound:
         self._boxes = [np.empty((ncells, 3)) for _ in range(4)]
         # the positions the every-step test measures from, as float32 on the box's axes (a
         # third of the bytes of padded float64 in the plane): each within half a float32
-        # spacing of the true one per axis, which the bounds give away
-        self._ref = np.array(x_ref3[:, :box.dim], dtype=np.float32)
+        # spacing of the true one per axis, which the bounds give away; a blown-up state's
+        # positions past float32 become inf, quietly: the step's blow-up check stops the run
+        with np.errstate(over="ignore"):
+            self._ref = np.array(x_ref3[:, :box.dim], dtype=np.float32)
         self._slack = math.sqrt(box.dim) * float(np.spacing(np.float32(np.max(box.lengths))))
         self._x_cells = np.empty_like(self._ref)    # where the cells' bound was last taken
         self._cells = None                          # and that bound [m]
@@ -263,7 +265,8 @@ class MotionBound:
             if since >= need:
                 return since
         self._cells = max(worst, self._cells_cover(x3))
-        self._x_cells[...] = x3[:, :self._ref.shape[1]]
+        with np.errstate(over="ignore"):                # as for _ref
+            self._x_cells[...] = x3[:, :self._ref.shape[1]]
         return self._cells
 
     def _cells_cover(self, x3: np.ndarray) -> float:
