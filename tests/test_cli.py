@@ -276,8 +276,10 @@ def test_nozzle_command(tmp_path, capsys):
     (["nozzle", "--spacing", "1e-30"], "nozzle: spacing 1e-30 m along length 1 m makes 8e+30 "
      "particles, more than an int64 counts"),
     (["nozzle", "--spacing", "5e-324"], "makes more than 1e308 particles"),
-    (["run", "taylor-green", "--set", "lattice.spacing=1e-300"], "lattice.spacing = 1e-300 m "
-     "in domain.lengths = [1.0, 1.0] m makes more than 1e308 particles"),
+    (["run", "taylor-green", "--set", "lattice.spacing=1e-30"], "lattice.spacing = 1e-30 m in "
+     "domain.lengths = [1.0, 1.0] m makes 1e+60 particles"),
+    (["run", "taylor-green", "--set", "fluid.c_s=1e300"], "fluid.c_s = 1e+300 is beyond the "
+     "magnitudes molstress takes"),
     (["check", "taylor-green", "--set", "lattice.spacing=1e-10"], "makes 1e+20 particles"),
     (["run", "taylor-green", "--out", "TEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
     (["nozzle", "--out", "INTEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),

@@ -165,6 +165,9 @@ def test_overrides():
     cfg = config.load("kolmogorov", ["time.t_end=1.5", "scheme.viscosity=mcg",
                                       "domain.lengths=[0.021, 0.021]", "output.progress=false"])
     assert cfg.time.t_end == 1.5 and cfg.scheme.viscosity == "mcg"
+    # the bounds of the magnitudes taken, and 0, are values like any other
+    edges = config.load("kolmogorov", ["fluid.nu=1e-100", "forcing.mu=0", "fluid.c_s=1e100"])
+    assert (edges.fluid.nu, edges.forcing.mu, edges.fluid.c_s) == (1e-100, 0.0, 1e100)
     assert cfg.domain.lengths == [0.021, 0.021] and cfg.output.progress is False
     assert isinstance(config.load("kolmogorov", ["time.t_end=2"]).time.t_end, float)
 
@@ -186,6 +189,15 @@ def test_overrides():
     (["lattice.spacing=1.1e-4"], "not a whole number of lattice.spacing"),
     (["domain.lengths=[0.042, inf]"], "domain.lengths must be finite, not [0.042, inf]"),
     (["domain.lengths=[0.042, nan]"], "domain.lengths must be finite, not [0.042, nan]"),
+    # squares and cubes beyond float64: an OverflowError and a ZeroDivisionError at the start
+    (["fluid.c_s=1e300"], "fluid.c_s = 1e+300 is beyond the magnitudes molstress takes (1e-100 "
+     "to 1e+100 in SI units, or 0)"),
+    (["fluid.rho_ref=5e-324"], "fluid.rho_ref = 5e-324 is beyond the magnitudes"),
+    (["forcing.mu=-1e-101"], "forcing.mu = -1e-101 is beyond the magnitudes"),
+    (["domain.lengths=[0.042, 1e101]"], "domain.lengths[1] = 1e+101 is beyond the magnitudes"),
+    # within them, a lattice that no int64 counts
+    (["lattice.spacing=1e-30", "domain.lengths=[1, 1]"], "lattice.spacing = 1e-30 m in "
+     "domain.lengths = [1.0, 1.0] m makes 1e+60 particles, more than an int64 counts"),
     (["lattice.seed=-1"], "lattice.seed must be >= 0, got -1"),
     (["lattice.jitter=0.6"], "lattice.jitter must be <= 0.5 (of Δl), got 0.6"),
     (["time.t_end"], "--set expects section.key=value"),

@@ -25,6 +25,18 @@ def _builtin_text(name: str) -> str:
     return resources.files("molstress.cases.builtin").joinpath(f"{name}.toml").read_text()
 
 
+#: The magnitudes [SI units] a configuration's numbers may take, besides 0. Nothing in a fluid
+#: is near them, and beyond them the squares and cubes the schemes form leave float64: a c_s of
+#: 1e300 m/s was an OverflowError, a rho_ref of 5e-324 kg/m^dim a ZeroDivisionError.
+MAGNITUDES = (1e-100, 1e100)
+
+
+def _in_range(where: str, value: float) -> None:
+    if value != 0 and not MAGNITUDES[0] <= abs(value) <= MAGNITUDES[1]:
+        raise ValueError(f"{where} = {value!r} is beyond the magnitudes molstress takes "
+                         f"({MAGNITUDES[0]:g} to {MAGNITUDES[1]:g} in SI units, or 0)")
+
+
 def _coerce(section: str, key: str, value, default):
     where = f"{section}.{key}"
     if isinstance(default, bool):
@@ -40,6 +52,7 @@ def _coerce(section: str, key: str, value, default):
             raise ValueError(f"{where} must be a number, not {value!r}")
         if not math.isfinite(value):
             raise ValueError(f"{where} must be finite, not {value!r}")
+        _in_range(where, value)
         return float(value)
     if isinstance(default, str):
         if not isinstance(value, str):
@@ -51,6 +64,8 @@ def _coerce(section: str, key: str, value, default):
             raise ValueError(f"{where} must be a list of numbers, not {value!r}")
         if not all(math.isfinite(v) for v in value):
             raise ValueError(f"{where} must be finite, not {value!r}")
+        for k, v in enumerate(value):
+            _in_range(f"{where}[{k}]", v)
         return [float(v) for v in value]
     raise TypeError(where)  # pragma: no cover - schema types are the ones above
 
