@@ -289,6 +289,12 @@ def test_bad_input_is_a_clear_value_error(rng):
         (dict(kernel="wendland"), "unknown kernel"),
         (dict(a=np.ones((50, 3))), "a must have shape"),
         (dict(box=(1.0, 1.0)), "box must be a molstress.Box"),
+        # complex positions lost their imaginary part (a ComplexWarning), None became NaN,
+        # strings failed in numpy's words, and no points in a reduction's
+        (dict(x=x + 1e-3j), "x must hold real numbers, not complex128"),
+        (dict(H=None), "H must hold real numbers, not NoneType"),
+        (dict(m="1 kg"), "m must hold real numbers, not <U4"),
+        (dict(points=np.zeros((0, 2))), "points holds no evaluation points"),
     ]
     base = dict(x=x, v=v, m=m, H=H, box=box)
     for change, msg in cases:

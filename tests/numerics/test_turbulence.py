@@ -5,7 +5,8 @@ import pytest
 
 from molstress import Box, kernels
 from molstress.analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law,
-                                mean_spectrum, sample_grid, time_average, u_rms, vorticity)
+                                grid_points, mean_spectrum, sample_grid, time_average, u_rms,
+                                vorticity)
 from molstress.cases import lattice
 from molstress.cases.initial import (kolmogorov_mode, taylor_green_kernel_error,
                                      taylor_green_mode, taylor_green_velocity)
@@ -230,6 +231,11 @@ def test_fit_of_a_k_minus_3_field(rng):
     assert 0 < err < 0.1
     with pytest.raises(ValueError, match="fewer than 3"):
         fit_power_law(s.k, s.E, 1e9, 2e9)
+    with pytest.raises(ValueError, match="fewer than 3"):       # was numpy's LinAlgError
+        fit_power_law([2.0, 2.0, 2.0, 2.0], [1.0, 2.0, 3.0, 4.0], 1.0, 3.0)
+    with pytest.raises(ValueError, match=r"k and E must be 1D arrays of one length, got "
+                                         r"\(4,\) and \(3,\)"):
+        fit_power_law([1.0, 2.0, 3.0, 4.0], [1.0, 2.0, 3.0], 1.0, 3.0)
 
 
 @pytest.mark.nojit
@@ -252,3 +258,18 @@ def test_bad_grids():
         u_rms(np.zeros((4, 4)), np.zeros((4, 5)))
     with pytest.raises(ValueError, match="t and values must be finite"):
         time_average([0.0, 1.0, 2.0], [1.0, np.nan, 2.0], (0.0, 2.0))
+    # each gave a number with numpy's RuntimeWarning (NaN of an empty mean; a trapezoid of
+    # negative weights: 1.5 here) or took 2.5 cells for 2
+    with pytest.raises(ValueError, match="u and v hold no grid points"):
+        u_rms(np.zeros((0, 4)), np.zeros((0, 4)))
+    with pytest.raises(ValueError, match="omega holds no grid points"):
+        enstrophy(np.zeros(0))
+    with pytest.raises(ValueError, match=r"t must not decrease \(t\[2\] = 1 s after "
+                                         r"t\[1\] = 2 s\)"):
+        time_average([0.0, 2.0, 1.0], [1.0, 2.0, 3.0], (0.0, 2.0))
+    assert time_average([0.0, 1.0, 1.0, 2.0], [1.0, 1.0, 3.0, 3.0], (0.0, 2.0)) == (2.0, (0.0, 2.0))
+    assert time_average([0.0, 1.0, 1.0, 2.0], [1.0, 1.0, 3.0, 3.0], (0.5, 1.5)) is None  # 0/0
+    with pytest.raises(ValueError, match=r"grid shape must be whole numbers of cells, got "
+                                         r"\[2.5, 4.0\]"):
+        grid_points(Box([1, 1]), (2.5, 4.0))
+    np.testing.assert_array_equal(grid_points(Box([1, 1]), (2.0, 4))[0][0], [0.25, 0.75])

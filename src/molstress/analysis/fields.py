@@ -92,6 +92,8 @@ def kernel_fields(x, v, m, H, box: Box, kernel: str = "wendland_c4", points=None
     pts = x if points is None else validate.inside(
         "points", validate.vectors("points", points, dim), box)
     n = pts.shape[0]
+    if n == 0:                  # numpy's 'zero-size array to reduction operation maximum'
+        raise ValueError("points holds no evaluation points")
     H = validate.positive("H", H, n)
     validate.support_fits(H, box)
 

@@ -11,7 +11,10 @@ from ..core.box import Box
 
 def grid_points(box: Box, shape) -> tuple[list[np.ndarray], np.ndarray]:
     """Cell-centred grid: per-axis coordinates and the points (prod(shape), dim) in C order."""
-    shape = tuple(int(n) for n in np.broadcast_to(np.asarray(shape), (box.dim,)))
+    given = np.broadcast_to(np.asarray(shape), (box.dim,))
+    if not all(isinstance(n, (int, np.integer)) or float(n).is_integer() for n in given.tolist()):
+        raise ValueError(f"grid shape must be whole numbers of cells, got {given.tolist()}")
+    shape = tuple(int(n) for n in given)
     if any(n < 2 for n in shape):
         raise ValueError(f"grid shape must have at least 2 cells per axis, got {shape}")
     axes = [(np.arange(n) + 0.5) * (L / n) for n, L in zip(shape, box.lengths, strict=True)]
@@ -86,19 +89,24 @@ def u_rms(u: np.ndarray, v: np.ndarray) -> float:
     u, v = np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64)
     if u.shape != v.shape:
         raise ValueError(f"u and v must have one shape, got {u.shape} and {v.shape}")
+    if u.size == 0:                         # numpy's mean of nothing: NaN and a warning
+        raise ValueError("u and v hold no grid points")
     return float(np.sqrt(np.mean(u**2 + v**2)))
 
 
 def enstrophy(omega: np.ndarray) -> float:
     """Area mean of ω² on a uniform grid (Eq. 20, before the time average)   [1/s²]."""
-    return float(np.mean(np.asarray(omega) ** 2))
+    omega = np.asarray(omega, dtype=np.float64)
+    if omega.size == 0:
+        raise ValueError("omega holds no grid points")
+    return float(np.mean(omega**2))
 
 
 def time_average(t, values, interval=(3.0, 8.4)) -> tuple[float, tuple[float, float]] | None:
     """Trapezoidal time average of ``values`` over ``interval`` clipped to the samples.
 
     Returns (average, (t_start, t_end)) or None when the samples do not reach into the interval
-    (fewer than two samples inside it).
+    (fewer than two samples, or two times, inside it). t must not decrease.
     """
     t = np.asarray(t, dtype=np.float64)
     y = np.asarray(values, dtype=np.float64)
@@ -106,11 +114,15 @@ def time_average(t, values, interval=(3.0, 8.4)) -> tuple[float, tuple[float, fl
         raise ValueError("t and values must be 1D arrays of one length")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y))):
         raise ValueError("t and values must be finite")
+    if np.any(np.diff(t) < 0):       # the trapezoid's weights would be negative
+        i = int(np.argmax(np.diff(t) < 0))
+        raise ValueError(f"t must not decrease (t[{i + 1}] = {t[i + 1]:g} s after "
+                         f"t[{i}] = {t[i]:g} s)")
     lo, hi = float(interval[0]), float(interval[1])
     inside = (t >= lo) & (t <= hi)
-    if np.count_nonzero(inside) < 2:
-        return None
     ts = t[inside]
+    if ts.size < 2 or ts[-1] == ts[0]:          # no span to average over (0/0 of the weights)
+        return None
     return float(trapezoid_weights(ts) @ y[inside]), (float(ts[0]), float(ts[-1]))
 
 

@@ -75,8 +75,11 @@ def mean_spectrum(spectra: list[Spectrum], t=None) -> Spectrum:
 def fit_power_law(k, E, kmin: float, kmax: float) -> tuple[float, float]:
     """Least-squares fit of log E = a log k + b over kmin <= k <= kmax: (a, standard error of a)."""
     k, E = np.asarray(k, dtype=np.float64), np.asarray(E, dtype=np.float64)
+    if k.ndim != 1 or k.shape != E.shape:
+        raise ValueError(f"k and E must be 1D arrays of one length, got {k.shape} and {E.shape}")
     sel = (k >= kmin) & (k <= kmax) & (E > 0)
-    if np.count_nonzero(sel) < 3:
+    # distinct k: a line through one k has no slope (a singular matrix's LinAlgError)
+    if np.unique(k[sel]).size < 3:
         raise ValueError(f"fewer than 3 positive bins between {kmin:g} and {kmax:g} 1/m")
     X, Y = np.log(k[sel]), np.log(E[sel])
     A = np.column_stack([X, np.ones_like(X)])

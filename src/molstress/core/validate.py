@@ -29,9 +29,20 @@ def check_box(box) -> Box:
     return box
 
 
+def real(name: str, a) -> np.ndarray:
+    """``a`` as a float64 array, where it holds integers or floats: complex numbers lost their
+    imaginary part (with a ComplexWarning), None became NaN ('contains NaN or inf'), and strings
+    failed in numpy's words without the name."""
+    arr = np.asarray(a)
+    if arr.dtype.kind not in "iuf":
+        what = type(a).__name__ if arr.dtype.kind == "O" else str(arr.dtype)
+        raise ValueError(f"{name} must hold real numbers, not {what}")
+    return arr.astype(np.float64, copy=False)
+
+
 def vectors(name: str, a, dim: int, n: int | None = None) -> np.ndarray:
     """A finite float64 array of shape (n, dim); (n,) is accepted when dim == 1."""
-    arr = np.asarray(a, dtype=np.float64)
+    arr = real(name, a)
     if arr.ndim == 1 and dim == 1:
         arr = arr[:, None]
     if arr.ndim != 2 or arr.shape[1] != dim:
@@ -46,7 +57,7 @@ def vectors(name: str, a, dim: int, n: int | None = None) -> np.ndarray:
 
 def positive(name: str, a, n: int) -> np.ndarray:
     """A finite, strictly positive float64 array of shape (n,); a scalar is broadcast."""
-    arr = np.asarray(a, dtype=np.float64)
+    arr = real(name, a)
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     if arr.shape != (n,):
