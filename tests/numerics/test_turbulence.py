@@ -258,8 +258,8 @@ def test_bad_grids():
         u_rms(np.zeros((4, 4)), np.zeros((4, 5)))
     with pytest.raises(ValueError, match="t and values must be finite"):
         time_average([0.0, 1.0, 2.0], [1.0, np.nan, 2.0], (0.0, 2.0))
-    # each gave a number with numpy's RuntimeWarning (NaN of an empty mean; a trapezoid of
-    # negative weights: 1.5 here) or took 2.5 cells for 2
+    # each gave a number (NaN of an empty mean, with numpy's RuntimeWarning; a trapezoid of
+    # negative weights, 0.5 over "(0, 1)" here; 0/0, a NaN) or took 2.5 cells for 2
     with pytest.raises(ValueError, match="u and v hold no grid points"):
         u_rms(np.zeros((0, 4)), np.zeros((0, 4)))
     with pytest.raises(ValueError, match="omega holds no grid points"):
