@@ -228,6 +228,7 @@ def test_nozzle_command(tmp_path, capsys):
 @pytest.mark.nojit
 @pytest.mark.parametrize("args,msg", [
     (["analyze", "/no/such/file.hdf5"], "no such file"),
+    (["info", "/dev/null"], "/dev/null: not a regular file"),     # it said 'no such file'
     (["analyze", "TEXT"], "not an HDF5 file"),
     (["analyze", "CKPT"], "a molstress checkpoint, not a snapshot"),
     (["run", "taylor-green", "--set", "initial.snapshot=RUN"],

@@ -420,8 +420,8 @@ def _snapshot_file(path: str | os.PathLike) -> tuple[Path, bool]:
     path = Path(path)
     if path.is_dir():
         path = first_part(path)
-    if not path.is_file():
-        raise _fail(path, "no such file")
+    if not path.is_file():          # /dev/null exists, but holds no snapshot
+        raise _fail(path, "not a regular file" if path.exists() else "no such file")
     if pysph.is_pysph(path):
         return path, True
     if not h5py.is_hdf5(path):
