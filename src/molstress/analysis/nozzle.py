@@ -24,8 +24,8 @@ from ..core import validate
 from ..core.box import Box
 from .fields import kernel_fields
 
-#: The smallest stress scale [N/m] whose squares of velocities keep float64's full precision
-#: (its smallest normal number over its epsilon).
+#: The stress scales [N/m] that float64 holds to its full precision: from its smallest normal
+#: number over its epsilon (below, the sums of squared velocities lose digits) to its largest.
 TINY = np.finfo(np.float64).tiny / np.finfo(np.float64).eps
 HUGE = np.finfo(np.float64).max
 

@@ -172,7 +172,9 @@ def _array(f: h5py.File, name: str, n: int, path: Path) -> np.ndarray:
     if ints:
         return a
     a = a.astype(np.float64, copy=False)     # native byte order
-    bad = ~np.isfinite(a) if name not in POSITIVE else ~(a > 0) | ~np.isfinite(a)
+    bad = ~np.isfinite(a)
+    if name in POSITIVE:
+        bad |= ~(a > 0)
     if bad.any():
         i = int(np.argmax(bad.reshape(n, -1).any(axis=1)))
         what = "is not finite" if name not in POSITIVE else "is not a finite number > 0"
