@@ -77,6 +77,8 @@ def test_a_run_short_of_the_interval_says_so(short_run, tmp_path):
                         str(tmp_path)], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     assert "has not reached the averaging interval [3, 8.4] s" in r.stdout
+    last = json.loads((tmp_path / "summary.json").read_text())["t_last"]
+    assert f"snapshot figures at t = {last:.4g} s, the snapshot nearest t* = 4.1 s\n" in r.stdout
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["forced"] and s["reached_interval"] is False
     assert "u_rms" not in s and "enstrophy" not in s

@@ -4,6 +4,7 @@ call, exit code)."""
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import signal
 import sys
@@ -217,6 +218,10 @@ def _run(args) -> None:
                   f"max|U| {100 * tg['kernel'][-1]:+.2f} % (largest max|v| error "
                   f"{100 * tg['largest_max_v']['error']:+.2f} % at t = "
                   f"{tg['largest_max_v']['t']:.3g} s)")
+        if not math.isclose(summary["t_star"], args.t_star, rel_tol=1e-9, abs_tol=1e-12):
+            # --t-star past the run's end (or between snapshots) is taken at the nearest one
+            print(f"snapshot figures at t = {summary['t_star']:.4g} s, the snapshot nearest "
+                  f"t* = {args.t_star:g} s")
         print(f"report: {Path(out) / 'index.html'}")
     elif args.command == "check":
         from . import config
