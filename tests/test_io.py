@@ -805,9 +805,10 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
             change(f)
         return path
 
-    def relink(name, link):
+    def relink(name, link):          # a dataset the file lacks (a checkpoint's vsig) is added
         def change(f):
-            del f[name]
+            if name in f:
+                del f[name]
             f[name] = link
         return change
 
@@ -877,41 +878,35 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
                                                  f"checkpoint \\({why}"):
                 read(path)
 
-    def put(name, value):            # vsig, which this checkpoint lacks, is added
-        def change(f):
-            if name in f:
-                del f[name]
-            f[name] = value
-        return change
-
     # arrays of another shape or type than write_checkpoint's, or values no run leaves: a
     # resume from them failed steps later (a blow-up) or ran on (float32, a scalar rho)
-    for change, why in [(put("x3", np.zeros((n, 2))), r"its x3 has shape \(4, 2\), expected "
+    for change, why in [(relink("x3", np.zeros((n, 2))), r"its x3 has shape \(4, 2\), expected "
                          r"\(4, 3\)"),
-                        (put("rho", np.ones(n - 1)), r"its rho has shape \(3,\), expected"),
-                        (put("m", np.ones(n + 1)), r"its x3 has shape \(4, 3\), expected "
+                        (relink("rho", np.ones(n - 1)), r"its rho has shape \(3,\), expected"),
+                        (relink("m", np.ones(n + 1)), r"its x3 has shape \(4, 3\), expected "
                          r"\(5, 3\)"),
-                        (put("p", 1.0), r"its p has shape \(\), expected \(4,\)"),
-                        (put("rho", np.ones(n, "f4")), "its rho holds float32, not float64"),
-                        (put("H", np.ones(n, "i8")), "its H holds int64, not float64"),
-                        (put("v3", np.full((n, 3), b"v")), r"its v3 holds \|S1, not float64"),
-                        (put("ids", np.arange(n) + 0.5), "its ids holds float64, not integers"),
-                        (put("m", np.array([1.0, 1.0, -1.0, 1.0])),
+                        (relink("p", 1.0), r"its p has shape \(\), expected \(4,\)"),
+                        (relink("rho", np.ones(n, "f4")), "its rho holds float32, not float64"),
+                        (relink("H", np.ones(n, "i8")), "its H holds int64, not float64"),
+                        (relink("v3", np.full((n, 3), b"v")), r"its v3 holds \|S1, not float64"),
+                        (relink("ids", np.arange(n) + 0.5), "its ids holds float64, not integers"),
+                        (relink("m", np.array([1.0, 1.0, -1.0, 1.0])),
                          r"its m is not a finite number > 0 at particle 2: -1.0\)"),
-                        (put("H", np.zeros(n)), "its H is not a finite number > 0 at particle 0"),
-                        (put("a3", np.array([[0, 0, 0], [0, np.inf, 0]] * 2)),
+                        (relink("H", np.zeros(n)),
+                         "its H is not a finite number > 0 at particle 0"),
+                        (relink("a3", np.array([[0, 0, 0], [0, np.inf, 0]] * 2)),
                          r"its a3 is not finite at particle 1: \[0.0, inf, 0.0\]"),
-                        (put("vsig", np.ones(n - 1)), r"its vsig has shape \(3,\)")]:
+                        (relink("vsig", np.ones(n - 1)), r"its vsig has shape \(3,\)")]:
         path = damaged(ck, change)
         with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged "
                                              f"checkpoint \\({why}"):
             read_checkpoint(path)
     for m in (1.0, np.ones((n, 1)), np.zeros(0)):
-        path = damaged(ck, put("m", m))
+        path = damaged(ck, relink("m", m))
         with pytest.raises(ValueError, match=r"a damaged checkpoint \(its m has shape \(.*\), "
                                              r"not \(N,\) with N > 0\)"):
             read_head(path)
-    path = damaged(ck, put("rho", np.ones(n, ">f8")))        # another byte order is the same
+    path = damaged(ck, relink("rho", np.ones(n, ">f8")))        # another byte order is the same
     assert read_checkpoint(path).rho.dtype == np.float64
     path = damaged(PYSPH_DATA / "taylor_green_00027.hdf5",
                    relink("particles/fluid", h5py.SoftLink("/nowhere")))

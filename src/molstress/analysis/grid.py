@@ -12,7 +12,7 @@ from ..core.box import Box
 def grid_points(box: Box, shape) -> tuple[list[np.ndarray], np.ndarray]:
     """Cell-centred grid: per-axis coordinates and the points (prod(shape), dim) in C order."""
     given = np.broadcast_to(np.asarray(shape), (box.dim,))
-    if not all(isinstance(n, (int, np.integer)) or float(n).is_integer() for n in given.tolist()):
+    if not all(float(n).is_integer() for n in given.tolist()):     # tolist: Python numbers
         raise ValueError(f"grid shape must be whole numbers of cells, got {given.tolist()}")
     shape = tuple(int(n) for n in given)
     if any(n < 2 for n in shape):

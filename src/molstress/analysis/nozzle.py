@@ -79,23 +79,22 @@ def nozzle_profile(a: float = 1.0, spacing: float = 0.01, length: float = 1.0,
             raise ValueError(f"nozzle: {name} must be finite and > 0, got {val!r}")
     k = _kernels.get(kernel)
     H = _kernels.support_radius(n_ngb, spacing, 2)
-    validate.countable(f"nozzle: spacing {spacing:g} m along length {length:g} m",
-                       [length / spacing, max(8.0, 2.5 * H / spacing)])
-    n1 = int(round(length / spacing))
-    n2 = max(8, int(np.ceil(2.5 * H / spacing)))
+    counts = [length / spacing, max(8.0, float(np.ceil(2.5 * H / spacing)))]   # per axis
+    validate.countable(f"nozzle: spacing {spacing:g} m along length {length:g} m", counts)
+    n1, n2 = int(round(counts[0])), int(counts[1])
     if n1 * spacing < 4 * H:
         raise ValueError(f"nozzle: length {length} m is too short for H = {H:g} m")
     box = Box([n1 * spacing, n2 * spacing], periodic=[False, True])
-    validate.support_fits(np.array([H]), box)
+    validate.support_fits(np.array([H]), box)     # kernel_fields's check, before ours below
     if H <= spacing:            # no other lattice site within r < H: tau is round-off alone
         raise ValueError(f"nozzle: H = {H:.3g} m from N_NGB = {n_ngb:g} is not larger than the "
                          f"spacing {spacing:g} m, so each kernel element holds its own particle "
                          f"alone")
     # tau_11 grows as a²: beyond float64's range (a = 1e200 overflowed, a = 1e-160 underflowed
     # to a "100 %" deviation) the comparison means nothing
+    s2 = k.second_moment(H, 2)
     with np.errstate(over="ignore", under="ignore"):
-        scale = rho_ref * np.float64(a) ** 2 * np.array([k.second_moment(H, 2) ** 2,
-                                                         k.second_moment(H, 2) * length**2])
+        scale = rho_ref * np.float64(a) ** 2 * np.array([s2**2, s2 * length**2])
     if not (np.all(np.isfinite(scale)) and scale.min() > TINY and scale.max() < HUGE):
         raise ValueError(f"nozzle: a = {a:g} 1/(m s) and H = {H:.3g} m put tau_mol,11 (about "
                          f"rho_ref a² sigma² x1², Eq. 15) outside the range of float64")
@@ -111,7 +110,6 @@ def nozzle_profile(a: float = 1.0, spacing: float = 0.01, length: float = 1.0,
     x1 = g1[(g1 >= H) & (g1 <= n1 * spacing - H)]
     pts = np.column_stack([x1, np.full(x1.size, g2[n2 // 2])])
     f = kernel_fields(x, v, m, H, box, kernel=k.name, points=pts)
-    s2 = k.second_moment(H, 2)
     mu4 = k.fourth_moment(H, 2)
     return NozzleResult(
         x1=x1, tau11=f.tau[:, 0, 0], dtau11=f.div_tau[:, 0],

@@ -11,6 +11,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from ..core.box import Box
 from .hdf5 import read_hdf5, write_hdf5
 
 PREFIX = "molstress-checkpoint-"    # the format attribute of every version's checkpoints
@@ -125,14 +126,14 @@ def _dataset(f: h5py.File, name: str, path: Path) -> h5py.Dataset:
     return ds
 
 
-def check_in_box(ck: Checkpoint, box, path: str | os.PathLike) -> None:
+def check_in_box(ck: Checkpoint, box: Box, path: str | os.PathLike) -> None:
     """Raise ValueError, naming ``path``, where the checkpoint's positions do not lie in the
     run's box (``box``, from its config) as a run leaves them: in [0, L] on every axis (a run
     folds them back each step on periodic ones), and 0, as are the velocities, on the axes
     beyond box.dim of the padded (N, 3) arrays. The compiled loops take a particle outside
     for one inside: one at x = 5.3 in a periodic box of 1 m ran on without an error."""
     d = box.dim
-    outside = ~np.all((ck.x3[:, :d] >= 0.0) & (ck.x3[:, :d] <= box.lengths), axis=1)
+    outside = ~Box(box.lengths, periodic=False).contains(ck.x3[:, :d])   # closed on every axis
     if outside.any():
         i = int(np.argmax(outside))
         raise ValueError(f"{path}: a damaged checkpoint (its x3 at particle {i}, "
