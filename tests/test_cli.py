@@ -34,6 +34,7 @@ def test_analyze_a_gizmo_snapshot(tmp_path):
         assert f["tau"].shape == (10000, 2, 2) and f["tau_principal"].shape == (10000, 2)
         assert np.all(f["tau_principal"][:, 0] >= f["tau_principal"][:, 1])
         assert f.attrs["kernel"] == "wendland_c4"
+        assert all(ds.fletcher32 for ds in f.values())       # io.hdf5.put's checksums
     png = (out / "molecular_stress.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
 

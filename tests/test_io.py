@@ -920,6 +920,68 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
         raise KeyError("ours")
 
 
+@pytest.mark.nojit
+def test_a_changed_data_byte_fails_the_checksum(tmp_path):
+    """Every dataset we write carries HDF5's Fletcher-32 checksum (``io.hdf5.put``), so a byte
+    changed in its data, where the metadata stay whole and HDF5 read the changed number as
+    written, is a ValueError naming the file and the dataset: a checkpoint (a resume went on
+    from it) and a snapshot; so is a compressed chunk of PySPH's output that no longer
+    decompresses. Each byte is changed inside a data chunk (HDF5's own offset of it), not in
+    metadata, which can crash HDF5 (see the test above). The chunks are rows of equal length,
+    so the last one pads the dataset by less than a row a chunk: chunks of 43,690 rows (1 MiB)
+    padded the last of a 336² snapshot's vectors by 18,174 rows, the file by 10 %."""
+    import shutil
+
+    def flipped(source, name, chunk=0, at=17):
+        path = tmp_path / f"flipped{source.suffix}"
+        with h5py.File(source) as f:
+            offset = f[name].id.get_chunk_info(chunk).byte_offset + at
+        data = bytearray(source.read_bytes())
+        data[offset] ^= 0x01
+        path.write_bytes(bytes(data))
+        return path
+
+    n = 60_000                      # 1.4 MB vectors: two chunks
+    rng = np.random.default_rng(3)
+    ck = write_checkpoint(tmp_path / "checkpoint.hdf5", Checkpoint(
+        x3=rng.random((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)), ab3=np.zeros((n, 3)),
+        rho=np.ones(n), p=np.ones(n), m=np.ones(n), H=np.ones(n), vsig=np.ones(n),
+        ids=np.arange(n), t=0.5, step=7, counters={}, config={"case": "x"}))
+    snap = write_snapshot(tmp_path / "snapshot_000.hdf5", Snapshot(
+        x=rng.random((n, 2)), v=np.zeros((n, 2)), m=np.ones(n), box=Box([1.0, 1.0]),
+        H=np.full(n, 0.01), rho=np.ones(n), p=np.ones(n), a=np.zeros((n, 2))))
+    for path, group in ((ck, "/"), (snap, "PartType0")):
+        with h5py.File(path) as f:
+            for ds in f[group].values():
+                chunks = ds.id.get_num_chunks()
+                row = ds.dtype.itemsize * int(np.prod(ds.shape[1:]))
+                assert ds.fletcher32 and chunks == (2 if ds.ndim == 2 else 1)
+                assert ds.id.get_storage_size() < ds.nbytes + chunks * (4 + row)
+    for name in ("x3", "ids", "vsig"):
+        path = flipped(ck, name)
+        with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged checkpoint "
+                                             rf"\(its {name} fails HDF5's checksum"):
+            read_checkpoint(path)
+    with h5py.File(ck) as f:
+        assert np.array_equal(read_checkpoint(ck).x3, f["x3"][()])     # the unchanged file
+    path = flipped(snap, "PartType0/Velocities", chunk=1)
+    with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged snapshot \\(its "
+                                         "PartType0/Velocities fails HDF5's checksum"):
+        read_snapshot(path)
+    pysph = tmp_path / "taylor_green_00027.hdf5"
+    shutil.copy(PYSPH_DATA / pysph.name, pysph)
+    pysph.chmod(0o644)
+    with h5py.File(pysph, "r+") as f:                # as PySPH's compress_output writes it
+        u = f["particles/fluid/arrays/u"][()]
+        del f["particles/fluid/arrays/u"]
+        f.create_dataset("particles/fluid/arrays/u", data=u, compression="gzip")
+    assert np.array_equal(read_snapshot(pysph, domain=UNIT_SQUARE).v[:, 0], u)
+    path = flipped(pysph, "particles/fluid/arrays/u", at=8)
+    with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged PySPH output "
+                                         r"\(its particles/fluid/arrays/u fails"):
+        read_snapshot(path, domain=UNIT_SQUARE)
+
+
 def test_a_byte_changed_anywhere_in_pysphs_npz_is_an_error_naming_it(tmp_path):
     """PySPH's .npz with one byte changed anywhere (a bad copy, a failing disk), every byte in
     turn, is read as it was or fails with a ValueError that names it. zipfile raised

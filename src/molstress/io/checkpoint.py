@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 
 from ..core.box import Box
-from .hdf5 import read_hdf5, write_hdf5
+from .hdf5 import put, read_data, read_hdf5, write_hdf5
 
 PREFIX = "molstress-checkpoint-"    # the format attribute of every version's checkpoints
 MAGIC = PREFIX + "2"
@@ -48,10 +48,10 @@ def write_checkpoint(path: str | os.PathLike, ck: Checkpoint) -> Path:
     path = Path(path)
     with write_hdf5(path) as f:
         for name in ARRAYS:
-            f[name] = getattr(ck, name)
+            put(f, name, getattr(ck, name))
         for name in OPTIONAL:
             if getattr(ck, name) is not None:
-                f[name] = getattr(ck, name)
+                put(f, name, getattr(ck, name))
         f.attrs.update({"format": MAGIC, "t": ck.t, "step": ck.step,
                         "counters": json.dumps(ck.counters),
                         "config": json.dumps(ck.config, sort_keys=True)})
@@ -169,7 +169,7 @@ def _array(f: h5py.File, name: str, n: int, path: Path) -> np.ndarray:
     if not (ds.dtype.kind in "iu" if ints else (ds.dtype.kind == "f" and ds.dtype.itemsize == 8)):
         raise ValueError(f"{path}: a damaged checkpoint (its {name} holds {ds.dtype}, not "
                          f"{'integers' if ints else 'float64'})")
-    a = ds[()]
+    a = read_data(ds, path, "checkpoint")
     if ints:
         return a
     a = a.astype(np.float64, copy=False)     # native byte order

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import KernelFields, PrincipalStresses
-from .hdf5 import write_hdf5
+from .hdf5 import put, write_hdf5
 from .vtk import write_vtu
 
 
@@ -33,11 +33,11 @@ def write_fields(path: str | os.PathLike, fields: KernelFields, principal: Princ
     """Write the fields at their points, atomically (datasets named as the attributes, SI)."""
     path = Path(path)
     with write_hdf5(path) as f:
-        f["points"] = fields.points
+        put(f, "points", fields.points)
         for name, a in _point_fields(fields).items():
-            f[name] = a
-        f["tau_principal"] = principal.values
-        f["tau_directions"] = principal.directions
+            put(f, name, a)
+        put(f, "tau_principal", principal.values)
+        put(f, "tau_directions", principal.directions)
         f.attrs.update({
             "kernel": fields.kernel, "dim": fields.dim, "box_lengths": fields.box.lengths,
             "periodic": fields.box.periodic.astype(np.int8),

@@ -27,7 +27,7 @@ import numpy as np
 from ..core import validate
 from ..core.box import Box, from_domain, pad3
 from .checkpoint import is_checkpoint
-from .hdf5 import read_hdf5, write_hdf5
+from .hdf5 import put, read_data, read_hdf5, write_hdf5
 
 #: GIZMO snapshot format revision we follow (``GIZMO_version`` in the header: year of the code).
 GIZMO_FORMAT_VERSION = 2022
@@ -268,16 +268,16 @@ def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
             if k is not None and k.gizmo_id is not None:
                 h.attrs["Kernel_Function_ID"] = k.gizmo_id
         g = f.create_group("PartType0")
-        g["Coordinates"] = pad3(snap.x)
-        g["Velocities"] = pad3(snap.v)
-        g["Masses"] = snap.m
-        g["Density"] = snap.rho
-        g["SmoothingLength"] = snap.H
-        g["ParticleIDs"] = ids
+        put(g, "Coordinates", pad3(snap.x))
+        put(g, "Velocities", pad3(snap.v))
+        put(g, "Masses", snap.m)
+        put(g, "Density", snap.rho)
+        put(g, "SmoothingLength", snap.H)
+        put(g, "ParticleIDs", ids)
         if snap.p is not None:
-            g["Pressure"] = snap.p
+            put(g, "Pressure", snap.p)
         if snap.a is not None:
-            g["Acceleration"] = pad3(snap.a)
+            put(g, "Acceleration", pad3(snap.a))
         ms = f.create_group(GROUP)
         ms.attrs.update({
             "dim": box.dim, "box_lengths": box.lengths, "periodic": box.periodic.astype(np.int8),
@@ -600,7 +600,7 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
             shape = (k,) if cols is None else (k, cols)
             if ds.shape != shape:        # before reading it: a wrong count may be huge
                 raise _fail(q, f"PartType0/{name} has shape {ds.shape}, expected {shape}")
-            arr = np.asarray(ds[()], dtype=dtype)
+            arr = np.asarray(read_data(ds, q, "snapshot"), dtype=dtype)
             if dtype is np.float64 and not np.all(np.isfinite(arr)):
                 raise _fail(q, f"PartType0/{name} contains NaN or inf")
             out.append(arr)

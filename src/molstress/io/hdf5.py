@@ -23,6 +23,17 @@ A damaged file (a copy cut short, a byte changed in its metadata) fails as HDF5 
 part it cannot parse: h5py raises an OSError, a KeyError or RuntimeError ("Unable to
 synchronously open object (message type not found)"), or a ValueError of a datatype it cannot
 represent. ``read_hdf5`` turns each of them into one ValueError that names the file.
+
+Checksums: a byte changed in a dataset's data (a coordinate's digits) leaves the metadata
+whole, and HDF5 read it as written. So ``put`` stores every array of ours with HDF5's
+Fletcher-32 filter, in chunks of whole rows of at most ``CHUNK_BYTES``, and ``read_data``
+turns HDF5's failure to read such a chunk ("filter returned failure during read") into a
+ValueError that names the file and the dataset: a resume no longer goes on from a damaged
+checkpoint. Any HDF5 reader (h5py, yt, GIZMO reading initial conditions) checks the sums by
+itself; files of older versions, GIZMO's and PySPH's have none and are read as before. The
+sums cost 4 bytes a chunk, and time: ``benchmarks/bench_io.py`` (336², 2 cores) wrote a
+snapshot in 40 ms instead of 25 and read it in 22 ms instead of 18, a checkpoint in 47 ms
+instead of 42 and 12.5 ms instead of 7.
 """
 
 from __future__ import annotations
@@ -34,11 +45,15 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import h5py
+import numpy as np
 
 from .atomic import atomic_path
 
 #: errno of a lock that another process holds, as against a file system that has no locks
 HELD = {errno.EAGAIN, errno.EWOULDBLOCK}
+
+#: bytes of a checksummed chunk (``put``): HDF5's default chunk cache is 1 MiB
+CHUNK_BYTES = 1 << 20
 
 
 def open_hdf5(path: str | os.PathLike) -> h5py.File:
@@ -94,3 +109,29 @@ def write_hdf5(path: str | os.PathLike) -> Iterator[h5py.File]:
         image = f.id.get_file_image()
     with atomic_path(path) as tmp:
         tmp.write_bytes(image)
+
+
+def put(group: h5py.Group, name: str, data) -> h5py.Dataset:
+    """``group[name] = data``, stored with a Fletcher-32 checksum of each chunk (chunks of whole
+    rows, of CHUNK_BYTES at most). A scalar or an empty array, which HDF5 cannot chunk, is
+    stored as it is."""
+    a = np.asarray(data)
+    if a.ndim == 0 or a.size == 0:
+        return group.create_dataset(name, data=a)
+    chunks = -(-a.nbytes // CHUNK_BYTES)       # as many as it takes, of equal rows: HDF5
+    rows = -(-len(a) // chunks)               # stores the last one whole, padding and all
+    return group.create_dataset(name, data=a, chunks=(rows,) + a.shape[1:], fletcher32=True)
+
+
+def read_data(ds: h5py.Dataset, path: str | os.PathLike, what: str = "file") -> np.ndarray:
+    """``ds[()]``; a ValueError ``PATH: a damaged WHAT (its NAME ...)`` where a filter of the
+    dataset fails: a checksum that does not match its data (``put``), or a compressed chunk
+    that does not decompress. Either way the data changed after they were written."""
+    try:
+        return ds[()]
+    except OSError as exc:
+        if "filter returned failure" not in str(exc):
+            raise
+        raise ValueError(f"{path}: a damaged {what} (its {ds.name.lstrip('/')} fails HDF5's "
+                         "checksum or decompression: its data changed after they were "
+                         "written)") from None

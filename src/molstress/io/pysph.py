@@ -35,7 +35,7 @@ from numpy.lib import format as npy
 from .._errors import did_you_mean
 from ..core.box import Box, from_domain
 from .gizmo import Snapshot
-from .hdf5 import read_hdf5
+from .hdf5 import read_data, read_hdf5
 
 try:  # numpy >= 2
     from numpy._core import multiarray as _multiarray
@@ -197,8 +197,8 @@ def _read_hdf5(path: Path) -> tuple[float, dict]:
         for name, grp in f["particles"].items():
             if not isinstance(grp, h5py.Group) or not isinstance(grp.get("arrays"), h5py.Group):
                 raise ValueError(f"{path}: particles/{name} has no group arrays")
-            arrays[name] = {p: ds[()] for p, ds in grp["arrays"].items()
-                            if isinstance(ds, h5py.Dataset)}
+            arrays[name] = {p: read_data(ds, path, "PySPH output")
+                            for p, ds in grp["arrays"].items() if isinstance(ds, h5py.Dataset)}
     return t, arrays
 
 
