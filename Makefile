@@ -29,6 +29,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_kernel_fields.py
 	$(PY) benchmarks/bench_schemes.py
 	$(PY) benchmarks/bench_report.py
+	$(PY) benchmarks/bench_io.py
 
 clean:
 	rm -rf $(VENV) demo-output .pytest_cache
