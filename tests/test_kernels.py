@@ -85,7 +85,8 @@ def test_positive_and_compact(name, dim):
 
 
 def test_wendland_c4_matches_the_closed_form():
-    """methods.md: W = σ_d/H^d (1-q)^6 (1 + 6q + 35/3 q²), dW/dr = -(56/3) σ_d/H^(d+1) q (1-q)^5 (1+5q)."""
+    """methods.md: W = σ_d/H^d (1-q)^6 (1 + 6q + 35/3 q²),
+    dW/dr = -(56/3) σ_d/H^(d+1) q (1-q)^5 (1+5q)."""
     k = kernels.get("wendland_c4")
     H = 0.7
     q = np.linspace(0, 1, 101)

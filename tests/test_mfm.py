@@ -23,7 +23,8 @@ def tgv(*sets):
 
 
 def rates_of(cfg, v=None, H=None):
-    """(rho, p, a3, vsig, m, x) of the initial set of ``cfg`` with velocities v (default: its own)."""
+    """(rho, p, a3, vsig, m, x) of the initial set of ``cfg`` with velocities v (default: its
+    own)."""
     x, v0, m, H0, box = initial_state(cfg)
     scheme = schemes.make(cfg)
     Hs = np.full(len(m), H0) if H is None else H

@@ -357,9 +357,9 @@ def test_motion_bound_never_misses_a_pair(rng, dim, periodic, field, wide):
 @pytest.mark.nojit
 def test_motion_bound_carries_its_cells_bound_forward(rng):
     """Once the cells' bound C was taken at x1, the cover at x2 is C - 2 max|x2 - x1| (one
-    pass, no cells; less the float32 rounding of x1) while that reaches the need, and it is still a bound: every pair closer
-    than it at x2 was within R at the build (brute force). When the margin is used up, the
-    cells' bound is taken afresh at the new positions."""
+    pass, no cells; less the float32 rounding of x1) while that reaches the need, and it is
+    still a bound: every pair closer than it at x2 was within R at the build (brute force).
+    When the margin is used up, the cells' bound is taken afresh at the new positions."""
     box = Box([1.0, 0.8])
     n, R = 900, 0.08
     X = rng.uniform(0, 1, (n, 2)) * box.lengths

@@ -33,7 +33,8 @@ def read_vtu(path):
     pd, fd = g.GetPointData(), g.GetFieldData()
     point = {pd.GetArrayName(i): vtk_to_numpy(pd.GetArray(i)).reshape(n, -1)
              for i in range(pd.GetNumberOfArrays())}
-    field = {fd.GetArrayName(i): vtk_to_numpy(fd.GetArray(i)) for i in range(fd.GetNumberOfArrays())}
+    field = {fd.GetArrayName(i): vtk_to_numpy(fd.GetArray(i))
+             for i in range(fd.GetNumberOfArrays())}
     steps = r.GetOutputInformation(0).Get(vtkStreamingDemandDrivenPipeline.TIME_STEPS())
     return vtk_to_numpy(g.GetPoints().GetData()), point, field, steps
 

@@ -36,7 +36,8 @@ def _vector_at(context, builder, arytype, ary, offset):
 
 def _splat(builder, value, lane_type):
     vty = ir.VectorType(lane_type, LANES)
-    v = builder.insert_element(ir.Constant(vty, ir.Undefined), value, ir.Constant(ir.IntType(32), 0))
+    v = builder.insert_element(ir.Constant(vty, ir.Undefined), value,
+                               ir.Constant(ir.IntType(32), 0))
     return builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(ir.IntType(32), LANES),
                                                     [0] * LANES))
 

@@ -1,4 +1,5 @@
-"""Kernel-element fields (Eqs. 2–10, 27) against identities, analytic fields and finite differences."""
+"""Kernel-element fields (Eqs. 2–10, 27) against identities, analytic fields and finite
+differences."""
 
 import numpy as np
 import pytest
@@ -34,7 +35,8 @@ def test_peculiar_momenta_vanish(rng, dim, periodic):
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
 def test_linear_field_any_arrangement(rng, dim):
-    """v = v0 + G x: tau = -G S G^T with S the kernel-weighted centroid second moment (methods.md)."""
+    """v = v0 + G x: tau = -G S G^T with S the kernel-weighted centroid second moment
+    (methods.md)."""
     box = Box([1.0] * dim, periodic=False)
     n = {1: 200, 2: 1500, 3: 4000}[dim]
     x = rng.uniform(0, 1, (n, dim))

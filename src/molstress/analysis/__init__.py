@@ -8,7 +8,7 @@ from .grid import (energy_balance, enstrophy, grid_points, sample_grid, time_ave
 from .spectrum import Spectrum, energy_spectrum, fit_power_law, mean_spectrum
 from .stress import PrincipalStresses, principal_stresses, split_stress
 
-__all__ = ["KernelFields", "PrincipalStresses", "Spectrum", "adaptive_H", "energy_balance", "energy_spectrum",
-           "enstrophy", "fit_power_law", "grid_points", "kernel_fields", "mean_spectrum",
-           "principal_stresses", "sample_grid", "split_stress", "time_average", "u_rms",
-           "vorticity"]
+__all__ = ["KernelFields", "PrincipalStresses", "Spectrum", "adaptive_H", "energy_balance",
+           "energy_spectrum", "enstrophy", "fit_power_law", "grid_points", "kernel_fields",
+           "mean_spectrum", "principal_stresses", "sample_grid", "split_stress", "time_average",
+           "u_rms", "vorticity"]

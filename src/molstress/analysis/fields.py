@@ -52,7 +52,8 @@ class KernelFields:
         return self.grad_U[:, 1, 0] - self.grad_U[:, 0, 1]
 
     def peculiar_momentum_sum(self, x, v, m) -> np.ndarray:
-        """Σ_j m_j w_j W(x - x_j) at every point (n, dim): zero by App. A (brute force, for checks)."""
+        """Σ_j m_j w_j W(x - x_j) at every point (n, dim): zero by App. A (brute force, for
+        checks)."""
         k = _kernels.get(self.kernel)
         x = np.asarray(x, dtype=np.float64).reshape(-1, self.dim)
         v = np.asarray(v, dtype=np.float64).reshape(-1, self.dim)

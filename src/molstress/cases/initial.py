@@ -160,10 +160,11 @@ def _from_snapshot(cfg, box, H):
 def initial_state(cfg, start: bool = False):
     """(x, v, m, H, box) for ``cfg``: a cell-centred lattice (optionally jittered), masses
     ρ Δl^dim (ρ = ρ_ref, or for the Taylor–Green vortex the density of its analytic pressure
-    through the Cole EOS), H from N_NGB and Δl, and the configured initial velocity; or the particles of
-    ``initial.snapshot`` (then H is (N,): the snapshot's with adaptive smoothing). ``start``
-    appends what a run starts from besides: the particle IDs (the snapshot's, or None for the
-    lattice) and the time t0 [s] (the snapshot's, as GIZMO starts from one, or 0)."""
+    through the Cole EOS), H from N_NGB and Δl, and the configured initial velocity; or the
+    particles of ``initial.snapshot`` (then H is (N,): the snapshot's with adaptive
+    smoothing). ``start`` appends what a run starts from besides: the particle IDs (the
+    snapshot's, or None for the lattice) and the time t0 [s] (the snapshot's, as GIZMO starts
+    from one, or 0)."""
     d = cfg.domain
     box, H = domain(cfg)
     if cfg.initial.snapshot:

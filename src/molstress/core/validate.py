@@ -63,7 +63,8 @@ def positive(name: str, a, n: int) -> np.ndarray:
     if arr.shape != (n,):
         raise ValueError(f"{name} must be a scalar or have shape ({n},), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or inf (first at index {int(np.argmax(~np.isfinite(arr)))})")
+        first = int(np.argmax(~np.isfinite(arr)))
+        raise ValueError(f"{name} contains NaN or inf (first at index {first})")
     if not np.all(arr > 0):
         i = int(np.argmax(~(arr > 0)))
         raise ValueError(f"{name} must be > 0 (index {i} is {arr[i]:g})")

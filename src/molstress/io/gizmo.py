@@ -85,7 +85,8 @@ class Snapshot:
         n = x.shape[0]
         if n == 0:
             raise ValueError("snapshot holds no particles")
-        out = {"x": x, "v": validate.vectors("v", self.v, dim, n), "m": validate.positive("m", self.m, n)}
+        out = {"x": x, "v": validate.vectors("v", self.v, dim, n),
+               "m": validate.positive("m", self.m, n)}
         for name in ("H", "rho"):
             if getattr(self, name) is not None:
                 out[name] = validate.positive(name, getattr(self, name), n)

@@ -112,7 +112,8 @@ class Kernel:
         return SPHERE_AREA[dim] * sigma * total
 
     def second_moment(self, H: float, dim: int) -> float:
-        """sigma^2 with ∫ s s^T W(|s|, H) d^d s = sigma^2 I   [m^2] (7/132 H^2 for Wendland C4, 2D)."""
+        """sigma^2 with ∫ s s^T W(|s|, H) d^d s = sigma^2 I   [m^2] (7/132 H^2 for Wendland C4,
+        2D)."""
         return self.radial_moment(dim, 2) / dim * H * H
 
     def fourth_moment(self, H: float, dim: int) -> float:

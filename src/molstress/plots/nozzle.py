@@ -23,8 +23,8 @@ def plot_nozzle(res: NozzleResult, path: str | Path) -> Path:
         a.set_xlabel(r"$x_1$ [m]")
         a.axhline(0.0, color="k", lw=0.5)
         a.legend()
-    fig.suptitle(rf"Nozzle $v_1 = a x_1^2$, $a$ = {res.a:g} 1/(m s), $\Delta l$ = {res.spacing:g} m, "
-                 rf"$N_{{NGB}}$ = {res.n_ngb:g}, {res.kernel}")
+    fig.suptitle(rf"Nozzle $v_1 = a x_1^2$, $a$ = {res.a:g} 1/(m s), "
+                 rf"$\Delta l$ = {res.spacing:g} m, $N_{{NGB}}$ = {res.n_ngb:g}, {res.kernel}")
     path = Path(path)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")

@@ -66,7 +66,8 @@ def plot_spectrum(k, E, fits, k_forcing, k_kernel, path, title="") -> Path:
     if k_forcing is not None:
         ax.axvline(k_forcing, color="tab:green", lw=1,
                    label=f"forcing $k_2$ = {k_forcing:.0f} 1/m")
-    ax.axvline(k_kernel, color="tab:red", lw=1, label=f"kernel diameter $2\\pi/(2H)$ = {k_kernel:.0f} 1/m")
+    ax.axvline(k_kernel, color="tab:red", lw=1,
+               label=f"kernel diameter $2\\pi/(2H)$ = {k_kernel:.0f} 1/m")
     ax.set_xlabel("k [1/m]")
     ax.set_ylabel(r"E(k) [m$^3$/s$^2$]")
     ax.legend(fontsize=8)
