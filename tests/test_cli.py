@@ -420,7 +420,9 @@ def test_a_full_disk_is_one_line_and_the_run_resumes_from_its_checkpoint(tmp_pat
     import resource
     import signal
 
-    case = ["taylor-green", "--set", "lattice.spacing=0.1", "--set", "time.t_end=1.5",
+    # long enough that the time series outgrows the HDF5 files (each chunked dataset's index
+    # adds 2.3 kB to files of 100 particles), so that it is the last to fail
+    case = ["taylor-green", "--set", "lattice.spacing=0.1", "--set", "time.t_end=3",
             "--set", "output.snapshot_interval=10", "--set", "output.checkpoint_interval=0.1",
             "--quiet"]
 

@@ -862,13 +862,17 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
         x3=np.zeros((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)), ab3=np.zeros((n, 3)),
         rho=np.ones(n), p=np.ones(n), m=np.ones(n), H=np.ones(n), vsig=None,
         ids=np.arange(n), t=0.5, step=7, counters={}, config={"case": "x"}))
-    def attr(key, value):
-        def change(f):
-            f.attrs[key] = value
+    def attr(key, value, modify=False):      # in an older version's checkpoint, without the
+        def change(f):                       # checksum of its attributes, which refuses any
+            if modify:                       # change (test_a_changed_data_byte_fails_...)
+                f.attrs.modify(key, value)
+            else:
+                f.attrs[key] = value
+            del f.attrs["checksum"]
         return change
 
     for change, why in [(relink("m", h5py.SoftLink("/nowhere")), "its dataset m is missing"),
-                        (lambda f: f.attrs.modify("config", "{case"), "its config is not JSON"),
+                        (attr("config", "{case", modify=True), "its config is not JSON"),
                         (attr("config", "[1]"), "its config is not a JSON object"),
                         (attr("t", b"soon"), "its t is 'soon'"),
                         (attr("step", 7.5), r"its step is 7.5\)")]:
@@ -929,8 +933,15 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
     decompresses. Each byte is changed inside a data chunk (HDF5's own offset of it), not in
     metadata, which can crash HDF5 (see the test above). The chunks are rows of equal length,
     so the last one pads the dataset by less than a row a chunk: chunks of 43,690 rows (1 MiB)
-    padded the last of a 336² snapshot's vectors by 18,174 rows, the file by 10 %."""
+    padded the last of a 336² snapshot's vectors by 18,174 rows, the file by 10 %.
+    A checkpoint's attributes (t, step, the config) carry a CRC-32 of their own
+    (``io.hdf5.seal``): a changed digit of t or of the config's ν had been resumed from. Its
+    strings are of fixed length, stored in the attribute, so their bytes are changed too."""
     import shutil
+
+    from molstress.io.checkpoint import read_head
+
+    CONFIG = {"case": "x", "fluid": {"nu": 1e-6}}
 
     def flipped(source, name, chunk=0, at=17):
         path = tmp_path / f"flipped{source.suffix}"
@@ -946,7 +957,7 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
     ck = write_checkpoint(tmp_path / "checkpoint.hdf5", Checkpoint(
         x3=rng.random((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)), ab3=np.zeros((n, 3)),
         rho=np.ones(n), p=np.ones(n), m=np.ones(n), H=np.ones(n), vsig=np.ones(n),
-        ids=np.arange(n), t=0.5, step=7, counters={}, config={"case": "x"}))
+        ids=np.arange(n), t=0.4321, step=7, counters={}, config=CONFIG))
     snap = write_snapshot(tmp_path / "snapshot_000.hdf5", Snapshot(
         x=rng.random((n, 2)), v=np.zeros((n, 2)), m=np.ones(n), box=Box([1.0, 1.0]),
         H=np.full(n, 0.01), rho=np.ones(n), p=np.ones(n), a=np.zeros((n, 2))))
@@ -964,6 +975,34 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
             read_checkpoint(path)
     with h5py.File(ck) as f:
         assert np.array_equal(read_checkpoint(ck).x3, f["x3"][()])     # the unchanged file
+    # the attributes: a digit of the config's ν or of t, changed in the file's bytes (the
+    # strings are stored at their fixed length, in the attribute itself), or t set by h5py
+    data = ck.read_bytes()
+    at = [data.find(b'"nu": 1e-06'), data.find(np.float64(0.4321).tobytes())]
+    assert min(at) > 0 and data.count(np.float64(0.4321).tobytes()) == 1
+    for offset in (at[0] + 6, at[1] + 6):          # ν 1e-06 to 5e-06, t 0.4321 to 0.4946
+        path = tmp_path / "flipped.hdf5"
+        path.write_bytes(data[:offset] + bytes([data[offset] ^ 0x04]) + data[offset + 1:])
+        for read in (read_head, read_checkpoint):
+            with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged "
+                                                 r"checkpoint \(its attributes config, "
+                                                 "counters, format, step, t do not match"):
+                read(path)
+    shutil.copy(ck, path)
+    with h5py.File(path, "r+") as f:
+        f.attrs["t"] = 0.25
+    with pytest.raises(ValueError, match="do not match their checksum"):
+        read_head(path)
+    # an older version's checkpoint (variable-length strings, no checksum) reads as before
+    with h5py.File(path, "r+") as f:
+        for key in ("format", "counters", "config"):
+            f.attrs[key] = f.attrs[key].decode()
+        f.attrs["t"] = 0.4321
+        del f.attrs["checksum"]
+        assert h5py.check_string_dtype(f.attrs.get_id("config").dtype).length is None
+    old, new = read_checkpoint(path), read_checkpoint(ck)
+    assert (old.t, old.step, old.config, old.counters) == (new.t, new.step, new.config,
+                                                           new.counters) == (0.4321, 7, CONFIG, {})
     path = flipped(snap, "PartType0/Velocities", chunk=1)
     with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged snapshot \\(its "
                                          "PartType0/Velocities fails HDF5's checksum"):

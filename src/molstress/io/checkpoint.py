@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 
 from ..core.box import Box
-from .hdf5 import put, read_data, read_hdf5, write_hdf5
+from .hdf5 import check_seal, put, read_data, read_hdf5, seal, text, write_hdf5
 
 PREFIX = "molstress-checkpoint-"    # the format attribute of every version's checkpoints
 MAGIC = PREFIX + "2"
@@ -52,16 +52,16 @@ def write_checkpoint(path: str | os.PathLike, ck: Checkpoint) -> Path:
         for name in OPTIONAL:
             if getattr(ck, name) is not None:
                 put(f, name, getattr(ck, name))
-        f.attrs.update({"format": MAGIC, "t": ck.t, "step": ck.step,
-                        "counters": json.dumps(ck.counters),
-                        "config": json.dumps(ck.config, sort_keys=True)})
+        seal(f, {"format": MAGIC, "t": float(ck.t), "step": int(ck.step),
+                 "counters": json.dumps(ck.counters),
+                 "config": json.dumps(ck.config, sort_keys=True)})
     return path
 
 
 def is_checkpoint(f: h5py.File) -> bool:
     """Whether an open HDF5 file is a molstress checkpoint (of this version or another)."""
-    fmt = f.attrs.get("format")
-    return isinstance(fmt, str) and fmt.startswith(PREFIX)
+    fmt = text(f.attrs.get("format"))
+    return fmt is not None and fmt.startswith(PREFIX)
 
 
 @dataclass(frozen=True)
@@ -97,8 +97,10 @@ def _reading(path: str | os.PathLike, read):
     if not h5py.is_hdf5(path):
         raise ValueError(f"{path}: not an HDF5 file, so not a checkpoint")
     with read_hdf5(path) as f:       # truncated, or damaged where HDF5 reads it
-        fmt = f.attrs.get("format")
-        if not (isinstance(fmt, str) and fmt == MAGIC):
+        if is_checkpoint(f):
+            check_seal(f, path, "checkpoint")
+        fmt = text(f.attrs.get("format"))
+        if fmt != MAGIC:
             if is_checkpoint(f):
                 raise ValueError(f"{path}: checkpoint format {fmt!r} of another molstress "
                                  f"version; this one reads {MAGIC!r}")
@@ -185,9 +187,9 @@ def _array(f: h5py.File, name: str, n: int, path: Path) -> np.ndarray:
 
 
 def _json(f: h5py.File, key: str, path: Path) -> dict:
-    text = f.attrs.get(key)
+    string = text(f.attrs.get(key))
     try:
-        value = json.loads(text) if isinstance(text, str) else None
+        value = json.loads(string) if string is not None else None
     except ValueError as exc:                     # JSONDecodeError
         raise ValueError(f"{path}: a damaged checkpoint (its {key} is not JSON: "
                          f"{exc})") from None

@@ -30,17 +30,21 @@ Fletcher-32 filter, in chunks of whole rows of at most ``CHUNK_BYTES``, and ``re
 turns HDF5's failure to read such a chunk ("filter returned failure during read") into a
 ValueError that names the file and the dataset: a resume no longer goes on from a damaged
 checkpoint. Any HDF5 reader (h5py, yt, GIZMO reading initial conditions) checks the sums by
-itself; files of older versions, GIZMO's and PySPH's have none and are read as before. The
-sums cost 4 bytes a chunk, and time: ``benchmarks/bench_io.py`` (336², 2 cores) wrote a
-snapshot in 40 ms instead of 25 and read it in 22 ms instead of 18, a checkpoint in 47 ms
-instead of 42 and 12.5 ms instead of 7.
+itself; files of older versions, GIZMO's and PySPH's have none and are read as before.
+Attributes have no such filter: ``seal`` stores a checkpoint's with a CRC-32 of them all,
+which ``check_seal`` compares. The sums cost 4 bytes a chunk, plus an index of 2.3 kB for
+each chunked dataset (a file of 100 particles grows from 24 kB to 45 kB), and time:
+``benchmarks/bench_io.py`` (336², 2 cores) wrote a snapshot in 40 ms instead of 25 and read it
+in 22 ms instead of 18, a checkpoint in 47 ms instead of 42 and read it in 12.5 ms instead of 7.
 """
 
 from __future__ import annotations
 
 import contextlib
 import errno
+import json
 import os
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -54,6 +58,9 @@ HELD = {errno.EAGAIN, errno.EWOULDBLOCK}
 
 #: bytes of a checksummed chunk (``put``): HDF5's default chunk cache is 1 MiB
 CHUNK_BYTES = 1 << 20
+
+#: the attribute that holds the CRC-32 of its object's other attributes (``seal``)
+CHECKSUM = "checksum"
 
 
 def open_hdf5(path: str | os.PathLike) -> h5py.File:
@@ -135,3 +142,58 @@ def read_data(ds: h5py.Dataset, path: str | os.PathLike, what: str = "file") -> 
         raise ValueError(f"{path}: a damaged {what} (its {ds.name.lstrip('/')} fails HDF5's "
                          "checksum or decompression: its data changed after they were "
                          "written)") from None
+
+
+def seal(obj: h5py.HLObject, values: dict) -> None:
+    """Store ``values`` (str, int, float) as ``obj``'s attributes, and under CHECKSUM the CRC-32
+    of them all, which ``check_seal`` compares: HDF5 keeps no sum of attributes, so a changed
+    digit of a checkpoint's t or of its config's ν would be resumed from. Strings are stored
+    at their fixed length (UTF-8; h5py reads them as bytes, see ``text``): a variable-length
+    string keeps its bytes in the file's global heap, whose damage can crash HDF5 as it reads
+    them."""
+    for key, value in values.items():
+        if isinstance(value, str):
+            b = value.encode()
+            obj.attrs.create(key, b, dtype=h5py.string_dtype("utf-8", max(1, len(b))))
+        else:
+            obj.attrs[key] = value
+    obj.attrs[CHECKSUM] = np.uint32(_crc(values))
+
+
+def check_seal(obj: h5py.HLObject, path: str | os.PathLike, what: str) -> None:
+    """A ValueError ``PATH: a damaged WHAT (...)`` where ``obj``'s attributes do not match their
+    CHECKSUM (``seal``); nothing to check where it has none (files of older versions)."""
+    if CHECKSUM not in obj.attrs:
+        return
+    values = {key: value for key, value in obj.attrs.items() if key != CHECKSUM}
+    stored = obj.attrs[CHECKSUM]
+    if not (np.ndim(stored) == 0 and np.asarray(stored).dtype.kind in "iu"
+            and int(stored) == _crc(values)):
+        raise ValueError(f"{path}: a damaged {what} (its attributes {', '.join(sorted(values))} "
+                         "do not match their checksum: one changed after it was written)")
+
+
+def text(value) -> str | None:
+    """A string attribute as str (h5py reads those of fixed length as bytes); None for a value
+    of another type, or bytes that are not UTF-8."""
+    if isinstance(value, bytes):
+        try:
+            return value.decode()
+        except UnicodeDecodeError:
+            return None
+    return value if isinstance(value, str) else None
+
+
+def _crc(values: dict) -> int:
+    """CRC-32 of the attributes' values in a canonical form: as JSON, with numpy's scalars and
+    arrays as Python's and bytes as the str they stand for (as written and as read alike)."""
+    def plain(v):
+        if isinstance(v, bytes):
+            return v.decode(errors="surrogateescape")
+        if isinstance(v, np.ndarray | np.generic):
+            return plain(v.tolist()) if isinstance(v, np.ndarray) else plain(v.item())
+        if isinstance(v, list):
+            return [plain(u) for u in v]
+        return v
+    canonical = json.dumps({k: plain(v) for k, v in values.items()}, sort_keys=True)
+    return zlib.crc32(canonical.encode(errors="surrogateescape"))
