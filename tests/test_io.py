@@ -114,9 +114,10 @@ def test_the_header_records_the_kernel_and_its_neighbour_number(tmp_path, snap):
     assert (back.kernel, back.n_ngb) == ("quintic_spline", 28.0)
     with h5py.File(path) as f:
         assert f["Header"].attrs["Kernel_Function_ID"] == 4      # GIZMO's "quartic"
-    with h5py.File(path, "a") as f:
+    with h5py.File(path, "a") as f:                 # as another code might write them
         f["Header"].attrs["Kernel_Function_ID"] = 99
         f["Header"].attrs["Effective_Kernel_NeighborNumber"] = 0.0
+        del f["molstress"].attrs["checksum"]       # which refuses any change to our own
     assert (read_snapshot(path).kernel, read_snapshot(path).n_ngb) == (None, None)
     c6 = write_snapshot(tmp_path / "c6.hdf5", replace(
         snap, config={"kernel": {"name": "wendland_c6", "n_ngb": 40.0}}))
@@ -853,7 +854,13 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
     ours = write_snapshot(tmp_path / "ours.hdf5", Snapshot(
         x=np.array([[0.25, 0.25], [0.75, 0.75]]), v=np.zeros((2, 2)), m=np.ones(2),
         box=Box([1.0, 1.0]), time=0.5, H=np.full(2, 0.4), rho=np.ones(2)))
-    path = damaged(ours, lambda f: f["molstress"].attrs.modify("config", "{case"))
+    def unsealed(change):                    # as in an older version's file, without the
+        def changed(f):                      # checksum that refuses any change (test below)
+            change(f)
+            del f["molstress"].attrs["checksum"]
+        return changed
+
+    path = damaged(ours, unsealed(lambda f: f["molstress"].attrs.modify("config", "{case")))
     with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: its group molstress is "
                                          "damaged"):
         read_snapshot(path)
@@ -936,10 +943,14 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
     padded the last of a 336² snapshot's vectors by 18,174 rows, the file by 10 %.
     A checkpoint's attributes (t, step, the config) carry a CRC-32 of their own
     (``io.hdf5.seal``): a changed digit of t or of the config's ν had been resumed from. Its
-    strings are of fixed length, stored in the attribute, so their bytes are changed too."""
+    strings are of fixed length, stored in the attribute, so their bytes are changed too. So
+    do a snapshot's Header and molstress group: a changed digit of its Time was read as
+    written. Files without the sums (older versions') read as before."""
+    import json
     import shutil
 
     from molstress.io.checkpoint import read_head
+    from molstress.io.gizmo import snapshot_time
 
     CONFIG = {"case": "x", "fluid": {"nu": 1e-6}}
 
@@ -960,7 +971,8 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
         ids=np.arange(n), t=0.4321, step=7, counters={}, config=CONFIG))
     snap = write_snapshot(tmp_path / "snapshot_000.hdf5", Snapshot(
         x=rng.random((n, 2)), v=np.zeros((n, 2)), m=np.ones(n), box=Box([1.0, 1.0]),
-        H=np.full(n, 0.01), rho=np.ones(n), p=np.ones(n), a=np.zeros((n, 2))))
+        time=0.4321, H=np.full(n, 0.01), rho=np.ones(n), p=np.ones(n), a=np.zeros((n, 2)),
+        config=CONFIG))
     for path, group in ((ck, "/"), (snap, "PartType0")):
         with h5py.File(path) as f:
             for ds in f[group].values():
@@ -985,8 +997,7 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
         path.write_bytes(data[:offset] + bytes([data[offset] ^ 0x04]) + data[offset + 1:])
         for read in (read_head, read_checkpoint):
             with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged "
-                                                 r"checkpoint \(its attributes config, "
-                                                 "counters, format, step, t do not match"):
+                                                 r"checkpoint \(its attributes do not match"):
                 read(path)
     shutil.copy(ck, path)
     with h5py.File(path, "r+") as f:
@@ -1007,6 +1018,25 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
     with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged snapshot \\(its "
                                          "PartType0/Velocities fails HDF5's checksum"):
         read_snapshot(path)
+    # a snapshot's Header and molstress group: the Time's bytes changed, the config by h5py
+    data = snap.read_bytes()
+    assert data.count(np.float64(0.4321).tobytes()) == 1
+    offset = data.find(np.float64(0.4321).tobytes()) + 6
+    path = tmp_path / "flipped.hdf5"
+    path.write_bytes(data[:offset] + bytes([data[offset] ^ 0x04]) + data[offset + 1:])
+    for read in (read_snapshot, snapshot_time):
+        with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged snapshot "
+                                             r"\(its attributes do not match their checksum"):
+            read(path)
+    shutil.copy(snap, path)
+    with h5py.File(path, "r+") as f:
+        f["molstress"].attrs["config"] = json.dumps({"case": "x", "fluid": {"nu": 5e-6}})
+    with pytest.raises(ValueError, match="do not match their checksum"):
+        read_snapshot(path)
+    with h5py.File(path, "r+") as f:         # an older version's snapshot, without the sum
+        del f["molstress"].attrs["checksum"]
+    assert read_snapshot(path).config["fluid"]["nu"] == 5e-6
+    assert (read_snapshot(snap).time, read_snapshot(snap).config) == (0.4321, CONFIG)
     pysph = tmp_path / "taylor_green_00027.hdf5"
     shutil.copy(PYSPH_DATA / pysph.name, pysph)
     pysph.chmod(0o644)

@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 
 from ..core.box import Box
-from .hdf5 import check_seal, put, read_data, read_hdf5, seal, text, write_hdf5
+from .hdf5 import check_seal, put, put_text, read_data, read_hdf5, seal, text, write_hdf5
 
 PREFIX = "molstress-checkpoint-"    # the format attribute of every version's checkpoints
 MAGIC = PREFIX + "2"
@@ -52,9 +52,11 @@ def write_checkpoint(path: str | os.PathLike, ck: Checkpoint) -> Path:
         for name in OPTIONAL:
             if getattr(ck, name) is not None:
                 put(f, name, getattr(ck, name))
-        seal(f, {"format": MAGIC, "t": float(ck.t), "step": int(ck.step),
-                 "counters": json.dumps(ck.counters),
-                 "config": json.dumps(ck.config, sort_keys=True)})
+        f.attrs.update({"t": ck.t, "step": ck.step})
+        for key, value in {"format": MAGIC, "counters": json.dumps(ck.counters),
+                           "config": json.dumps(ck.config, sort_keys=True)}.items():
+            put_text(f, key, value)
+        seal(f)
     return path
 
 
@@ -98,7 +100,7 @@ def _reading(path: str | os.PathLike, read):
         raise ValueError(f"{path}: not an HDF5 file, so not a checkpoint")
     with read_hdf5(path) as f:       # truncated, or damaged where HDF5 reads it
         if is_checkpoint(f):
-            check_seal(f, path, "checkpoint")
+            check_seal(path, "checkpoint", f)
         fmt = text(f.attrs.get("format"))
         if fmt != MAGIC:
             if is_checkpoint(f):

@@ -27,7 +27,7 @@ import numpy as np
 from ..core import validate
 from ..core.box import Box, from_domain, pad3
 from .checkpoint import is_checkpoint
-from .hdf5 import put, read_data, read_hdf5, write_hdf5
+from .hdf5 import check_seal, put, read_data, read_hdf5, seal, write_hdf5
 
 #: GIZMO snapshot format revision we follow (``GIZMO_version`` in the header: year of the code).
 GIZMO_FORMAT_VERSION = 2022
@@ -228,6 +228,7 @@ def snapshot_time(path: str | os.PathLike) -> float:
         return pysph.read_time(path)
     with read_hdf5(path) as f:
         _file_count(f, path)                     # a Header, as read_snapshot names its lack
+        _check_seal(f, path)
         if "Time" not in f["Header"].attrs:
             raise _fail(path, "not a GIZMO snapshot (no Time in its Header)")
         return _time(f["Header"].attrs, path)
@@ -285,6 +286,7 @@ def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
             "units": "SI", "version": __version__,
             "config": json.dumps(snap.config, sort_keys=True, default=str),
         })
+        seal(ms, h)
     return path
 
 
@@ -443,6 +445,14 @@ def records_box(path: str | os.PathLike) -> bool:
         return False                 # read_snapshot names what is wrong with it
 
 
+def _check_seal(f: h5py.File, path: Path) -> None:
+    """ValueError where the attributes of our snapshot's Header and molstress group no longer
+    match their checksum (``io.hdf5.seal``); GIZMO's files and our older ones have none."""
+    ours = _ours(f)
+    if ours is not None and isinstance(f.get("Header"), h5py.Group):
+        check_seal(path, "snapshot", ours, f["Header"])
+
+
 def _ours(f: h5py.File) -> h5py.Group | None:
     """Our group in an open snapshot file, which records its box; None in GIZMO's own."""
     group = f.get(GROUP)
@@ -548,6 +558,7 @@ def _read(files: list[h5py.File], paths: list[Path], periodic: bool | None,
     """The gas (PartType0) of the files of one snapshot, joined in their order; in the box of
     ``domain`` for GIZMO's own (see ``_gizmo_box``)."""
     f, path = files[0], paths[0]
+    _check_seal(f, path)
     hdrs = [dict(g["Header"].attrs) if "Header" in g else None for g in files]
     hdr = hdrs[0]
     _first(hdr, "NumPart_ThisFile", path, integer=True)     # present, and a whole number

@@ -31,8 +31,8 @@ turns HDF5's failure to read such a chunk ("filter returned failure during read"
 ValueError that names the file and the dataset: a resume no longer goes on from a damaged
 checkpoint. Any HDF5 reader (h5py, yt, GIZMO reading initial conditions) checks the sums by
 itself; files of older versions, GIZMO's and PySPH's have none and are read as before.
-Attributes have no such filter: ``seal`` stores a checkpoint's with a CRC-32 of them all,
-which ``check_seal`` compares. The sums cost 4 bytes a chunk, plus an index of 2.3 kB for
+Attributes have no such filter: ``seal`` stores a CRC-32 of a file's attributes (a
+checkpoint's; a snapshot's Header and molstress group), which ``check_seal`` compares. The sums cost 4 bytes a chunk, plus an index of 2.3 kB for
 each chunked dataset (a file of 100 particles grows from 24 kB to 45 kB), and time:
 ``benchmarks/bench_io.py`` (336², 2 cores) wrote a snapshot in 40 ms instead of 25 and read it
 in 22 ms instead of 18, a checkpoint in 47 ms instead of 42 and read it in 12.5 ms instead of 7.
@@ -144,33 +144,34 @@ def read_data(ds: h5py.Dataset, path: str | os.PathLike, what: str = "file") -> 
                          "written)") from None
 
 
-def seal(obj: h5py.HLObject, values: dict) -> None:
-    """Store ``values`` (str, int, float) as ``obj``'s attributes, and under CHECKSUM the CRC-32
-    of them all, which ``check_seal`` compares: HDF5 keeps no sum of attributes, so a changed
-    digit of a checkpoint's t or of its config's ν would be resumed from. Strings are stored
-    at their fixed length (UTF-8; h5py reads them as bytes, see ``text``): a variable-length
-    string keeps its bytes in the file's global heap, whose damage can crash HDF5 as it reads
-    them."""
-    for key, value in values.items():
-        if isinstance(value, str):
-            b = value.encode()
-            obj.attrs.create(key, b, dtype=h5py.string_dtype("utf-8", max(1, len(b))))
-        else:
-            obj.attrs[key] = value
-    obj.attrs[CHECKSUM] = np.uint32(_crc(values))
+def put_text(obj: h5py.HLObject, key: str, value: str) -> None:
+    """``obj.attrs[key] = value`` as a string of fixed length (UTF-8; h5py reads it as bytes,
+    see ``text``), stored in the attribute itself: a variable-length string keeps its bytes in
+    the file's global heap, whose damage can crash HDF5 as it reads them."""
+    b = value.encode()
+    obj.attrs.create(key, b, dtype=h5py.string_dtype("utf-8", max(1, len(b))))
 
 
-def check_seal(obj: h5py.HLObject, path: str | os.PathLike, what: str) -> None:
-    """A ValueError ``PATH: a damaged WHAT (...)`` where ``obj``'s attributes do not match their
-    CHECKSUM (``seal``); nothing to check where it has none (files of older versions)."""
-    if CHECKSUM not in obj.attrs:
+def seal(holder: h5py.HLObject, *others: h5py.HLObject) -> None:
+    """Store as ``holder``'s attribute CHECKSUM the CRC-32 of the attributes, as stored, of
+    ``others`` and of ``holder`` itself, which ``check_seal`` compares: HDF5 keeps no sum of
+    attributes, so a changed digit of a checkpoint's t or of its config's ν was resumed from.
+    Call it once they are all written."""
+    holder.attrs[CHECKSUM] = np.uint32(_crc(others + (holder,)))
+
+
+def check_seal(path: str | os.PathLike, what: str, holder: h5py.HLObject,
+               *others: h5py.HLObject) -> None:
+    """A ValueError ``PATH: a damaged WHAT (...)`` where the attributes that ``seal(holder,
+    *others)`` summed no longer match their CHECKSUM; nothing to check where ``holder`` has
+    none (files of older versions)."""
+    if CHECKSUM not in holder.attrs:
         return
-    values = {key: value for key, value in obj.attrs.items() if key != CHECKSUM}
-    stored = obj.attrs[CHECKSUM]
+    stored = holder.attrs[CHECKSUM]
     if not (np.ndim(stored) == 0 and np.asarray(stored).dtype.kind in "iu"
-            and int(stored) == _crc(values)):
-        raise ValueError(f"{path}: a damaged {what} (its attributes {', '.join(sorted(values))} "
-                         "do not match their checksum: one changed after it was written)")
+            and int(stored) == _crc(others + (holder,))):
+        raise ValueError(f"{path}: a damaged {what} (its attributes do not match their "
+                         "checksum: one of them changed after it was written)")
 
 
 def text(value) -> str | None:
@@ -184,9 +185,9 @@ def text(value) -> str | None:
     return value if isinstance(value, str) else None
 
 
-def _crc(values: dict) -> int:
-    """CRC-32 of the attributes' values in a canonical form: as JSON, with numpy's scalars and
-    arrays as Python's and bytes as the str they stand for (as written and as read alike)."""
+def _crc(objs: tuple[h5py.HLObject, ...]) -> int:
+    """CRC-32 of the attributes of ``objs`` but CHECKSUM, in a canonical form: JSON, with
+    numpy's scalars and arrays as Python's, and bytes (as fixed-length strings read) as str."""
     def plain(v):
         if isinstance(v, bytes):
             return v.decode(errors="surrogateescape")
@@ -195,5 +196,5 @@ def _crc(values: dict) -> int:
         if isinstance(v, list):
             return [plain(u) for u in v]
         return v
-    canonical = json.dumps({k: plain(v) for k, v in values.items()}, sort_keys=True)
-    return zlib.crc32(canonical.encode(errors="surrogateescape"))
+    attrs = [{k: plain(v) for k, v in o.attrs.items() if k != CHECKSUM} for o in objs]
+    return zlib.crc32(json.dumps(attrs, sort_keys=True).encode(errors="surrogateescape"))
