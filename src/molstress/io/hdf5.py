@@ -32,10 +32,11 @@ ValueError that names the file and the dataset: a resume no longer goes on from 
 checkpoint. Any HDF5 reader (h5py, yt, GIZMO reading initial conditions) checks the sums by
 itself; files of older versions, GIZMO's and PySPH's have none and are read as before.
 Attributes have no such filter: ``seal`` stores a CRC-32 of a file's attributes (a
-checkpoint's; a snapshot's Header and molstress group), which ``check_seal`` compares. The sums cost 4 bytes a chunk, plus an index of 2.3 kB for
-each chunked dataset (a file of 100 particles grows from 24 kB to 45 kB), and time:
-``benchmarks/bench_io.py`` (336², 2 cores) wrote a snapshot in 40 ms instead of 25 and read it
-in 22 ms instead of 18, a checkpoint in 47 ms instead of 42 and read it in 12.5 ms instead of 7.
+checkpoint's; a snapshot's Header and molstress group), which ``check_seal`` compares. The
+sums cost 4 bytes a chunk, plus an index of 2.3 kB for each chunked dataset (a file of 100
+particles grows from 24 kB to 45 kB), and time: ``benchmarks/bench_io.py`` (336², 2 cores)
+wrote a snapshot in 40 ms instead of 25 and read it in 22 ms instead of 18, a checkpoint in
+47 ms instead of 42 and read it in 12.5 ms instead of 7.
 """
 
 from __future__ import annotations
