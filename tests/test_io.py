@@ -954,13 +954,27 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
 
     CONFIG = {"case": "x", "fluid": {"nu": 1e-6}}
 
-    def flipped(source, name, chunk=0, at=17):
+    def flipped(source, offset, bit=0x01):
+        """A copy of ``source`` with one bit of its byte at ``offset`` changed."""
         path = tmp_path / f"flipped{source.suffix}"
-        with h5py.File(source) as f:
-            offset = f[name].id.get_chunk_info(chunk).byte_offset + at
         data = bytearray(source.read_bytes())
-        data[offset] ^= 0x01
+        data[offset] ^= bit
         path.write_bytes(bytes(data))
+        return path
+
+    def in_chunk(source, name, chunk=0, at=17):
+        """The offset of byte ``at`` of the dataset's ``chunk``, in its data."""
+        with h5py.File(source) as f:
+            return f[name].id.get_chunk_info(chunk).byte_offset + at
+
+    def refused(source, offset, what, reads):
+        """ν's 1e-06 becomes 5e-06, t 0.4321 becomes 0.4946: valid values, not the run's."""
+        path = flipped(source, offset, bit=0x04)
+        for read in reads:
+            with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged {what} "
+                                                 r"\(its attributes do not match their "
+                                                 "checksum"):
+                read(path)
         return path
 
     n = 60_000                      # 1.4 MB vectors: two chunks
@@ -981,7 +995,7 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
                 assert ds.fletcher32 and chunks == (2 if ds.ndim == 2 else 1)
                 assert ds.id.get_storage_size() < ds.nbytes + chunks * (4 + row)
     for name in ("x3", "ids", "vsig"):
-        path = flipped(ck, name)
+        path = flipped(ck, in_chunk(ck, name))
         with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged checkpoint "
                                              rf"\(its {name} fails HDF5's checksum"):
             read_checkpoint(path)
@@ -989,16 +1003,10 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
         assert np.array_equal(read_checkpoint(ck).x3, f["x3"][()])     # the unchanged file
     # the attributes: a digit of the config's ν or of t, changed in the file's bytes (the
     # strings are stored at their fixed length, in the attribute itself), or t set by h5py
-    data = ck.read_bytes()
-    at = [data.find(b'"nu": 1e-06'), data.find(np.float64(0.4321).tobytes())]
-    assert min(at) > 0 and data.count(np.float64(0.4321).tobytes()) == 1
-    for offset in (at[0] + 6, at[1] + 6):          # ν 1e-06 to 5e-06, t 0.4321 to 0.4946
-        path = tmp_path / "flipped.hdf5"
-        path.write_bytes(data[:offset] + bytes([data[offset] ^ 0x04]) + data[offset + 1:])
-        for read in (read_head, read_checkpoint):
-            with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged "
-                                                 r"checkpoint \(its attributes do not match"):
-                read(path)
+    data, t = ck.read_bytes(), np.float64(0.4321).tobytes()
+    assert data.count(b'"nu": 1e-06') == data.count(t) == 1
+    for offset in (data.find(b'"nu": 1e-06') + 6, data.find(t) + 6):
+        path = refused(ck, offset, "checkpoint", (read_head, read_checkpoint))
     shutil.copy(ck, path)
     with h5py.File(path, "r+") as f:
         f.attrs["t"] = 0.25
@@ -1014,20 +1022,14 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
     old, new = read_checkpoint(path), read_checkpoint(ck)
     assert (old.t, old.step, old.config, old.counters) == (new.t, new.step, new.config,
                                                            new.counters) == (0.4321, 7, CONFIG, {})
-    path = flipped(snap, "PartType0/Velocities", chunk=1)
+    path = flipped(snap, in_chunk(snap, "PartType0/Velocities", chunk=1))
     with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged snapshot \\(its "
                                          "PartType0/Velocities fails HDF5's checksum"):
         read_snapshot(path)
     # a snapshot's Header and molstress group: the Time's bytes changed, the config by h5py
     data = snap.read_bytes()
-    assert data.count(np.float64(0.4321).tobytes()) == 1
-    offset = data.find(np.float64(0.4321).tobytes()) + 6
-    path = tmp_path / "flipped.hdf5"
-    path.write_bytes(data[:offset] + bytes([data[offset] ^ 0x04]) + data[offset + 1:])
-    for read in (read_snapshot, snapshot_time):
-        with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged snapshot "
-                                             r"\(its attributes do not match their checksum"):
-            read(path)
+    assert data.count(t) == 1
+    path = refused(snap, data.find(t) + 6, "snapshot", (read_snapshot, snapshot_time))
     shutil.copy(snap, path)
     with h5py.File(path, "r+") as f:
         f["molstress"].attrs["config"] = json.dumps({"case": "x", "fluid": {"nu": 5e-6}})
@@ -1045,7 +1047,7 @@ def test_a_changed_data_byte_fails_the_checksum(tmp_path):
         del f["particles/fluid/arrays/u"]
         f.create_dataset("particles/fluid/arrays/u", data=u, compression="gzip")
     assert np.array_equal(read_snapshot(pysph, domain=UNIT_SQUARE).v[:, 0], u)
-    path = flipped(pysph, "particles/fluid/arrays/u", at=8)
+    path = flipped(pysph, in_chunk(pysph, "particles/fluid/arrays/u", at=8))
     with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: a damaged PySPH output "
                                          r"\(its particles/fluid/arrays/u fails"):
         read_snapshot(path, domain=UNIT_SQUARE)
