@@ -6,8 +6,9 @@ z = 0 in 2D, y = z = 0 in 1D), ``Velocities``, ``Masses``, ``Density``, ``Smooth
 the kernel support radius), ``ParticleIDs`` and optionally ``Pressure`` and ``Acceleration``.
 GIZMO may write one snapshot in several files (``NumFilesPerSnapshot``), each with the whole
 header and its share of the particles; the reader joins them.
-Files we write carry a ``molstress`` group with the dimension, box lengths, periodicity, units
-and the resolved configuration (JSON).
+Files we write carry a ``molstress`` group with the dimension, box lengths, periodicity, units,
+the resolved configuration (JSON) and a CRC-32 of its and the Header's attributes
+(``checksum``, ``io.hdf5.seal``); each dataset has HDF5's Fletcher-32 checksum (``io.hdf5.put``).
 
 Open ours in yt with ``yt.load(path, unit_base=molstress.io.YT_UNIT_BASE)`` (SI code units).
 """
