@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from molstress.cases import synthetic_flow
+from molstress.core.box import pad3
 from molstress.io import read_snapshot, write_snapshot
 from molstress.io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
 
@@ -28,11 +29,9 @@ def main() -> None:
     snap = synthetic_flow(n=args.n, length=0.042)
     n = snap.n
     pad = np.zeros((n, 3))
-    x3, v3 = pad.copy(), pad.copy()
-    x3[:, :2], v3[:, :2] = snap.x, snap.v
-    ck = Checkpoint(x3=x3, v3=v3, a3=pad, ab3=pad, rho=snap.rho, p=snap.rho, m=snap.m,
-                    H=snap.H, vsig=snap.H, ids=np.arange(1, n + 1), t=0.0, step=0,
-                    counters={}, config={})
+    ck = Checkpoint(x3=pad3(snap.x), v3=pad3(snap.v), a3=pad, ab3=pad, rho=snap.rho,
+                    p=snap.rho, m=snap.m, H=snap.H, vsig=snap.H, ids=np.arange(1, n + 1),
+                    t=0.0, step=0, counters={}, config={})
     snap_path, ck_path = out / "snapshot_000.hdf5", out / "checkpoint.hdf5"
     cases = [("write_snapshot", lambda: write_snapshot(snap_path, snap)),
              ("read_snapshot", lambda: read_snapshot(snap_path)),

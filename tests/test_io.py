@@ -813,6 +813,12 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
             f[name] = link
         return change
 
+    def unsealed(change, holder="/"):   # an older version's file, without the checksum of its
+        def changed(f):                 # attributes that refuses any change to them (see
+            change(f)                   # test_a_changed_data_byte_fails_the_checksum)
+            del f[holder].attrs["checksum"]
+        return changed
+
     gizmo = gizmo_snapshot("snapshot_000.hdf5")
     for change, why in [
             (relink("PartType0/Velocities", h5py.SoftLink("/nowhere")),
@@ -854,13 +860,8 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
     ours = write_snapshot(tmp_path / "ours.hdf5", Snapshot(
         x=np.array([[0.25, 0.25], [0.75, 0.75]]), v=np.zeros((2, 2)), m=np.ones(2),
         box=Box([1.0, 1.0]), time=0.5, H=np.full(2, 0.4), rho=np.ones(2)))
-    def unsealed(change):                    # as in an older version's file, without the
-        def changed(f):                      # checksum that refuses any change (test below)
-            change(f)
-            del f["molstress"].attrs["checksum"]
-        return changed
-
-    path = damaged(ours, unsealed(lambda f: f["molstress"].attrs.modify("config", "{case")))
+    path = damaged(ours, unsealed(lambda f: f["molstress"].attrs.modify("config", "{case"),
+                                  "molstress"))
     with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: its group molstress is "
                                          "damaged"):
         read_snapshot(path)
@@ -869,17 +870,14 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
         x3=np.zeros((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)), ab3=np.zeros((n, 3)),
         rho=np.ones(n), p=np.ones(n), m=np.ones(n), H=np.ones(n), vsig=None,
         ids=np.arange(n), t=0.5, step=7, counters={}, config={"case": "x"}))
-    def attr(key, value, modify=False):      # in an older version's checkpoint, without the
-        def change(f):                       # checksum of its attributes, which refuses any
-            if modify:                       # change (test_a_changed_data_byte_fails_...)
-                f.attrs.modify(key, value)
-            else:
-                f.attrs[key] = value
-            del f.attrs["checksum"]
-        return change
+    def attr(key, value):
+        def change(f):
+            f.attrs[key] = value
+        return unsealed(change)
 
     for change, why in [(relink("m", h5py.SoftLink("/nowhere")), "its dataset m is missing"),
-                        (attr("config", "{case", modify=True), "its config is not JSON"),
+                        (unsealed(lambda f: f.attrs.modify("config", "{case")),
+                         "its config is not JSON"),
                         (attr("config", "[1]"), "its config is not a JSON object"),
                         (attr("t", b"soon"), "its t is 'soon'"),
                         (attr("step", 7.5), r"its step is 7.5\)")]:

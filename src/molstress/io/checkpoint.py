@@ -99,14 +99,13 @@ def _reading(path: str | os.PathLike, read):
     if not h5py.is_hdf5(path):
         raise ValueError(f"{path}: not an HDF5 file, so not a checkpoint")
     with read_hdf5(path) as f:       # truncated, or damaged where HDF5 reads it
-        if is_checkpoint(f):
-            check_seal(path, "checkpoint", f)
-        fmt = text(f.attrs.get("format"))
-        if fmt != MAGIC:
-            if is_checkpoint(f):
-                raise ValueError(f"{path}: checkpoint format {fmt!r} of another molstress "
-                                 f"version; this one reads {MAGIC!r}")
+        if not is_checkpoint(f):
             raise ValueError(f"{path}: not a molstress checkpoint")
+        check_seal(path, "checkpoint", f)
+        fmt = text(f.attrs["format"])
+        if fmt != MAGIC:
+            raise ValueError(f"{path}: checkpoint format {fmt!r} of another molstress "
+                             f"version; this one reads {MAGIC!r}")
         return read(f, path)
 
 

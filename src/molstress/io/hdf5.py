@@ -132,7 +132,7 @@ def put(group: h5py.Group, name: str, data) -> h5py.Dataset:
     return group.create_dataset(name, data=a, chunks=(rows,) + a.shape[1:], fletcher32=True)
 
 
-def read_data(ds: h5py.Dataset, path: str | os.PathLike, what: str = "file") -> np.ndarray:
+def read_data(ds: h5py.Dataset, path: str | os.PathLike, what: str) -> np.ndarray:
     """``ds[()]``; a ValueError ``PATH: a damaged WHAT (its NAME ...)`` where a filter of the
     dataset fails: a checksum that does not match its data (``put``), or a compressed chunk
     that does not decompress. Either way the data changed after they were written."""
@@ -191,12 +191,12 @@ def _crc(objs: tuple[h5py.HLObject, ...]) -> int:
     """CRC-32 of the attributes of ``objs`` but CHECKSUM, in a canonical form: JSON, with
     numpy's scalars and arrays as Python's, and bytes (as fixed-length strings read) as str."""
     def plain(v):
+        if isinstance(v, np.ndarray):
+            v = v.tolist()           # Python numbers, bytes for strings
+        elif isinstance(v, np.generic):
+            v = v.item()
         if isinstance(v, bytes):
             return v.decode(errors="surrogateescape")
-        if isinstance(v, np.ndarray | np.generic):
-            return plain(v.tolist()) if isinstance(v, np.ndarray) else plain(v.item())
-        if isinstance(v, list):
-            return [plain(u) for u in v]
-        return v
+        return [plain(u) for u in v] if isinstance(v, list) else v
     attrs = [{k: plain(v) for k, v in o.attrs.items() if k != CHECKSUM} for o in objs]
     return zlib.crc32(json.dumps(attrs, sort_keys=True).encode(errors="surrogateescape"))
