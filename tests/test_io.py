@@ -333,6 +333,32 @@ def test_reads_a_snapshot_gizmo_wrote_in_several_files(tmp_path):
 
 
 @pytest.mark.nojit
+def test_a_run_does_not_start_from_repeated_particle_ids(tmp_path):
+    """IDs are how a run's particles are told apart after the engine re-sorts them (and how
+    snapshots are compared with GIZMO's): a start from a snapshot that repeats one is refused
+    with the ID, as GIZMO's own start refuses it. Reading such a snapshot for analysis, which
+    does not use the IDs, is not."""
+    path = tmp_path / "repeated.hdf5"
+    path.write_bytes(gizmo_snapshot("snapshot_000.hdf5").read_bytes())
+    sets = ["lattice.spacing=420e-6", f'initial.snapshot="{path}"']
+    ids = initial_state(config.load("kolmogorov", sets), start=True)[5]
+    assert np.unique(ids).size == ids.size == 10000             # GIZMO's own are unique
+    with h5py.File(path, "a") as f:
+        twice = int(f["PartType0/ParticleIDs"][4000])
+        f["PartType0/ParticleIDs"][7] = twice
+    with pytest.raises(ValueError, match=rf"repeated.hdf5: its ParticleIDs are not unique "
+                                         rf"\(ID {twice} more than once\)"):
+        initial_state(config.load("kolmogorov", sets), start=True)
+    assert read_snapshot(path).ids[7] == twice
+    with h5py.File(path, "a") as f:                             # two repeated: how many, and one
+        again = int(f["PartType0/ParticleIDs"][9000])
+        f["PartType0/ParticleIDs"][8] = again
+    with pytest.raises(ValueError, match=rf"\(2 IDs, the smallest {min(twice, again)}, more than "
+                                         rf"once\)"):
+        initial_state(config.load("kolmogorov", sets), start=True)
+
+
+@pytest.mark.nojit
 def test_a_gizmo_output_of_snapshots_in_several_files_is_a_run(tmp_path, capsys):
     """GIZMO's output directory of snapshots in several files holds snapdir_NNN folders, not
     snapshot_NNN.hdf5: it is a run directory to info, analyze and vtk as ours is (they said it

@@ -121,8 +121,9 @@ def domain(cfg) -> tuple[Box, float]:
 
 def _from_snapshot(cfg, box, H):
     """(x, v, m, H, ids, t) of the snapshot named by ``initial.snapshot`` (checked against the
-    box). PySPH's output, which does not record its domain, is read in the configured box
-    [0, L_a) (a periodic domain of PySPH's elsewhere folds into it as it is)."""
+    box; its IDs, where it has them, must be unique). PySPH's output, which does not record its
+    domain, is read in the configured box [0, L_a) (a periodic domain of PySPH's elsewhere folds
+    into it as it is)."""
     from ..io import pysph
     from ..io.gizmo import BoxMismatch, read_snapshot, records_box
 
@@ -147,6 +148,17 @@ def _from_snapshot(cfg, box, H):
             raise ValueError(f"{path}: its particles' mass fills {100 * fill:.3g} % of the box "
                              f"domain.lengths = {box.lengths.tolist()} m at fluid.rho_ref; is "
                              f"that {whose} box?")
+    if snap.ids is not None:
+        # GIZMO stops on a repeated ID too (test_id_uniqueness): the run's snapshots could not
+        # tell those particles apart, and every comparison by ID would pair the wrong ones
+        ids, counts = np.unique(snap.ids, return_counts=True)
+        if ids.size != snap.ids.size:
+            twice = ids[counts > 1]
+            which = (f"ID {twice[0]}" if twice.size == 1 else
+                     f"{twice.size} IDs, the smallest {twice[0]},")
+            raise ValueError(f"{path}: its ParticleIDs are not unique ({which} more than once), "
+                             "so they would not tell the run's particles apart; number them "
+                             "1..N")
     if snap.box.dim != box.dim or not np.allclose(snap.box.lengths, box.lengths, rtol=1e-6):
         raise ValueError(f"{cfg.initial.snapshot}: its box {snap.box.lengths.tolist()} m "
                          f"({snap.box.dim}D) is not domain.lengths = {box.lengths.tolist()} m")
