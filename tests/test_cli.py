@@ -82,6 +82,39 @@ def test_analyze_refuses_a_figure_of_empty_kernel_elements(tmp_path):
     assert r.stderr.count("\n") == 1 and "grid points have no particle within H" in r.stderr
 
 
+@pytest.mark.nojit
+def test_analyze_warns_of_kernels_that_hold_little_but_their_own_particle(tmp_path, capsys):
+    """On a lattice a particle's own share of its kernel density is C_d sigma_d f(0) / N_NGB
+    (Wendland C4 in 2D: 9 / N_NGB): above one half, at N_NGB = 16 (9/16), the analysis warns
+    with the share it measured; at the paper's 32 (9/32) it does not. With H below the spacing
+    the kernel holds its own particle alone (100 %) and tau_mol is zero to round-off: the
+    warning is what tells the user that this is H's doing, not the flow's."""
+    box = Box([1.0, 1.0])
+    x = lattice(32, box)
+    rng = np.random.default_rng(3)
+    path = write_snapshot(tmp_path / "snap.hdf5", Snapshot(
+        x=x, v=rng.normal(size=x.shape), m=np.full(len(x), 1 / 1024), box=box,
+        H=np.full(len(x), 0.1), rho=np.ones(len(x))))
+
+    def warned(*opts):
+        assert main(["analyze", str(path), *opts, "--out", str(tmp_path / "a"),
+                     "--no-figures", "--kernel", "wendland_c4"]) == 0
+        err = capsys.readouterr().err.splitlines()
+        assert len(err) <= 1
+        return err[0] if err else None
+
+    assert warned("--n-ngb", "32") is None
+    line = warned("--n-ngb", "16")
+    assert line.startswith(f"molstress: warning: {path}: constant H = ")
+    share = float(line.split("own mass makes ")[1].split(" %")[0])
+    # (the lattice's kernel density at N_NGB = 16 lies ~2 % above m / dl^2, its share below)
+    assert share == pytest.approx(100 * 9 / 16, rel=0.03)
+    assert line.endswith("about 9/N_NGB for wendland_c4 in 2D)")
+    assert "100 %" in warned("--H", str(0.9 / 32))
+    with h5py.File(tmp_path / "a" / "fields.hdf5") as f:
+        assert np.max(np.abs(f["tau"][()])) < 1e-12
+
+
 def test_analyze_with_the_snapshot_H(tmp_path, capsys):
     out = tmp_path / "a"
     assert main(["analyze", str(gizmo_snapshot("snapshot_000.hdf5")), "--out", str(out),

@@ -162,6 +162,7 @@ def _run(args) -> None:
             res = commands.analyze(snapshot, out, n_ngb=args.n_ngb, H=args.H,
                                    kernel=args.kernel, figures=not args.no_figures,
                                    vtk=args.vtk, **reading)
+            _warn(res.warnings)
             for line in [f"{snapshot}:"] * several + res.summary:
                 print(line)
             print(f"fields: {res.fields_path}")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +28,8 @@ class AnalysisOutput:
     H_description: str
     summary: list[str]
     vtu_path: Path | None = None
+    #: advice on the analysis as set up (``few_neighbours``), for the CLI's stderr
+    warnings: list[str] = field(default_factory=list)
 
 
 #: What an analysis takes where neither the user nor the snapshot's header names a kernel or
@@ -83,10 +85,41 @@ def resolve_H(snap, n_ngb: float | None, H: float | str | None) -> tuple[np.ndar
             raise ValueError(f"--H must be finite and > 0, got {H!r}")
         return float(H), f"constant H = {H:.6g} m"
     n_ngb, whose = _n_ngb(snap, n_ngb)
-    spacing = (snap.box.volume / snap.n) ** (1.0 / snap.dim)
+    spacing = _mean_spacing(snap)
     h = kernels.support_radius(n_ngb, spacing, snap.dim)
     return h, (f"constant H = {h:.6g} m from N_NGB = {n_ngb:g}{whose} and mean spacing "
                f"{spacing:.6g} m")
+
+
+def _mean_spacing(snap) -> float:
+    """(V / N)^(1/dim) [m]: the lattice spacing of the snapshot's particles were they on one."""
+    return (snap.box.volume / snap.n) ** (1.0 / snap.dim)
+
+
+#: the share of a kernel's mass (Eq. 2) that its own particle may carry, in the median over the
+#: particles, before an analysis warns that H is too small (Wendland C4 with the paper's N_NGB
+#: = 32 on a 2D lattice: 28 %; a kernel that holds its own particle alone: 100 %)
+SELF_SHARE_LIMIT = 0.5
+
+
+def few_neighbours(f, m, kernel: str, how: str) -> list[str]:
+    """A warning when the particles' own mass makes more than SELF_SHARE_LIMIT of their kernel
+    density, m_i W(0, H_i) / rho_i, in the median (f: ``kernel_fields`` at the particles, m
+    (N,) kg): the kernel velocity U (Eq. 4) is then mostly the particle's own, and the
+    molecular stress of Eq. (10), a kernel sum over the peculiar velocities v_j - U, is small
+    because H is, not because the flow is ordered (a kernel that holds its own particle alone
+    gives tau_mol = 0). On a lattice the share is C_d sigma_d f(0) / N_NGB: 9/32 for Wendland
+    C4 in 2D at the paper's N_NGB = 32."""
+    w = kernels.get(kernel).w
+    share = float(np.median(m * w(0.0, f.H, f.dim) / f.rho))
+    if share <= SELF_SHARE_LIMIT:
+        return []
+    lattice = kernels.NGB_FACTOR[f.dim] * float(w(0.0, 1.0, f.dim))      # C_d sigma_d f(0)
+    return [f"{how}: a particle's own mass makes {100 * share:.3g} % of its kernel density "
+            f"(the median), so its kernel velocity U (Eq. 4) is mostly its own and the kernel "
+            f"element hardly more than the particle: tau_mol (Eq. 10) is small because H is, "
+            f"not because the flow is ordered; give a larger N_NGB or H (on a lattice the "
+            f"share is about {lattice:.3g}/N_NGB for {kernel} in {f.dim}D)"]
 
 
 def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
@@ -106,6 +139,7 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
     kernel, whose = _kernel(snap, kernel)
     out = Path(out)
     f = kernel_fields(snap.x, snap.v, snap.m, h, snap.box, kernel=kernel, a=snap.a)
+    warnings = [f"{snapshot}: {line}" for line in few_neighbours(f, snap.m, kernel, how)]
     pr = principal_stresses(f.tau)
     fields_path = write_fields(out / "fields.hdf5", f, pr,
                                meta={"snapshot": str(snapshot), "time": snap.time, "H": how})
@@ -124,7 +158,7 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
     if figures and snap.dim == 2:
         from .plots import plot_stress_maps
 
-        spacing = (snap.box.volume / snap.n) ** 0.5
+        spacing = _mean_spacing(snap)
         shape = [min(MAX_GRID, max(8, int(round(L / spacing)))) for L in snap.box.lengths]
         axes, pts = grid_points(snap.box, shape)
         X, Y = np.meshgrid(*axes, indexing="ij")
@@ -141,7 +175,7 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
             title=f"{Path(snapshot).name}, t = {snap.time:g} s: molecular stress (Fig. 5 style)"))
     elif figures:
         summary.append(f"figures are drawn for 2D snapshots only (this one is {snap.dim}D)")
-    return AnalysisOutput(fields_path, figs, how, summary, vtu_path)
+    return AnalysisOutput(fields_path, figs, how, summary, vtu_path, warnings)
 
 
 def snapshot_inputs(paths) -> list[Path]:
