@@ -359,6 +359,25 @@ def test_a_run_does_not_start_from_repeated_particle_ids(tmp_path):
 
 
 @pytest.mark.nojit
+def test_a_run_from_a_snapshot_takes_h_from_a_spacing_that_fits_its_particles():
+    """H comes from lattice.spacing: the kolmogorov case's 125 µm on GIZMO's 100² snapshot
+    (420 µm) would hold 32 (125/420)² = 2.8 particles per kernel, and the run blew up at its
+    first step with advice to halve the step. It is refused with the spacing to set; one
+    within a factor 1.25 in neighbours (400 µm, the nearest that divides the box but one:
+    0.91) starts, 350 µm (0.69) does not."""
+    start = f'initial.snapshot="{gizmo_snapshot("snapshot_000.hdf5")}"'
+    with pytest.raises(ValueError, match=r"snapshot_000.hdf5: its 10000 particles lie 0.00042 m "
+                                         r"apart on average, not lattice.spacing = 0.000125 m.*"
+                                         r"H would hold 2.83 of them, not kernel.n_ngb = 32\); "
+                                         r"set lattice.spacing = 0.00042$"):
+        initial_state(config.load("kolmogorov", [start]), start=True)
+    x = initial_state(config.load("kolmogorov", [start, "lattice.spacing=400e-6"]))[0]
+    assert len(x) == 10000
+    with pytest.raises(ValueError, match=r"would hold 22.2 of them"):
+        initial_state(config.load("kolmogorov", [start, "lattice.spacing=350e-6"]))
+
+
+@pytest.mark.nojit
 def test_a_gizmo_output_of_snapshots_in_several_files_is_a_run(tmp_path, capsys):
     """GIZMO's output directory of snapshots in several files holds snapdir_NNN folders, not
     snapshot_NNN.hdf5: it is a run directory to info, analyze and vtk as ours is (they said it

@@ -119,11 +119,34 @@ def domain(cfg) -> tuple[Box, float]:
     return Box(d.lengths, periodic=d.periodic), H
 
 
+#: how far the neighbour number that the run's H holds at a snapshot's mean spacing may lie off
+#: kernel.n_ngb (a factor either way) before a start from it is refused: the nearest spacing
+#: that divides a box of 20 particles a side is within 2.5 %, 8 % in neighbours in 3D
+SPACING_TOLERANCE = 1.25
+
+
+def _check_spacing(cfg, box, n: int, path) -> None:
+    """A ValueError unless lattice.spacing is about the mean spacing (V / n)^(1/dim) of the n
+    particles a run starts from: H (constant, the guess of adaptive H) and the checks on it
+    come from lattice.spacing, and a case's own spacing on a coarser snapshot (the 336²
+    kolmogorov's 125 µm on GIZMO's 100²) gives kernels that hold their own particle alone,
+    so the run blows up at its first step."""
+    spacing = (box.volume / n) ** (1.0 / box.dim)
+    held = cfg.kernel.n_ngb * (cfg.lattice.spacing / spacing) ** box.dim
+    if 1 / SPACING_TOLERANCE <= held / cfg.kernel.n_ngb <= SPACING_TOLERANCE:
+        return
+    fit = box.lengths[0] / max(1, round(box.lengths[0] / spacing))      # divides the box
+    raise ValueError(f"{path}: its {n} particles lie {spacing:.4g} m apart on average, not "
+                     f"lattice.spacing = {cfg.lattice.spacing:g} m, from which H is set (H "
+                     f"would hold {held:.3g} of them, not kernel.n_ngb = {cfg.kernel.n_ngb:g}); "
+                     f"set lattice.spacing = {fit:.6g}")
+
+
 def _from_snapshot(cfg, box, H):
     """(x, v, m, H, ids, t) of the snapshot named by ``initial.snapshot`` (checked against the
-    box; its IDs, where it has them, must be unique). PySPH's output, which does not record its
-    domain, is read in the configured box [0, L_a) (a periodic domain of PySPH's elsewhere folds
-    into it as it is)."""
+    box and lattice.spacing, ``_check_spacing``; its IDs, where it has them, must be unique).
+    PySPH's output, which does not record its domain, is read in the configured box [0, L_a)
+    (a periodic domain of PySPH's elsewhere folds into it as it is)."""
     from ..io import pysph
     from ..io.gizmo import BoxMismatch, read_snapshot, records_box
 
@@ -162,6 +185,7 @@ def _from_snapshot(cfg, box, H):
     if snap.box.dim != box.dim or not np.allclose(snap.box.lengths, box.lengths, rtol=1e-6):
         raise ValueError(f"{cfg.initial.snapshot}: its box {snap.box.lengths.tolist()} m "
                          f"({snap.box.dim}D) is not domain.lengths = {box.lengths.tolist()} m")
+    _check_spacing(cfg, box, len(snap.m), path)
     # the snapshot's H is a starting guess for adaptive H; constant H is the lattice's
     adaptive = cfg.kernel.smoothing == "adaptive" and snap.H is not None
     Hs = snap.H.astype(float) if adaptive else np.full(len(snap.m), H)
