@@ -51,6 +51,8 @@ def test_box_minimum_image_and_wrap():
     np.testing.assert_allclose(box.minimum_image([[0.9, 1.9]]), [[-0.1, 1.9]])
     np.testing.assert_allclose(box.wrap([[-0.25, 1.5], [1.0, 0.0]]), [[0.75, 1.5], [0.0, 0.0]])
     assert box.dim == 2 and box.volume == 2.0
+    assert box.mean_spacing(200) == pytest.approx(0.1)                 # 10 x 20 at 0.1 m
+    assert Box([0.4, 0.2, 0.1]).mean_spacing(8 * 4 * 2) == pytest.approx(0.05)
     assert box.contains(np.array([[5.0, 2.0]]))[0] and not box.contains(np.array([[0.0, 2.1]]))[0]
     with pytest.raises(ValueError):
         Box([1.0, -1.0])

@@ -85,15 +85,10 @@ def resolve_H(snap, n_ngb: float | None, H: float | str | None) -> tuple[np.ndar
             raise ValueError(f"--H must be finite and > 0, got {H!r}")
         return float(H), f"constant H = {H:.6g} m"
     n_ngb, whose = _n_ngb(snap, n_ngb)
-    spacing = _mean_spacing(snap)
+    spacing = snap.box.mean_spacing(snap.n)
     h = kernels.support_radius(n_ngb, spacing, snap.dim)
     return h, (f"constant H = {h:.6g} m from N_NGB = {n_ngb:g}{whose} and mean spacing "
                f"{spacing:.6g} m")
-
-
-def _mean_spacing(snap) -> float:
-    """(V / N)^(1/dim) [m]: the lattice spacing of the snapshot's particles were they on one."""
-    return (snap.box.volume / snap.n) ** (1.0 / snap.dim)
 
 
 #: the share of a kernel's mass (Eq. 2) that its own particle may carry, in the median over the
@@ -158,7 +153,7 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
     if figures and snap.dim == 2:
         from .plots import plot_stress_maps
 
-        spacing = _mean_spacing(snap)
+        spacing = snap.box.mean_spacing(snap.n)
         shape = [min(MAX_GRID, max(8, int(round(L / spacing)))) for L in snap.box.lengths]
         axes, pts = grid_points(snap.box, shape)
         X, Y = np.meshgrid(*axes, indexing="ij")

@@ -59,7 +59,7 @@ def grid_state(snap, refine: int = 2) -> GridState:
         raise ValueError(f"the report needs 2D snapshots, this one is {snap.dim}D")
     if snap.box.lengths[0] != snap.box.lengths[1]:
         raise ValueError("the report needs a square box (isotropic spectrum)")
-    spacing = (snap.box.volume / snap.n) ** 0.5
+    spacing = snap.box.mean_spacing(snap.n)
     n = refine * int(round(snap.box.lengths[0] / spacing))
     axes, _ = grid_points(snap.box, (n, n))
     X, Y = np.meshgrid(*axes, indexing="ij")
@@ -220,7 +220,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     i_star = int(np.argmin(np.abs(t - t_star)))
     st = grid_state(read_snapshot(paths[i_star]))
     summary["t_star"] = float(st.t)
-    H = kernels.support_radius(n_ngb, (st.snap.box.volume / st.snap.n) ** 0.5, 2)
+    H = kernels.support_radius(n_ngb, st.snap.box.mean_spacing(st.snap.n), 2)
     k_kernel = 2 * np.pi / (2 * H)
     shown = spec if spec is not None else spectra[i_star]
     fits = _fits(shown, k2, k_kernel) if forced else {}

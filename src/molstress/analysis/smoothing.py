@@ -28,7 +28,7 @@ def adaptive_H(x, box: Box, n_ngb: float = 32.0, kernel: str = "wendland_c4", po
     if not (np.isfinite(n_ngb) and n_ngb > 0):
         raise ValueError(f"n_ngb must be finite and > 0, got {n_ngb!r}")
     if H_max is None:
-        spacing = (box.volume / x.shape[0]) ** (1.0 / dim)
+        spacing = box.mean_spacing(x.shape[0])
         H_max = 2.0 * _kernels.support_radius(n_ngb, spacing, dim)
         per = box.lengths[box.periodic]
         if per.size:

@@ -73,7 +73,7 @@ def taylor_green_kernel_error(x, v, m, box, a, n_ngb=32.0, kernel="wendland_c4")
     x, v: (N, 2+) [m], [m/s] (the first two axes are used); m: (N,) [kg]; box: the 2D box.
     """
     x, v = x[:, :2], v[:, :2]
-    spacing = (box.volume / x.shape[0]) ** 0.5
+    spacing = box.mean_spacing(x.shape[0])
     H = kernels.support_radius(n_ngb, spacing, 2)
     shape = [2 * int(round(L / spacing)) for L in box.lengths]
     ex = taylor_green_velocity(x, box, a)
@@ -131,7 +131,7 @@ def _check_spacing(cfg, box, n: int, path) -> None:
     come from lattice.spacing, and a case's own spacing on a coarser snapshot (the 336²
     kolmogorov's 125 µm on GIZMO's 100²) gives kernels that hold their own particle alone,
     so the run blows up at its first step."""
-    spacing = (box.volume / n) ** (1.0 / box.dim)
+    spacing = box.mean_spacing(n)
     held = cfg.kernel.n_ngb * (cfg.lattice.spacing / spacing) ** box.dim
     if 1 / SPACING_TOLERANCE <= held / cfg.kernel.n_ngb <= SPACING_TOLERANCE:
         return

@@ -35,6 +35,10 @@ class Box:
         """Length, area or volume of the box [m^dim]."""
         return float(np.prod(self.lengths))
 
+    def mean_spacing(self, n: int) -> float:
+        """(V / n)^(1/dim) [m]: the spacing of n particles in the box were they on a lattice."""
+        return (self.volume / n) ** (1.0 / self.dim)
+
     def minimum_image(self, dx: np.ndarray) -> np.ndarray:
         """Displacements (..., dim) mapped to the nearest periodic image on periodic axes."""
         dx = np.array(dx, dtype=np.float64)
