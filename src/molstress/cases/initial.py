@@ -132,9 +132,10 @@ def _check_spacing(cfg, box, n: int, path) -> None:
     kolmogorov's 125 µm on GIZMO's 100²) gives kernels that hold their own particle alone,
     so the run blows up at its first step."""
     spacing = box.mean_spacing(n)
-    held = cfg.kernel.n_ngb * (cfg.lattice.spacing / spacing) ** box.dim
-    if 1 / SPACING_TOLERANCE <= held / cfg.kernel.n_ngb <= SPACING_TOLERANCE:
+    ratio = (cfg.lattice.spacing / spacing) ** box.dim     # neighbours held / kernel.n_ngb
+    if 1 / SPACING_TOLERANCE <= ratio <= SPACING_TOLERANCE:
         return
+    held = ratio * cfg.kernel.n_ngb
     fit = box.lengths[0] / max(1, round(box.lengths[0] / spacing))      # divides the box
     raise ValueError(f"{path}: its {n} particles lie {spacing:.4g} m apart on average, not "
                      f"lattice.spacing = {cfg.lattice.spacing:g} m, from which H is set (H "
