@@ -363,8 +363,8 @@ def test_a_run_from_a_snapshot_takes_h_from_a_spacing_that_fits_its_particles():
     """H comes from lattice.spacing: the kolmogorov case's 125 µm on GIZMO's 100² snapshot
     (420 µm) would hold 32 (125/420)² = 2.8 particles per kernel, and the run blew up at its
     first step with advice to halve the step. It is refused with the spacing to set; one
-    within a factor 1.25 in neighbours (400 µm, the nearest that divides the box but one:
-    0.91) starts, 350 µm (0.69) does not."""
+    within a factor 1.25 in neighbours (400 µm, 105 to the box: 0.91) starts, 350 µm (120 to
+    the box: 0.69) does not."""
     start = f'initial.snapshot="{gizmo_snapshot("snapshot_000.hdf5")}"'
     with pytest.raises(ValueError, match=r"snapshot_000.hdf5: its 10000 particles lie 0.00042 m "
                                          r"apart on average, not lattice.spacing = 0.000125 m.*"
