@@ -28,6 +28,22 @@ def random_set(rng, n, dim, L=1.0, periodic=True):
     return x, v, m, box
 
 
+def compile_fresh(seconds):
+    """Compile new functions (each a fresh dispatcher, so never from numba's cache) until
+    molstress's compile clock (``_jit.compiling``) has run ``seconds``; returns how long it
+    ran. Needs the JIT."""
+    import numba as nb
+
+    from molstress import _jit
+
+    clock = _jit.compiling()
+    start = clock.seconds()
+    while clock.seconds() - start < seconds:
+        inner = nb.njit(lambda a: np.sqrt(a * a + 1.0))
+        nb.njit(lambda a: inner(a).sum())(np.ones(3))
+    return clock.seconds() - start
+
+
 def gizmo_snapshot(name):
     path = GIZMO_DATA / name
     if not path.exists():
@@ -35,5 +51,5 @@ def gizmo_snapshot(name):
     return path
 
 
-__all__ = ["molstress", "random_set", "gizmo_snapshot", "JIT_DISABLED", "GIZMO_DATA",
-           "PYSPH_DATA"]
+__all__ = ["molstress", "random_set", "compile_fresh", "gizmo_snapshot", "JIT_DISABLED",
+           "GIZMO_DATA", "PYSPH_DATA"]

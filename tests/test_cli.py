@@ -1,9 +1,11 @@
 """The command line: real runs, and one-line errors with a non-zero exit (no traceback)."""
 
+import io
 import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import h5py
@@ -16,7 +18,8 @@ from molstress.cli import main
 from molstress.io import Snapshot, read_snapshot, run_snapshots, write_snapshot
 from molstress.io.checkpoint import MAGIC
 
-from .conftest import GIZMO_DATA, PYSPH_DATA, gizmo_snapshot
+from .conftest import (GIZMO_DATA, JIT_DISABLED, PYSPH_DATA, compile_fresh,
+                       gizmo_snapshot)
 
 
 def run(*args, **kw):
@@ -558,3 +561,31 @@ def test_the_commands_a_run_prints_survive_a_shell(tmp_path):
     command = str(err.value).split("start a run from it: ")[1]
     assert shlex.split(command) == ["molstress", "run", "CASE", "--set",
                                     f"initial.snapshot={run / 'snap_002.hdf5'}"]
+
+
+@pytest.mark.skipif(JIT_DISABLED, reason="numba compiles nothing without its JIT")
+def test_a_command_that_compiles_long_says_so_on_a_terminal_unless_run_is_quiet(monkeypatch):
+    """A first run after an install said nothing for 147 s on 2 cores (MFM Taylor–Green)
+    while numba compiled. Now a line on stderr says what it does, where a person watches
+    (a terminal) and the run is not --quiet; a pipe or a log gets nothing."""
+    from molstress import _jit, cli, kernels
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    def compiling(*args):
+        compile_fresh(0.2)
+        time.sleep(0.6)                 # the notice's watcher looks four times a second
+        return []
+
+    monkeypatch.setattr(_jit, "NOTICE_AFTER_S", 0.05)
+    monkeypatch.setattr(kernels, "names", compiling)
+    monkeypatch.setattr(cli, "_run_case", compiling)
+    for argv, terminal, told in [(["kernels"], True, True), (["kernels"], False, False),
+                                 (["run", "taylor-green"], True, True),
+                                 (["run", "taylor-green", "--quiet"], True, False)]:
+        err = Terminal() if terminal else io.StringIO()
+        monkeypatch.setattr(sys, "stderr", err)
+        assert main(argv) == 0
+        assert ("molstress: compiling numba loops" in err.getvalue()) == told, argv

@@ -1,13 +1,21 @@
-"""numba's cache directory follows the compiled sources (STYLE habit 2)."""
+"""numba's cache directory follows the compiled sources (STYLE habit 2); the thread count it
+is given; the time it spends compiling, and the line that tells of it."""
 
+import io
 import os
 import shutil
 import subprocess
 import sys
+import time
 
+import numba as nb
 import pytest
 
 from molstress import _jit
+
+from .conftest import JIT_DISABLED, compile_fresh
+
+needs_jit = pytest.mark.skipif(JIT_DISABLED, reason="numba compiles nothing without its JIT")
 
 
 @pytest.mark.nojit
@@ -59,3 +67,42 @@ def test_a_bad_thread_count_is_one_line_from_the_command_and_an_error_from_the_i
     assert r.stderr.strip().splitlines()[-1] == f"ValueError: {_jit.threads_problem('0')}"
     r = with_threads("", "-m", "molstress", "kernels")
     assert r.returncode == 0 and r.stderr == "" and "wendland_c4" in r.stdout
+
+
+@needs_jit
+def test_the_compile_clock_counts_a_compilation_once_and_a_compiled_call_not_at_all():
+    """A function and the one it calls compile nested: their time is counted once, so it
+    stays within the wall time they took; calling them again compiles nothing."""
+    clock = _jit.compiling()
+    inner = nb.njit(lambda a: a * 3.0)
+    outer = nb.njit(lambda a: inner(a) + 1.0)
+    before, wall = clock.seconds(), time.perf_counter()
+    assert outer(1.0) == 4.0
+    spent, wall = clock.seconds() - before, time.perf_counter() - wall
+    assert 0.0 < spent <= wall
+    before = clock.seconds()
+    assert outer(2.0) == 7.0
+    assert clock.seconds() == before
+
+
+@needs_jit
+def test_a_long_compilation_is_told_once_and_a_short_one_or_none_not_at_all():
+    """A first run after an install compiled for minutes without a word. The notice comes
+    once numba has compiled for after_s seconds within it, once; time spent otherwise, or
+    compiling less, says nothing."""
+    told = io.StringIO()
+    with _jit.compile_notice(told, after_s=0.05):
+        compile_fresh(0.2)
+        time.sleep(0.6)                 # the watcher looks four times a second
+        compile_fresh(0.2)
+        time.sleep(0.6)
+    assert told.getvalue() == (f"molstress: compiling numba loops for this machine, once (a "
+                               f"few minutes; later runs load them from "
+                               f"{nb.config.CACHE_DIR})\n")
+    quiet = io.StringIO()
+    with _jit.compile_notice(quiet, after_s=30.0):
+        compile_fresh(0.2)
+        time.sleep(0.6)
+    with _jit.compile_notice(quiet, after_s=0.05):
+        time.sleep(0.6)
+    assert quiet.getvalue() == ""

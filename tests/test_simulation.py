@@ -24,7 +24,7 @@ from molstress.neighbors import grid_shape
 from molstress.simulation import (CHECKPOINT, FAILURE, PER_PARTICLE, STOP_FILE, Interrupted,
                                   Simulation, SimulationError)
 
-from .conftest import JIT_DISABLED
+from .conftest import JIT_DISABLED, compile_fresh
 
 pytestmark = pytest.mark.skipif(JIT_DISABLED, reason="runs need compiled loops")
 
@@ -1027,3 +1027,24 @@ def test_delta_sph_damps_a_sound_wave_at_its_diffusion_rate(tmp_path, delta):
         D = delta * 0.5 * sim.H * c
         assert np.log(ratio) / (-D * k**2 * s.t) == pytest.approx(1.0, abs=0.25)
 
+
+
+def test_the_wall_time_estimate_leaves_out_what_numba_compiles_meanwhile(tmp_path, capsys):
+    """A cold run compiled ~8 s of loops (a neighbour list's first rebuild among them) within
+    the 20 steps that its estimate times, so a 20² Taylor–Green run that makes ~900 steps/s
+    was estimated at 6.5. Here 1 s of compiling falls in those steps: the rate is timed
+    without it (with it, 20 steps would take over 1 s: under 20 steps/s)."""
+    sim = Simulation(small_tgv(tmp_path, "time.t_end=1"), tmp_path / "run")
+    sim.run(max_steps=30, progress=False)           # whatever the first steps compile
+    calls = []
+    time_step = sim.time_step
+
+    def compiling_at_the_tenth():
+        calls.append(compile_fresh(1.0) if len(calls) == 10 else 0.0)
+        return time_step()
+
+    sim.time_step = compiling_at_the_tenth
+    sim.run(max_steps=40, progress=True)
+    assert sum(calls) >= 1.0
+    rate = re.search(r"estimate: .* at ([0-9.e+]+) steps/s", capsys.readouterr().err)
+    assert float(rate.group(1)) > 40.0

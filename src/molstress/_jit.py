@@ -1,4 +1,6 @@
-"""Where numba keeps its on-disk cache, and a check of the thread count it is given.
+"""Where numba keeps its on-disk cache, a check of the thread count it is given, and how long
+it has compiled in this process (``compiling``), which a run's wall-time estimate leaves out and
+``compile_notice`` tells a person of.
 
 numba's ``cache=True`` keys a cached function on its own file only, so an edit to a function it
 inlines from another file would be missed. We therefore point numba at a cache directory named
@@ -8,9 +10,12 @@ selects a fresh directory. A user's own ``NUMBA_CACHE_DIR`` always wins.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import sys
+import threading
+import time
 from pathlib import Path
 
 PACKAGE_ROOT = Path(__file__).resolve().parent
@@ -83,3 +88,95 @@ def configure() -> None:
     import numba
 
     numba.config.CACHE_DIR = str(cache_dir())
+
+
+#: seconds of compiling in one process after which ``compile_notice`` speaks: more than a run
+#: with a warm cache spends (a WCSPH run compiles its uncached rate pass, ~2 s; see
+#: schemes._support.RATE_MATH), far less than a cold one (one to two and a half minutes on 2
+#: cores)
+NOTICE_AFTER_S = 8.0
+
+
+class _Compiling:
+    """The seconds numba has spent compiling in this process, summed over its top-level
+    compilations (a compilation compiles what it calls, nested; a cache hit is none)."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.depth = 0
+        self.spent = 0.0                # finished top-level compilations
+        self.since = 0.0                # start of the one under way (depth > 0)
+
+    def seconds(self) -> float:
+        with self.lock:
+            return self.spent + (time.perf_counter() - self.since if self.depth else 0.0)
+
+    def on_start(self) -> None:
+        with self.lock:
+            self.depth += 1
+            if self.depth == 1:
+                self.since = time.perf_counter()
+
+    def on_end(self) -> None:
+        with self.lock:
+            self.depth -= 1
+            if self.depth == 0:
+                self.spent += time.perf_counter() - self.since
+
+
+_compiling: _Compiling | None = None
+
+
+def compiling() -> _Compiling:
+    """The process's compile clock (``_Compiling``), started on first call: numba's
+    compilations before it are not counted."""
+    global _compiling
+    if _compiling is None:
+        from numba.core import event
+
+        clock = _Compiling()
+
+        class Listener(event.Listener):
+            def on_start(self, ev):
+                clock.on_start()
+
+            def on_end(self, ev):
+                clock.on_end()
+
+        event.register("numba:compile", Listener())
+        _compiling = clock
+    return _compiling
+
+
+@contextlib.contextmanager
+def compile_notice(stream, after_s: float | None = None):
+    """Within it, one line on ``stream`` once numba has spent ``after_s`` (default
+    ``NOTICE_AFTER_S``) more seconds compiling (cache misses only): that it compiles for this
+    machine, once, into ``numba.config.CACHE_DIR``. Without it a command's first run after an
+    install or an edit of a compiled module said nothing for minutes. A stream that can no
+    longer be written is left alone."""
+    import numba
+    from tqdm import tqdm
+
+    after_s = NOTICE_AFTER_S if after_s is None else after_s
+    clock = compiling()
+    start = clock.seconds()
+    done = threading.Event()
+
+    def watch():
+        while not done.wait(0.25):
+            if clock.seconds() - start >= after_s:
+                try:        # through tqdm, which clears a progress bar and draws it again
+                    tqdm.write(f"molstress: compiling numba loops for this machine, once (a few "
+                               f"minutes; later runs load them from {numba.config.CACHE_DIR})",
+                               file=stream)
+                    stream.flush()
+                except (OSError, ValueError):       # the terminal is gone, or closed
+                    pass
+                return
+
+    threading.Thread(target=watch, daemon=True).start()
+    try:
+        yield
+    finally:
+        done.set()

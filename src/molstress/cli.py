@@ -283,6 +283,18 @@ def _run_case(args) -> None:
         _quiet_stdout()
 
 
+def _compile_notice(args):
+    """``_jit.compile_notice`` on stderr where a person watches it (a terminal) and the command
+    is not ``run --quiet``; nothing otherwise."""
+    import contextlib
+
+    from . import _jit
+
+    if getattr(args, "quiet", False) or not getattr(sys.stderr, "isatty", lambda: False)():
+        return contextlib.nullcontext()
+    return _jit.compile_notice(sys.stderr)
+
+
 class _Told(Exception):
     """The command failed and has told why already."""
 
@@ -290,7 +302,8 @@ class _Told(Exception):
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        _run(args)
+        with _compile_notice(args):
+            _run(args)
     except _Told:
         return EXIT_ERROR
     except BrokenPipeError:

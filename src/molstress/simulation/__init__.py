@@ -14,6 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import _jit
 from .. import config as _config
 from .. import schemes
 from ..cases.initial import domain, initial_state
@@ -611,12 +612,14 @@ class Simulation:
                 self._check(dt_limit)                # a short last step is not a collapse
                 self._outputs(dt, series)
                 prog.update(s.t, s.step, dt)
-                # timed from the fifth step on: the first steps compile what the set-up did
-                # not reach (the demo's estimate read 30 min to 1.6 h for a 35 s run)
+                # timed from the fifth step on, less what numba compiles meanwhile: the first
+                # steps compile what the set-up did not reach (the demo's estimate read 30 min
+                # to 1.6 h for a 35 s run), and so does a neighbour list's first rebuild
                 if steps == WARM_STEPS:
-                    warm = time.perf_counter()
+                    warm = time.perf_counter() - _jit.compiling().seconds()
                 if steps == estimate_after + WARM_STEPS:
-                    rate = estimate_after / (time.perf_counter() - warm)
+                    rate = estimate_after / (time.perf_counter() - _jit.compiling().seconds()
+                                             - warm)
                     left = (t_end - s.t) / dt
                     prog.message(f"estimate: about {left:.3g} more steps "
                                  f"({left * len(s.m):.2g} particle-updates) at {rate:.3g} steps/s"
