@@ -1028,7 +1028,6 @@ def test_delta_sph_damps_a_sound_wave_at_its_diffusion_rate(tmp_path, delta):
         assert np.log(ratio) / (-D * k**2 * s.t) == pytest.approx(1.0, abs=0.25)
 
 
-
 def test_the_wall_time_estimate_leaves_out_what_numba_compiles_meanwhile(tmp_path, capsys):
     """A cold run compiled ~8 s of loops (a neighbour list's first rebuild among them) within
     the 20 steps that its estimate times, so a 20² Taylor–Green run that makes ~900 steps/s
