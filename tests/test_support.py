@@ -120,26 +120,24 @@ def test_lanes_test_four_points_against_a_candidate(rng, wrap1):
     assert out[:8].any() and not out[8]
 
 
-@nb.njit
 def _both_rows(x3, H, offsets, idx, lengths3, periodic3, dim, sigma, table, f, g, count,
                pair_j, pair_dWr, kept_f):
     """Every row through ``row_kernels`` (f, g of all candidates) and ``row_pairs`` (the
-    pairs inside, into pair_j, pair_dWr and kept_f at the row's offset)."""
+    pairs inside, into pair_j, pair_dWr and kept_f at the row's offset). A Python loop over
+    compiled calls: a jitted one inlines both row functions, which took numba 43 s to compile
+    on 2 cores, and these calls compile (and cache) each once on its own."""
     n_coef, lead, b, coefs, rcoefs, wrap0, wrap1, wrap2 = _support.row_kernels_setup(
         table, lengths3, periodic3)
     fb, gb, d = _support.row_buffers(offsets, 0, x3.shape[0])
     for i in range(x3.shape[0]):
-        o = offsets[i]
+        o, e = offsets[i], offsets[i + 1]
         _support.row_kernels(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
                              coefs, rcoefs, n_coef, lead, fb, gb, d)
-        for q in range(offsets[i + 1] - o):
-            f[o + q] = fb[q]
-            g[o + q] = gb[q]
+        f[o:e], g[o:e] = fb[:e - o], gb[:e - o]
         c = _support.row_pairs(i, x3, H, offsets, idx, wrap0, wrap1, wrap2, dim, sigma, b,
                                coefs, rcoefs, n_coef, lead, pair_j, pair_dWr, gb, fb, d)
-        count[i] = c
-        for q in range(c):
-            kept_f[o + q] = fb[q]
+        count[i] = c = int(c)         # an unsigned count, as the passes' (``_cells.index``)
+        kept_f[o:o + c] = fb[:c]
 
 
 @pytest.mark.nojit
