@@ -14,15 +14,15 @@ import h5py
 import numpy as np
 import pytest
 
-from molstress import config
+from molstress import _jit, config
 from molstress.cases.initial import kolmogorov_mode, taylor_green_mode
 from molstress.core.box import Box
 from molstress.io import read_snapshot, run_snapshots
 from molstress.io.checkpoint import read_checkpoint
 from molstress.io.timeseries import read_timeseries
 from molstress.neighbors import grid_shape
-from molstress.simulation import (CHECKPOINT, FAILURE, PER_PARTICLE, STOP_FILE, Interrupted,
-                                  Simulation, SimulationError)
+from molstress.simulation import (CHECKPOINT, FAILURE, PER_PARTICLE, STOP_FILE, WARM_STEPS,
+                                  Interrupted, Simulation, SimulationError)
 
 from .conftest import JIT_DISABLED, compile_fresh
 
@@ -1031,19 +1031,28 @@ def test_delta_sph_damps_a_sound_wave_at_its_diffusion_rate(tmp_path, delta):
 def test_the_wall_time_estimate_leaves_out_what_numba_compiles_meanwhile(tmp_path, capsys):
     """A cold run compiled ~8 s of loops (a neighbour list's first rebuild among them) within
     the 20 steps that its estimate times, so a 20² Taylor–Green run that makes ~900 steps/s
-    was estimated at 6.5. Here 1 s of compiling falls in those steps: the rate is timed
-    without it (with it, 20 steps would take over 1 s: under 20 steps/s)."""
+    was estimated at 6.5. Here 1 s of compiling falls in those steps: the estimated rate must
+    beat what they would make with half of it in their wall time (with all of it, under
+    20 / (1 s + their own) steps/s). Their own wall time is clocked here: a fixed bound of
+    40 steps/s failed on a loaded machine (pytest-xdist beside CI's no-JIT pass), where the
+    estimate read 18 steps/s, 1.1 s for the 20 steps without compiling."""
     sim = Simulation(small_tgv(tmp_path, "time.t_end=1"), tmp_path / "run")
     sim.run(max_steps=30, progress=False)           # whatever the first steps compile
-    calls = []
-    time_step = sim.time_step
+    calls, walls, compiled = [], [], []
+    time_step, clock = sim.time_step, _jit.compiling()
 
-    def compiling_at_the_tenth():
+    def compiling_at_the_tenth():                   # called at the start of each step
+        walls.append(time.perf_counter())
+        compiled.append(clock.seconds())
         calls.append(compile_fresh(1.0) if len(calls) == 10 else 0.0)
         return time_step()
 
     sim.time_step = compiling_at_the_tenth
     sim.run(max_steps=40, progress=True)
     assert sum(calls) >= 1.0
+    timed = slice(WARM_STEPS, WARM_STEPS + 20)      # steps 6 to 25, as the estimate
+    spent = compiled[timed.stop] - compiled[timed.start]
+    steps_alone = walls[timed.stop] - walls[timed.start] - spent
     rate = re.search(r"estimate: .* at ([0-9.e+]+) steps/s", capsys.readouterr().err)
-    assert float(rate.group(1)) > 40.0
+    assert spent >= 1.0
+    assert float(rate.group(1)) > 20 / (steps_alone + 0.5 * spent)
