@@ -12,6 +12,9 @@ GIZMO_DATA = REPO.parent / "shared" / "data" / "gizmo-kolmogorov-mode-100"
 #: real PySPH output, made as its README says
 PYSPH_DATA = Path(__file__).resolve().parent / "data" / "pysph"
 JIT_DISABLED = os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
+#: for a test that runs compiled loops or counts what numba compiles: with NUMBA_DISABLE_JIT
+#: there are none
+needs_jit = pytest.mark.skipif(JIT_DISABLED, reason="needs numba's JIT (NUMBA_DISABLE_JIT=1)")
 
 
 @pytest.fixture
@@ -52,4 +55,4 @@ def gizmo_snapshot(name):
 
 
 __all__ = ["molstress", "random_set", "compile_fresh", "gizmo_snapshot", "JIT_DISABLED",
-           "GIZMO_DATA", "PYSPH_DATA"]
+           "needs_jit", "GIZMO_DATA", "PYSPH_DATA"]

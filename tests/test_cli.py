@@ -18,8 +18,8 @@ from molstress.cli import main
 from molstress.io import Snapshot, read_snapshot, run_snapshots, write_snapshot
 from molstress.io.checkpoint import MAGIC
 
-from .conftest import (GIZMO_DATA, JIT_DISABLED, PYSPH_DATA, compile_fresh,
-                       gizmo_snapshot)
+from .conftest import (GIZMO_DATA, PYSPH_DATA, compile_fresh, gizmo_snapshot,
+                       needs_jit)
 
 
 def run(*args, **kw):
@@ -563,7 +563,7 @@ def test_the_commands_a_run_prints_survive_a_shell(tmp_path):
                                     f"initial.snapshot={run / 'snap_002.hdf5'}"]
 
 
-@pytest.mark.skipif(JIT_DISABLED, reason="numba compiles nothing without its JIT")
+@needs_jit
 def test_a_command_that_compiles_long_says_so_on_a_terminal_unless_run_is_quiet(monkeypatch):
     """A first run after an install said nothing for 147 s on 2 cores (MFM Taylor–Green)
     while numba compiled. Now a line on stderr says what it does, where a person watches

@@ -13,9 +13,7 @@ import pytest
 
 from molstress import _jit
 
-from .conftest import JIT_DISABLED, compile_fresh
-
-needs_jit = pytest.mark.skipif(JIT_DISABLED, reason="numba compiles nothing without its JIT")
+from .conftest import compile_fresh, needs_jit
 
 
 @pytest.mark.nojit

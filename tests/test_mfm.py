@@ -14,7 +14,7 @@ from molstress.schemes import mfm
 from molstress.schemes.mfm import LIMITERS, _loops
 from molstress.simulation import Simulation, _Lists
 
-from .conftest import JIT_DISABLED, gizmo_snapshot
+from .conftest import gizmo_snapshot, needs_jit
 
 
 def tgv(*sets):
@@ -193,7 +193,7 @@ def test_faces_are_antisymmetric_so_momentum_is_conserved(smoothing, low_mach):
     assert np.abs(F).max() > 0.1
 
 
-@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@needs_jit
 @pytest.mark.parametrize("low_mach", [1.0, 0.1])
 def test_uniform_flow_changes_nothing_on_a_perturbed_lattice(tmp_path, low_mach):
     """Galilean invariance: a uniform velocity added to a perturbed lattice changes no
@@ -219,7 +219,7 @@ def test_uniform_flow_changes_nothing_on_a_perturbed_lattice(tmp_path, low_mach)
     assert np.abs(runs[0].v3).max() > 1e-6      # the perturbed lattice does move
 
 
-@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@needs_jit
 @pytest.mark.parametrize("smoothing", ["constant", "adaptive"])
 def test_uniform_pressure_gives_no_acceleration_on_the_lattice(smoothing):
     """On the lattice the faces of each particle close (Σ_j A_ij = 0) and a uniform pressure
@@ -233,7 +233,7 @@ def test_uniform_pressure_gives_no_acceleration_on_the_lattice(smoothing):
     assert np.abs(a3).max() < 1e-13 * p[0] / (rho[0] * 0.05)
 
 
-@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@needs_jit
 @pytest.mark.parametrize("scheme", ["mfm", "wcsph"])
 def test_adaptive_H_meets_the_neighbour_number(scheme):
     """Both schemes' adaptive H is GIZMO's rule, as analysis.adaptive_H solves it; with equal
@@ -250,7 +250,7 @@ def test_adaptive_H_meets_the_neighbour_number(scheme):
 
 # -- flows ------------------------------------------------------------------------------------
 
-@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@needs_jit
 def test_laminar_kolmogorov_amplitude(tmp_path):
     """From rest to the laminar profile u1 = χ/(νk²+μ) sin(k x2): Table I fluid, forcing and k2
     at Δl = 125 µm in a box of one wavelength (48 x 48). MFM's numerical viscosity at this
@@ -270,7 +270,7 @@ def test_laminar_kolmogorov_amplitude(tmp_path):
     np.testing.assert_array_equal(s.m, s.m[0])            # no mass crosses a face
 
 
-@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@needs_jit
 @pytest.mark.parametrize("nu", [0.01, 0.1])
 def test_taylor_green_decays_at_the_viscous_rate_until_the_lattice_breaks_up(tmp_path, nu):
     """Taylor–Green (Re = 100 and 10) on 64 x 64 to t = 0.06 s, before the stretched lattice
@@ -334,7 +334,7 @@ def standard_free_mode(tmp_path_factory):
     return free_mode_nu_eff(tmp_path_factory.mktemp("standard"))
 
 
-@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@needs_jit
 def test_conservative_limiters_are_more_dissipative(tmp_path, standard_free_mode):
     """GIZMO's conservative limiters (no overshoot at faces) damp the free Kolmogorov mode at
     Δl = 420 µm far more than its standard ones: ν_eff ≈ 16 ν against 5.8 ν over 20 ms (see the
@@ -346,7 +346,7 @@ def test_conservative_limiters_are_more_dissipative(tmp_path, standard_free_mode
     assert conservative > 2 * standard
 
 
-@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@needs_jit
 def test_low_mach_correction_cuts_the_numerical_viscosity(tmp_path, standard_free_mode):
     """The free Kolmogorov mode's numerical viscosity ν_eff - ν comes from the Riemann
     solver's upwind term (the limiters leave jumps at the faces): with the velocity jumps
@@ -357,7 +357,7 @@ def test_low_mach_correction_cuts_the_numerical_viscosity(tmp_path, standard_fre
     assert nu < low < nu + 0.15 * (standard - nu)
 
 
-@pytest.mark.skipif(JIT_DISABLED, reason="needs compiled loops")
+@needs_jit
 def test_against_gizmo_on_its_own_initial_condition(tmp_path):
     """GIZMO's MFM (same kernel, N_NGB, EOS and ν) decays the mode of snapshot_000 from 0.7127
     to 0.6330 m/s in 0.01 s (snapshot_002). Ours from the same particles: within 0.5 % in

@@ -16,9 +16,7 @@ from molstress.io.timeseries import read_timeseries
 from molstress.report import build_report
 from molstress.simulation import Simulation
 
-from .conftest import JIT_DISABLED, gizmo_snapshot
-
-needs_jit = pytest.mark.skipif(JIT_DISABLED, reason="runs need compiled loops")
+from .conftest import gizmo_snapshot, needs_jit
 
 
 @pytest.fixture(scope="module")

@@ -24,9 +24,9 @@ from molstress.neighbors import grid_shape
 from molstress.simulation import (CHECKPOINT, FAILURE, PER_PARTICLE, STOP_FILE, WARM_STEPS,
                                   Interrupted, Simulation, SimulationError)
 
-from .conftest import JIT_DISABLED, compile_fresh
+from .conftest import compile_fresh, needs_jit
 
-pytestmark = pytest.mark.skipif(JIT_DISABLED, reason="runs need compiled loops")
+pytestmark = needs_jit
 
 
 def small_tgv(tmp_path, *sets, name="run"):
