@@ -256,10 +256,22 @@ def test_info_on_pysph_output_without_its_domain(tmp_path, capsys):
 
 def test_nozzle_command(tmp_path, capsys):
     assert main(["nozzle", "--out", str(tmp_path)]) == 0
-    out = capsys.readouterr().out
+    out, err = capsys.readouterr()
     assert "tau_mol,11 < 0 everywhere on the centre line: yes" in out
     assert "d1 tau_mol,11 < 0 downstream: yes" in out
+    assert err == ""                           # 0.34 % off the continuum curve at N_NGB = 32
     assert (tmp_path / "nozzle.png").stat().st_size > 10_000
+
+
+def test_nozzle_warns_when_the_kernel_spans_too_few_sites(tmp_path, capsys):
+    """At N_NGB = 8 the kernel sums are 58 % off the integrals of Eq. (15): still a result (the
+    signs hold), with one warning line that says why it is off."""
+    assert main(["nozzle", "--out", str(tmp_path), "--n-ngb", "8"]) == 0
+    out, err = capsys.readouterr()
+    assert "largest deviation of tau_mol,11 from the continuum curve: 57.74 %" in out
+    assert err.startswith("molstress: warning: nozzle: tau_mol,11 lies 57.7 % off its "
+                          "continuum curve (more than 5 %): H = 0.016 m from N_NGB = 8")
+    assert err.endswith("give a larger --n-ngb\n") and err.count("\n") == 1
 
 
 @pytest.mark.nojit

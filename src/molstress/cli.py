@@ -195,6 +195,7 @@ def _run(args) -> None:
     elif args.command == "nozzle":
         res, fig = commands.nozzle(args.out, a=args.a, spacing=args.spacing, n_ngb=args.n_ngb,
                                    kernel=args.kernel)
+        _warn(res.warnings())
         for line in res.conclusions():
             print(line)
         print(f"figure: {fig}")

@@ -38,3 +38,17 @@ def test_bad_parameters():
         nozzle_profile(spacing=-1.0)
     with pytest.raises(ValueError, match="too short"):
         nozzle_profile(spacing=0.1, length=0.5)
+
+
+def test_the_deviation_falls_with_n_ngb_and_warns_above_its_limit():
+    """The kernel sums approach the integrals of Eq. (15) as the kernel spans more lattice
+    sites; the deviation is set by N_NGB (H/Δl), hardly by the spacing (the channel's length in
+    spacings moves its fourth digit), and a result beyond DEVIATION_LIMIT says so."""
+    from molstress.analysis.nozzle import DEVIATION_LIMIT
+
+    devs = [nozzle_profile(spacing=0.02, n_ngb=n).deviation for n in (8, 12, 16, 20, 32)]
+    assert all(a > b for a, b in zip(devs, devs[1:]))
+    assert devs[0] > 10 * DEVIATION_LIMIT and devs[-1] < DEVIATION_LIMIT / 10
+    assert nozzle_profile(spacing=0.01, n_ngb=8).deviation == pytest.approx(devs[0], rel=1e-3)
+    assert len(nozzle_profile(spacing=0.02, n_ngb=8).warnings()) == 1
+    assert nozzle_profile(spacing=0.02, n_ngb=32).warnings() == []

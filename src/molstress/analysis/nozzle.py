@@ -28,6 +28,11 @@ from .fields import kernel_fields
 #: number over its epsilon (below, the sums of squared velocities lose digits) to its largest.
 TINY = np.finfo(np.float64).tiny / np.finfo(np.float64).eps
 HUGE = np.finfo(np.float64).max
+#: The deviation of the discrete tau_mol,11 from its continuum curve beyond which the nozzle
+#: example warns: Wendland C4 in 2D is 0.34 % off at the paper's N_NGB = 32, 4.9 % at 16 and
+#: 58 % at 8, where the kernel sum over a handful of lattice sites is no longer the integral
+#: that Eq. (15) evaluates.
+DEVIATION_LIMIT = 0.05
 
 
 @dataclass(frozen=True)
@@ -47,21 +52,37 @@ class NozzleResult:
     n_ngb: float
     kernel: str
 
+    @property
+    def deviation(self) -> float:
+        """The largest relative deviation of tau11 from tau11_continuum on the centre line."""
+        return float(np.max(np.abs(self.tau11 / self.tau11_continuum - 1)))
+
     def conclusions(self) -> list[str]:
         """The paper's sign conclusions (Sec. III), checked on the discrete profiles."""
         neg = bool(np.all(self.tau11 < 0))
         down = self.x1 > 0
         dneg = bool(np.all(self.dtau11[down] < 0))
-        err = float(np.max(np.abs(self.tau11 / self.tau11_continuum - 1)))
         return [
             f"tau_mol,11 < 0 everywhere on the centre line: {'yes' if neg else 'NO'} "
             "(Eq. 15: the stress vector tau n opposes the flow)",
             f"d1 tau_mol,11 < 0 downstream: {'yes' if dneg else 'NO'} "
             "(the stress grows downstream, so div tau_mol decelerates the flow, Eq. 9)",
-            f"largest deviation of tau_mol,11 from the continuum curve: {100 * err:.2f} %",
+            f"largest deviation of tau_mol,11 from the continuum curve: "
+            f"{100 * self.deviation:.2f} %",
             "the molecular stress is driven by the curvature d2v1/dx1^2 = 2a of the velocity "
             f"field (App. B); here 2a = {2 * self.a:g} 1/(m s)",
         ]
+
+    def warnings(self) -> list[str]:
+        """A line when the discrete stress lies more than DEVIATION_LIMIT off the continuum
+        curve: the kernel then spans too few lattice sites for its sums to approach the
+        integrals of Eq. (15), so the comparison says little about the molecular stress."""
+        if self.deviation <= DEVIATION_LIMIT:
+            return []
+        return [f"nozzle: tau_mol,11 lies {100 * self.deviation:.3g} % off its continuum curve "
+                f"(more than {100 * DEVIATION_LIMIT:g} %): H = {self.H:.3g} m from N_NGB = "
+                f"{self.n_ngb:g} spans too few lattice sites for the kernel sums to approach "
+                f"the integrals of Eq. (15); give a larger --n-ngb"]
 
 
 def nozzle_profile(a: float = 1.0, spacing: float = 0.01, length: float = 1.0,
