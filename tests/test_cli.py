@@ -274,6 +274,27 @@ def test_nozzle_warns_when_the_kernel_spans_too_few_sites(tmp_path, capsys):
     assert err.endswith("give a larger --n-ngb\n") and err.count("\n") == 1
 
 
+def test_demo_tells_the_nozzle_result_before_its_run_starts(tmp_path, monkeypatch):
+    """The demo's lines come as each part is done: the nozzle's before the Kolmogorov run,
+    which takes half a minute (they were all printed at the end)."""
+    from molstress import commands, simulation
+
+    class Started(Exception):
+        pass
+
+    def run_starts(*args, **kwargs):
+        raise Started
+
+    monkeypatch.setattr(simulation, "Simulation", run_starts)
+    lines = commands.demo(tmp_path)
+    nozzle = [next(lines) for _ in range(6)]
+    assert nozzle[0] == "nozzle example (Sec. III):"
+    assert nozzle[3] == "  largest deviation of tau_mol,11 from the continuum curve: 0.34 %"
+    assert nozzle[5] == f"  figure: {tmp_path / 'nozzle' / 'nozzle.png'}"
+    with pytest.raises(Started):
+        next(lines)
+
+
 @pytest.mark.nojit
 @pytest.mark.parametrize("args,msg", [
     (["analyze", "/no/such/file.hdf5"], "no such file"),

@@ -201,7 +201,7 @@ def _run(args) -> None:
         print(f"figure: {fig}")
     elif args.command == "demo":
         for line in commands.demo(args.out):
-            print(line)
+            print(line, flush=True)            # before the next part's progress on stderr
     elif args.command == "report":
         from .report import build_report
 

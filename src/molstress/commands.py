@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -380,27 +381,28 @@ def nozzle(out: str | Path, a: float = 1.0, spacing: float = 0.01, n_ngb: float 
     return res, plot_nozzle(res, Path(out) / "nozzle.png")
 
 
-def demo(out: str | Path = "demo-output", progress: bool | None = None) -> list[str]:
+def demo(out: str | Path = "demo-output", progress: bool | None = None) -> Iterator[str]:
     """What ``make demo`` runs: the nozzle example, then the reduced Kolmogorov flow
     ``kolmogorov-demo`` (Table I physics, 48 x 48 particles, 3 s) and its report, averaged over
-    [1.5, 3] s (the paper's [3, 8.4] s is beyond this short run). Returns the lines to print."""
+    [1.5, 3] s (the paper's [3, 8.4] s is beyond this short run). Yields the lines to print,
+    each part's as soon as it is done (the nozzle's before the run starts)."""
     from . import config
     from .report import build_report
     from .simulation import Simulation
 
     out = Path(out)
     res, fig = nozzle(out / "nozzle")
-    lines = ["nozzle example (Sec. III):", *("  " + c for c in res.conclusions()),
-             f"  figure: {fig}"]
+    yield "nozzle example (Sec. III):"
+    yield from ("  " + c for c in res.conclusions())
+    yield f"  figure: {fig}"
     run_dir = out / "kolmogorov-demo"
     cfg = config.load("kolmogorov-demo", [f"output.dir={config.toml_string(str(run_dir))}"])
     run = Simulation(cfg, run_dir, overwrite=True).run(progress=progress)   # the demo's own
-    lines.append(f"kolmogorov-demo: {len(run.state.m)} particles, {run.state.step} steps to "
-                 f"t = {run.state.t:.3g} s in {run.wall_s:.0f} s")
+    yield (f"kolmogorov-demo: {len(run.state.m)} particles, {run.state.step} steps to "
+           f"t = {run.state.t:.3g} s in {run.wall_s:.0f} s")
     summary = build_report(run_dir, run_dir / "report", interval=(1.5, 3.0), t_star=2.5,
                            progress=progress is not False)
     if summary["reached_interval"]:
-        lines.append(f"  u_rms = {summary['u_rms']:.3g} m/s, Omega = {summary['enstrophy']:.4g} "
-                     f"1/s^2 over [{summary['interval'][0]:.3g}, {summary['interval'][1]:.3g}] s")
-    lines.append(f"  report: {run_dir / 'report' / 'index.html'}")
-    return lines
+        yield (f"  u_rms = {summary['u_rms']:.3g} m/s, Omega = {summary['enstrophy']:.4g} "
+               f"1/s^2 over [{summary['interval'][0]:.3g}, {summary['interval'][1]:.3g}] s")
+    yield f"  report: {run_dir / 'report' / 'index.html'}"
