@@ -77,9 +77,10 @@ class NozzleResult:
         """A line when the discrete stress lies more than DEVIATION_LIMIT off the continuum
         curve: the kernel then spans too few lattice sites for its sums to approach the
         integrals of Eq. (15), so the comparison says little about the molecular stress."""
-        if self.deviation <= DEVIATION_LIMIT:
+        dev = self.deviation
+        if dev <= DEVIATION_LIMIT:
             return []
-        return [f"nozzle: tau_mol,11 lies {100 * self.deviation:.3g} % off its continuum curve "
+        return [f"nozzle: tau_mol,11 lies {100 * dev:.3g} % off its continuum curve "
                 f"(more than {100 * DEVIATION_LIMIT:g} %): H = {self.H:.3g} m from N_NGB = "
                 f"{self.n_ngb:g} spans too few lattice sites for the kernel sums to approach "
                 f"the integrals of Eq. (15); give a larger --n-ngb"]
