@@ -1,5 +1,5 @@
-"""Command line: ``molstress {run,check,report,analyze,vtk,nozzle,demo,kernels}`` (thin: parse,
-call, exit code)."""
+"""Command line: ``molstress {run,check,info,report,analyze,vtk,nozzle,demo,kernels}``
+(thin: parse, call, exit code)."""
 
 from __future__ import annotations
 
@@ -51,7 +51,8 @@ def _parser() -> argparse.ArgumentParser:
                         "rule)")
     a.add_argument("--kernel", default=None,
                    help="default: the snapshot's, from its header, else wendland_c4")
-    a.add_argument("--no-figures", action="store_true")
+    a.add_argument("--no-figures", action="store_true",
+                   help="no molecular_stress.png (fields.hdf5 alone)")
     a.add_argument("--vtk", action="store_true",
                    help="also write fields.vtu, the same fields for ParaView")
 

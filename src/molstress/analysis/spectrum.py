@@ -83,7 +83,7 @@ def fit_power_law(k, E, kmin: float, kmax: float) -> tuple[float, float]:
         raise ValueError(f"fewer than 3 positive bins between {kmin:g} and {kmax:g} 1/m")
     X, Y = np.log(k[sel]), np.log(E[sel])
     A = np.column_stack([X, np.ones_like(X)])
-    coef, res, *_ = np.linalg.lstsq(A, Y, rcond=None)
+    coef = np.linalg.lstsq(A, Y, rcond=None)[0]
     dof = X.size - 2
     resid = Y - A @ coef
     s2 = float(resid @ resid) / dof if dof > 0 else 0.0
