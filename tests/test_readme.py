@@ -1,4 +1,5 @@
-"""The README's command-line synopsis and its library example, held to the code they describe."""
+"""The README held to the code it describes: the command-line synopsis, the make targets, the
+configuration keys it names and its library example."""
 
 import argparse
 import dataclasses
