@@ -6,6 +6,7 @@ import shutil
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import h5py
@@ -26,6 +27,21 @@ def run(*args, **kw):
     """``molstress ARGS`` in a subprocess; kw go to subprocess.run (env, preexec_fn)."""
     return subprocess.run([sys.executable, "-m", "molstress", *args], capture_output=True,
                           text=True, timeout=600, **kw)
+
+
+@pytest.mark.nojit
+def test_a_stdout_without_those_characters_gets_escapes_not_an_error():
+    """On a stdout that cannot encode Δ, µ or … (an ASCII or Latin-1 locale; here
+    PYTHONIOENCODING), they are escaped, where check and info failed with the codec's error;
+    check's output is still the case's TOML (the escapes stand in its comments)."""
+    env = {**os.environ, "PYTHONIOENCODING": "ascii"}
+    r = run("check", "taylor-green", env=env)
+    assert (r.returncode, r.stderr) == (0, "")
+    assert "spacing \\u0394l [m] (Table I: 125 \\xb5m)" in r.stdout
+    assert tomllib.loads(r.stdout) == tomllib.loads(run("check", "taylor-green").stdout)
+    r = run("info", str(GIZMO_DATA), env=env)
+    assert (r.returncode, r.stderr) == (0, "")
+    assert "snapshot_000.hdf5 \\u2026 snapshot_002.hdf5" in r.stdout
 
 
 def test_analyze_a_gizmo_snapshot(tmp_path):
@@ -204,6 +220,7 @@ def test_analyze_names_each_principal_stress(tmp_path):
             continue
         assert all(abs(b) < 1e-12 for r in ranges[:-1] for b in r)
         assert ranges[-1][0] < -1e-3 and ranges[-1][1] < 0
+
 
 def test_info_on_gizmo_data(capsys):
     """GIZMO's folder reads as a run's snapshots (their number and times, from the files),

@@ -302,6 +302,7 @@ class _Told(Exception):
 
 
 def main(argv: list[str] | None = None) -> int:
+    _escape_unencodable()
     args = _parser().parse_args(argv)
     try:
         with _compile_notice(args):
@@ -331,6 +332,15 @@ def main(argv: list[str] | None = None) -> int:
         _tell("molstress: interrupted")
         return 130
     return 0
+
+
+def _escape_unencodable() -> None:
+    """A character that stdout's encoding lacks (Δ, µ, … where the locale is ASCII or Latin-1,
+    or PYTHONIOENCODING says so) is written as its escape, \\u0394, as Python writes it to
+    stderr, where it failed the command: ``check``'s comments carry such characters."""
+    reconfigure = getattr(sys.stdout, "reconfigure", None)    # not on every replaced stream
+    if reconfigure is not None:
+        reconfigure(errors="backslashreplace")
 
 
 def _quiet_stdout() -> None:
