@@ -44,6 +44,28 @@ def test_a_stdout_without_those_characters_gets_escapes_not_an_error():
     assert "snapshot_000.hdf5 \\u2026 snapshot_002.hdf5" in r.stdout
 
 
+def test_an_ascii_locale_reads_and_writes_utf_8(tmp_path):
+    """Under an ASCII locale without Python's UTF-8 mode, where open() and read_text() default
+    to ASCII, the built-in cases are read and our text files written as UTF-8, as anywhere
+    else: check failed there reading a built-in case (its "—"), run writing config.toml (Δl)
+    and report writing index.html (χ); info, analyze and vtk go through it too."""
+    env = {**os.environ, "LC_ALL": "C", "PYTHONUTF8": "0", "PYTHONCOERCECLOCALE": "0"}
+    case = tmp_path / "tg.toml"
+    r = run("check", "taylor-green", "--set", "lattice.spacing=0.1", "--set", "time.t_end=0.02",
+            "--set", f'output.dir="{tmp_path / "tg"}"', env=env, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    case.write_text(r.stdout, encoding="ascii")         # the ASCII escapes of Δ and µ
+    steps = [("run", str(case), "--quiet"), ("info", "tg"), ("report", "tg"),
+             ("analyze", "tg/snapshot_000.hdf5", "--vtk", "--no-figures"), ("vtk", "tg")]
+    for args in steps:
+        r = run(*args, env=env, cwd=tmp_path)
+        assert r.returncode == 0, (args, r.stderr)
+    config = (tmp_path / "tg" / "config.toml").read_bytes().decode("utf-8")
+    assert "spacing Δl [m]" in config
+    assert "Taylor–Green decay" in (tmp_path / "tg" / "report" / "index.html").read_text(
+        encoding="utf-8")
+
+
 def test_analyze_a_gizmo_snapshot(tmp_path):
     out = tmp_path / "ana"
     r = run("analyze", str(gizmo_snapshot("snapshot_002.hdf5")), "--out", str(out))

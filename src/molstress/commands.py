@@ -334,7 +334,8 @@ def _run_info(run: Path) -> tuple[list[str], list[str]]:
     else:
         lines.append(f"{run}: the snapshots of a run (no checkpoint or config.toml)")
     pid = holder(run)
-    failure = whole(Path.read_text, run / FAILURE) if pid is None else None
+    failure = (whole(lambda p: p.read_text(encoding="utf-8"), run / FAILURE) if pid is None
+               else None)
     if ck is not None:
         age = time.time() - (run / CHECKPOINT).stat().st_mtime
         # a failure after a finished run's checkpoint is a resume's, to a later t_end

@@ -269,9 +269,9 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
                                                  out / "taylor_green_decay.png")
     summary["figures"] = {k: str(v.name) for k, v in figs.items()}
     with atomic_path(out / "summary.json") as tmp:
-        tmp.write_text(json.dumps(summary, indent=2, default=float) + "\n")
+        tmp.write_text(json.dumps(summary, indent=2, default=float) + "\n", encoding="utf-8")
     with atomic_path(out / "index.html") as tmp:
-        tmp.write_text(_html(summary))
+        tmp.write_text(_html(summary), encoding="utf-8")
     return summary
 
 

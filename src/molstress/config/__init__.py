@@ -22,7 +22,8 @@ BUILTIN = ("kolmogorov", "kolmogorov-laminar", "kolmogorov-demo", "taylor-green"
 
 
 def _builtin_text(name: str) -> str:
-    return resources.files("molstress.cases.builtin").joinpath(f"{name}.toml").read_text()
+    case = resources.files("molstress.cases.builtin").joinpath(f"{name}.toml")
+    return case.read_text(encoding="utf-8")
 
 
 #: The magnitudes [SI units] a configuration's numbers may take, besides 0. Nothing in a fluid

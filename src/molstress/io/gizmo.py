@@ -184,7 +184,7 @@ def output_parameters(folder: str | os.PathLike) -> dict[str, str]:
     writes into its OutputDir) as {tag: value}, each as written; {} where there is none or it
     cannot be read."""
     try:
-        text = (Path(folder) / GIZMO_PARAMETERS).read_text(errors="replace")
+        text = (Path(folder) / GIZMO_PARAMETERS).read_text(encoding="utf-8", errors="replace")
     except OSError:
         return {}                                # missing or unreadable: as if not there
     words = (line.split("%")[0].split() for line in text.splitlines())  # "Tag value", % a comment

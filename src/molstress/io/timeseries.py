@@ -26,11 +26,11 @@ class TimeSeriesWriter:
         self.cols = columns(dim)
         if not self.path.exists():
             with atomic_path(self.path) as tmp:
-                tmp.write_text(",".join(self.cols) + "\n")
+                tmp.write_text(",".join(self.cols) + "\n", encoding="utf-8")
 
     def write(self, row: dict) -> None:
         try:
-            with open(self.path, "a", newline="") as f:
+            with open(self.path, "a", newline="", encoding="utf-8") as f:
                 f.write(",".join(_fmt(row[c]) for c in self.cols) + "\n")
         except OSError as exc:
             raise_naming(exc, self.path)
@@ -42,7 +42,7 @@ class TimeSeriesWriter:
             raise ValueError(f"{self.path}: the time series of a {dim}D run")
         keep = [rows[0]] + [r for r in rows[1:] if int(r[0]) <= step]
         with atomic_path(self.path) as tmp:
-            tmp.write_text("".join(",".join(r) + "\n" for r in keep))
+            tmp.write_text("".join(",".join(r) + "\n" for r in keep), encoding="utf-8")
         return len(keep) - 1
 
 
@@ -88,7 +88,7 @@ def _checked(path: Path) -> tuple[list[list[str]], int, np.ndarray]:
 def _rows(path: Path) -> list[list[str]]:
     """The file's lines split at commas, without a last line that lacks its newline (a row
     being written, or one a crash cut off: it is neither read nor kept on resume)."""
-    with open(path, newline="") as f:
+    with open(path, newline="", encoding="utf-8") as f:
         text = f.read()
     return list(csv.reader(text[:text.rfind("\n") + 1].splitlines()))
 

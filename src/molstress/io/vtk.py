@@ -141,7 +141,7 @@ def write_pvd(path: str | os.PathLike, entries: Sequence[tuple[float, str | os.P
                       '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
                       "<Collection>", *rows, "</Collection>", "</VTKFile>", ""])
     with atomic_path(path) as tmp:
-        tmp.write_text(text)
+        tmp.write_text(text, encoding="utf-8")
     return path
 
 

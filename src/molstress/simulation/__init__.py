@@ -534,7 +534,7 @@ class Simulation:
         terminal it was told to is gone; on the full disk it may tell of, it is lost."""
         try:
             with atomic_path(self.out / FAILURE) as tmp:
-                tmp.write_text(f"{failure}\n")
+                tmp.write_text(f"{failure}\n", encoding="utf-8")
         except OSError:
             pass
 
@@ -549,7 +549,7 @@ class Simulation:
                     old.unlink()
         cfg_path = self.out / "config.toml"
         with atomic_path(cfg_path) as tmp:
-            tmp.write_text(_config.format_config(self.cfg) + "\n")
+            tmp.write_text(_config.format_config(self.cfg) + "\n", encoding="utf-8")
         series = TimeSeriesWriter(self.out / TIMESERIES, self.box.dim)
         s = self.state
         t_end = self.cfg.time.t_end
