@@ -33,12 +33,16 @@ def run(*args, **kw):
 def test_a_stdout_without_those_characters_gets_escapes_not_an_error():
     """On a stdout that cannot encode Δ, µ or … (an ASCII or Latin-1 locale; here
     PYTHONIOENCODING), they are escaped, where check and info failed with the codec's error;
-    check's output is still the case's TOML (the escapes stand in its comments)."""
+    check's output is still the case's TOML, in its comments and its string values alike
+    (TOML's escapes, where Python's \\xb5 would not read back)."""
     env = {**os.environ, "PYTHONIOENCODING": "ascii"}
-    r = run("check", "taylor-green", env=env)
+    args = ("check", "taylor-green", "--set", 'output.dir="µ-run💧"')
+    r = run(*args, env=env)
     assert (r.returncode, r.stderr) == (0, "")
-    assert "spacing \\u0394l [m] (Table I: 125 \\xb5m)" in r.stdout
-    assert tomllib.loads(r.stdout) == tomllib.loads(run("check", "taylor-green").stdout)
+    assert "spacing \\u0394l [m] (Table I: 125 \\u00b5m)" in r.stdout
+    assert 'dir = "\\u00b5-run\\U0001f4a7"' in r.stdout
+    assert tomllib.loads(r.stdout) == tomllib.loads(run(*args).stdout)
+    assert tomllib.loads(r.stdout)["output"]["dir"] == "µ-run💧"
     r = run("info", str(GIZMO_DATA), env=env)
     assert (r.returncode, r.stderr) == (0, "")
     assert "snapshot_000.hdf5 \\u2026 snapshot_002.hdf5" in r.stdout

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import codecs
 import math
 import os
 import signal
@@ -336,11 +337,23 @@ def main(argv: list[str] | None = None) -> int:
 
 def _escape_unencodable() -> None:
     """A character that stdout's encoding lacks (Δ, µ, … where the locale is ASCII or Latin-1,
-    or PYTHONIOENCODING says so) is written as its escape, \\u0394, as Python writes it to
-    stderr, where it failed the command: ``check``'s comments carry such characters."""
+    or PYTHONIOENCODING says so) is written as its escape, \\u0394, where it failed the
+    command: ``check``'s comments carry such characters. The escapes are TOML's (\\u00b5,
+    not Python's \\xb5), so that a string value of ``check``'s output still reads back."""
+    codecs.register_error(_ESCAPE, _toml_escape)
     reconfigure = getattr(sys.stdout, "reconfigure", None)    # not on every replaced stream
     if reconfigure is not None:
-        reconfigure(errors="backslashreplace")
+        reconfigure(errors=_ESCAPE)
+
+
+_ESCAPE = "molstress.toml_escape"
+
+
+def _toml_escape(err: UnicodeEncodeError) -> tuple[str, int]:
+    """The characters ``err`` could not encode as TOML's \\uXXXX or \\UXXXXXXXX escapes."""
+    bad = err.object[err.start:err.end]
+    return "".join(f"\\u{ord(c):04x}" if ord(c) <= 0xFFFF else f"\\U{ord(c):08x}"
+                   for c in bad), err.end
 
 
 def _quiet_stdout() -> None:
