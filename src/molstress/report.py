@@ -27,7 +27,7 @@ from .analysis import (energy_balance, energy_spectrum, enstrophy, fit_power_law
 from .cases.initial import taylor_green_amplitude, taylor_green_errors, taylor_green_rate
 from .config.schema import Config
 from .io import output_snapshots, pysph, read_snapshot
-from .io.atomic import atomic_path
+from .io.atomic import write_text
 from .io.gizmo import snapshot_time
 from .io.timeseries import read_timeseries
 
@@ -268,10 +268,8 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
         figs["taylor_green"] = plot_taylor_green(ts, analytic, vmax, summary["taylor_green"],
                                                  out / "taylor_green_decay.png")
     summary["figures"] = {k: str(v.name) for k, v in figs.items()}
-    with atomic_path(out / "summary.json") as tmp:
-        tmp.write_text(json.dumps(summary, indent=2, default=float) + "\n", encoding="utf-8")
-    with atomic_path(out / "index.html") as tmp:
-        tmp.write_text(_html(summary), encoding="utf-8")
+    write_text(out / "summary.json", json.dumps(summary, indent=2, default=float) + "\n")
+    write_text(out / "index.html", _html(summary))
     return summary
 
 

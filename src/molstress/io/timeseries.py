@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_path, raise_naming
+from .atomic import raise_naming, write_text
 
 
 def columns(dim: int) -> list[str]:
@@ -25,8 +25,7 @@ class TimeSeriesWriter:
         self.path = Path(path)
         self.cols = columns(dim)
         if not self.path.exists():
-            with atomic_path(self.path) as tmp:
-                tmp.write_text(",".join(self.cols) + "\n", encoding="utf-8")
+            write_text(self.path, ",".join(self.cols) + "\n")
 
     def write(self, row: dict) -> None:
         try:
@@ -41,8 +40,7 @@ class TimeSeriesWriter:
         if rows[0] != self.cols:
             raise ValueError(f"{self.path}: the time series of a {dim}D run")
         keep = [rows[0]] + [r for r in rows[1:] if int(r[0]) <= step]
-        with atomic_path(self.path) as tmp:
-            tmp.write_text("".join(",".join(r) + "\n" for r in keep), encoding="utf-8")
+        write_text(self.path, "".join(",".join(r) + "\n" for r in keep))
         return len(keep) - 1
 
 

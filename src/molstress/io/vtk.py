@@ -22,7 +22,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from ..core import Box, validate
-from .atomic import atomic_path
+from .atomic import atomic_path, write_text
 
 #: VTK's cell type of a single point.
 VTK_VERTEX = 1
@@ -140,8 +140,7 @@ def write_pvd(path: str | os.PathLike, entries: Sequence[tuple[float, str | os.P
     text = "\n".join(['<?xml version="1.0"?>',
                       '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
                       "<Collection>", *rows, "</Collection>", "</VTKFile>", ""])
-    with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+    write_text(path, text)
     return path
 
 

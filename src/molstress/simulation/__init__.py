@@ -21,7 +21,7 @@ from ..cases.initial import domain, initial_state
 from ..core import validate
 from ..core.box import Box, pad3, padded_box
 from ..integrators import kick_drift_kick
-from ..io.atomic import atomic_path, check_dir, make_dir
+from ..io.atomic import check_dir, make_dir, write_text
 from ..io.checkpoint import Checkpoint, check_in_box, read_checkpoint, write_checkpoint
 from ..io.gizmo import (Snapshot, output_snapshots, run_snapshot, run_snapshots, snapshot_number,
                         snapshot_time, write_snapshot)
@@ -533,8 +533,7 @@ class Simulation:
         """Keep the failure's message (with the resume that goes on) in FAILURE, for when the
         terminal it was told to is gone; on the full disk it may tell of, it is lost."""
         try:
-            with atomic_path(self.out / FAILURE) as tmp:
-                tmp.write_text(f"{failure}\n", encoding="utf-8")
+            write_text(self.out / FAILURE, f"{failure}\n")
         except OSError:
             pass
 
@@ -548,8 +547,7 @@ class Simulation:
                 for old in run_files(self.out):
                     old.unlink()
         cfg_path = self.out / "config.toml"
-        with atomic_path(cfg_path) as tmp:
-            tmp.write_text(_config.format_config(self.cfg) + "\n", encoding="utf-8")
+        write_text(cfg_path, _config.format_config(self.cfg) + "\n")
         series = TimeSeriesWriter(self.out / TIMESERIES, self.box.dim)
         s = self.state
         t_end = self.cfg.time.t_end
