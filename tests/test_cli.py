@@ -1,5 +1,6 @@
 """The command line: real runs, and one-line errors with a non-zero exit (no traceback)."""
 
+import errno
 import io
 import os
 import shutil
@@ -19,8 +20,7 @@ from molstress.cli import main
 from molstress.io import Snapshot, read_snapshot, run_snapshots, write_snapshot
 from molstress.io.checkpoint import MAGIC
 
-from .conftest import (GIZMO_DATA, PYSPH_DATA, compile_fresh, gizmo_snapshot,
-                       needs_jit)
+from .conftest import GIZMO_DATA, PYSPH_DATA, compile_fresh, gizmo_snapshot, needs_jit
 
 
 def run(*args, **kw):
@@ -395,10 +395,10 @@ def test_demo_tells_the_nozzle_result_before_its_run_starts(tmp_path, monkeypatc
     (["run", "taylor-green", "--set", "fluid.c_s=1e300"], "fluid.c_s = 1e+300 is beyond the "
      "magnitudes molstress takes"),
     (["check", "taylor-green", "--set", "lattice.spacing=1e-10"], "makes 1e+20 particles"),
-    (["run", "taylor-green", "--out", "TEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
-    (["nozzle", "--out", "INTEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
-    (["analyze", "SNAP", "--out", "INTEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
-    (["vtk", "SNAP", "--out", "INTEXT"], "[Errno 20] a file, not a directory: 'TEXT'"),
+    (["run", "taylor-green", "--out", "TEXT"], "TEXT: a file, not a directory"),
+    (["nozzle", "--out", "INTEXT"], "TEXT: a file, not a directory"),
+    (["analyze", "SNAP", "--out", "INTEXT"], "TEXT: a file, not a directory"),
+    (["vtk", "SNAP", "--out", "INTEXT"], "TEXT: a file, not a directory"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_errors_are_one_line(args, msg, tmp_path):
@@ -437,6 +437,22 @@ def test_errors_are_one_line(args, msg, tmp_path):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
     assert msg in lines[0] and "Traceback" not in r.stderr
+
+
+@pytest.mark.nojit
+def test_a_file_error_reads_path_then_reason():
+    """As cp's and cat's: 'PATH: reason', where Python's str() gives "[Errno 28] reason:
+    'PATH'"; a rename names both files; an error that names no file, or is no OSError, is its
+    str() on one line."""
+    from molstress._errors import describe
+
+    assert describe(OSError(errno.ENOSPC, "No space left on device", "run/snap.hdf5")) == \
+        "run/snap.hdf5: No space left on device"
+    assert describe(PermissionError(errno.EACCES, "Permission denied", b"a", None, "b")) == \
+        "a -> b: Permission denied"
+    assert describe(OSError(errno.EIO, "Input/output error")) == "[Errno 5] Input/output error"
+    assert describe(OSError("disk gone")) == "disk gone"
+    assert describe(ValueError("two\n  lines")) == "two lines"
 
 
 @pytest.mark.nojit
@@ -552,12 +568,12 @@ def test_a_full_disk_is_one_line_and_the_run_resumes_from_its_checkpoint(tmp_pat
 
     first = limited(size["snapshot_000.hdf5"] // 2, tmp_path / "at0")
     assert (first.returncode, first.stderr) == (1, (
-        f"molstress: error: output failed at step 0, t = 0 s: [Errno 27] File too large: "
-        f"'{tmp_path / 'at0' / 'snapshot_000.hdf5'}'; no checkpoint was written\n"))
+        f"molstress: error: output failed at step 0, t = 0 s: "
+        f"{tmp_path / 'at0' / 'snapshot_000.hdf5'}: File too large; no checkpoint was written\n"))
     later = limited((files + size["timeseries.csv"]) // 2, tmp_path / "full")
     assert later.returncode == 1 and later.stderr.count("\n") == 1, later.stderr
     assert later.stderr.startswith("molstress: error: output failed at step ")
-    assert (f"File too large: '{tmp_path / 'full' / 'timeseries.csv'}'; the last good "
+    assert (f"{tmp_path / 'full' / 'timeseries.csv'}: File too large; the last good "
             f"checkpoint is {tmp_path / 'full' / 'checkpoint.hdf5'}") in later.stderr
     assert not [p for p in (tmp_path / "full").iterdir() if p.suffix == ".tmp"]
     assert run("run", "--resume", str(tmp_path / "full")).returncode == 0

@@ -444,6 +444,7 @@ def test_a_multi_file_snapshot_with_a_part_wrong_says_which(tmp_path):
     with pytest.raises(ValueError, match="exactly one file .*, and holds 2"):
         read_snapshot(tmp_path / "uneven")
 
+
 @pytest.mark.nojit
 def test_write_is_atomic(tmp_path, snap):
     """A failed write leaves the previous file intact and no temporary file behind."""
@@ -915,6 +916,7 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
         x3=np.zeros((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)), ab3=np.zeros((n, 3)),
         rho=np.ones(n), p=np.ones(n), m=np.ones(n), H=np.ones(n), vsig=None,
         ids=np.arange(n), t=0.5, step=7, counters={}, config={"case": "x"}))
+
     def attr(key, value):
         def change(f):
             f.attrs[key] = value
@@ -1172,6 +1174,7 @@ def test_info_of_a_run_with_damaged_files_describes_the_rest(tmp_path, snap, cap
     series.write(dict.fromkeys(columns(2), 0) | {"step": 0})
     for k, t in enumerate((0.0, 0.5, 1.25)):
         write_snapshot(run / f"snapshot_00{k}.hdf5", replace(snap, time=t))
+
     def told(status):
         """info's lines (less the checkpoint's age) and error lines, with its status."""
         assert main(["info", str(run)]) == status

@@ -151,6 +151,7 @@ def test_report_errors(tmp_path, monkeypatch):
     for name in ("snapshot_000.hdf5", "snapshot_001.hdf5", "snapshot_002.hdf5"):
         data = gizmo_snapshot("snapshot_000.hdf5").read_bytes()
         (tmp_path / name).write_bytes(data[:len(data) // 2] if name.endswith("1.hdf5") else data)
+
     def reduced(snap):
         raise AssertionError("a snapshot was reduced before the damaged one was found")
 

@@ -282,8 +282,8 @@ def test_a_full_disk_stops_the_run_with_its_step_and_keeps_the_checkpoint(tmp_pa
         sim.run()
     s, ck = sim.state, read_checkpoint(tmp_path / "full" / CHECKPOINT)
     assert str(err.value) == (
-        f"output failed at step {s.step}, t = {s.t:.6g} s: [Errno 28] No space left on device: "
-        f"'{calls[2]}'; the last good checkpoint is {tmp_path / 'full' / CHECKPOINT} "
+        f"output failed at step {s.step}, t = {s.t:.6g} s: {calls[2]}: No space left on device; "
+        f"the last good checkpoint is {tmp_path / 'full' / CHECKPOINT} "
         f"(t = {ck.t:.6g} s)")
     assert 0.015 <= ck.t < s.t and calls[2].name == "snapshot_002.hdf5"
     monkeypatch.setattr(simulation, "write_snapshot", write)
@@ -426,6 +426,7 @@ def test_one_process_at_a_time_runs_a_run(tmp_path, capsys):
 
     run = tmp_path / "run"
     Simulation(small_tgv(tmp_path), run).run(max_steps=5)
+
     def files():                                    # the run's, not the lock's pid
         return {p.name: p.read_bytes() for p in run.iterdir() if p.name != ".lock"}
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import os
 from collections.abc import Iterable
 
 
@@ -18,3 +19,15 @@ def unknown(kind: str, word: str, choices: Iterable[str]) -> ValueError:
     return ValueError(
         f"unknown {kind} {word!r}{did_you_mean(word, choices)}; choose from {', '.join(choices)}"
     )
+
+
+def describe(exc: BaseException) -> str:
+    """``exc`` as one line for a user: an OSError that names its file as ``cp`` and ``cat`` do,
+    'PATH: reason' (Python's str() writes "[Errno 28] No space left on device: 'PATH'"); any
+    other exception as str() gives it, its whitespace runs made single spaces."""
+    if isinstance(exc, OSError) and exc.strerror and exc.filename is not None:
+        where = os.fsdecode(exc.filename)
+        if exc.filename2 is not None:
+            where += f" -> {os.fsdecode(exc.filename2)}"
+        return " ".join(f"{where}: {exc.strerror}".split())
+    return " ".join(str(exc).split())

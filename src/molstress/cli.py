@@ -10,6 +10,8 @@ import os
 import signal
 import sys
 
+from ._errors import describe
+
 EXIT_USAGE = 2
 EXIT_ERROR = 1
 EXIT_PIPE = 128 + signal.SIGPIPE
@@ -185,12 +187,12 @@ def _run(args) -> None:
             try:
                 lines, found = commands.info(path, **reading)
             except (ValueError, OSError) as exc:
-                lines, found = [], [str(exc)]
+                lines, found = [], [describe(exc)]
             for line in lines:
                 print(line)
             sys.stdout.flush()           # before the error lines, where both go to a terminal
             for fault in found:
-                _tell(f"molstress: error: {' '.join(fault.split())}")
+                _tell(f"molstress: error: {fault}")
             faults += found
         if faults:
             raise _Told
@@ -321,7 +323,7 @@ def main(argv: list[str] | None = None) -> int:
         if not isinstance(exc, (ValueError, OSError, SimulationError, Interrupted,
                                 MemoryError)):
             raise
-        msg = " ".join(str(exc).split())
+        msg = describe(exc)
         if isinstance(exc, MemoryError):      # numpy's says how much: "Unable to allocate …"
             msg = f"out of memory{f' ({msg})' if msg else ''}"
         if isinstance(exc, Interrupted):

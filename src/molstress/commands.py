@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from . import kernels
+from ._errors import describe
 from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
 from .io import (output_snapshots, pysph, read_snapshot, write_fields, write_fields_vtu,
@@ -317,7 +318,7 @@ def _run_info(run: Path) -> tuple[list[str], list[str]]:
         try:
             return read(path)
         except (ValueError, OSError) as exc:
-            faults.append(str(exc))
+            faults.append(describe(exc))
             return None
 
     lines, t_max = [], None

@@ -41,12 +41,12 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
             tmp.unlink()
 
 
-
 def write_text(path: str | os.PathLike, text: str) -> None:
     """Write ``text`` to ``path`` atomically (``atomic_path``), as UTF-8 whatever the locale
     (under an ASCII one, Path.write_text's default fails on a Δ or a χ)."""
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
+
 
 def make_dir(path: str | os.PathLike) -> Path:
     """Make the directory ``path`` and its parents where missing; where a file stands in the

@@ -17,6 +17,7 @@ import numpy as np
 from .. import _jit
 from .. import config as _config
 from .. import schemes
+from .._errors import describe
 from ..cases.initial import domain, initial_state
 from ..core import validate
 from ..core.box import Box, pad3, padded_box
@@ -627,8 +628,8 @@ class Simulation:
         except OSError as exc:
             # a full disk or a quota: the outputs are written atomically, so those before this
             # one, the last good checkpoint among them, are whole
-            raise SimulationError(f"output failed at step {s.step}, t = {s.t:.6g} s: {exc}; "
-                                  f"{self._last_good()}") from exc
+            raise SimulationError(f"output failed at step {s.step}, t = {s.t:.6g} s: "
+                                  f"{describe(exc)}; {self._last_good()}") from exc
         finally:
             for sig, h in old.items():
                 signal.signal(sig, h)
