@@ -3,6 +3,8 @@ differences."""
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import integrate, special
 
 from molstress import Box, kernels
@@ -31,6 +33,62 @@ def test_peculiar_momenta_vanish(rng, dim, periodic):
     scale = f.rho * np.abs(f.U).max(axis=1)
     assert np.all(f.rho > 0)
     assert np.all(np.abs(resid).max(axis=1) <= 1e-13 * scale)
+
+
+def assert_fields_close(f, g, V, what, **transform):
+    """Each field of ``f`` equals ``transform[name](field of g)`` (default: itself) to
+    round-off, NaN (an empty kernel) where g's is. Round-off is measured against the field's
+    own scale of g's largest density R, the speed V [m/s] and H: R, V, V/H, R V², R V²/H."""
+    R, H = np.nanmax(g.rho), g.H.max()
+    scales = {"rho": R, "U": V, "grad_U": V / H, "tau": R * V**2, "div_tau": R * V**2 / H,
+              "spherical_force": R * V**2 / H}
+    for name, scale in scales.items():
+        b = transform.get(name, lambda t: t)(getattr(g, name))
+        np.testing.assert_allclose(getattr(f, name), b, rtol=0, atol=1e-9 * scale,
+                                   err_msg=f"{what}: {name}")
+
+
+@pytest.mark.nojit
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), dim=st.integers(1, 3), n=st.integers(1, 40),
+       H=st.floats(0.1, 0.5), boost=st.floats(-50.0, 50.0), shift=st.floats(-3.0, 3.0),
+       scale=st.floats(1e-3, 1e3))
+def test_symmetries_of_the_kernel_element(seed, dim, n, H, boost, shift, scale):
+    """Exact symmetries of Eqs. (2)–(10) on a periodic box, for any particle set: a Galilean
+    boost c shifts U by c and leaves rho, grad U and tau_mol (built of peculiar velocities,
+    Eq. 5) as they were; a translation of particles and points, a relabelling of the
+    particles, and masses scaled by s (rho, tau, div tau and the spherical force scale by s)
+    change nothing else; a mirror x_1 -> L_1 - x_1, v_1 -> -v_1 turns the fields as vectors and
+    tensors do; tau_mol is negative semi-definite (Eq. 10: -Σ m W w w^T)."""
+    rng = np.random.default_rng(seed)
+    x, v, m, box = random_set(rng, n, dim)
+    pts = rng.uniform(0, 1, (6, dim)) * box.lengths
+    base = kernel_fields(x, v, m, H, box, points=pts)
+    c = boost * rng.normal(size=dim)
+    V = np.abs(v).max() + np.abs(c).max()
+    assert_fields_close(kernel_fields(x, v + c, m, H, box, points=pts), base, V, "boost",
+                        U=lambda U: U + c)
+    d = shift * rng.normal(size=dim)
+    assert_fields_close(kernel_fields(box.wrap(x + d), v, m, H, box, points=box.wrap(pts + d)),
+                        base, V, "translation")
+    p = rng.permutation(n)
+    assert_fields_close(kernel_fields(x[p], v[p], m[p], H, box, points=pts), base, V,
+                        "relabelling")
+    assert_fields_close(kernel_fields(x, v, scale * m, H, box, points=pts), base, V, "masses",
+                        **{name: (lambda t: scale * t) for name in
+                           ("rho", "tau", "div_tau", "spherical_force")})
+    R = np.diag([-1.0] + [1.0] * (dim - 1))
+
+    def mirrored(a):
+        return box.wrap(np.where(np.arange(dim) == 0, box.lengths - a, a))
+
+    assert_fields_close(kernel_fields(mirrored(x), v @ R, m, H, box, points=mirrored(pts)),
+                        base, V, "mirror", U=lambda U: U @ R, div_tau=lambda t: t @ R,
+                        spherical_force=lambda t: t @ R, grad_U=lambda G: R @ G @ R,
+                        tau=lambda t: R @ t @ R)
+    full = ~np.isnan(base.tau).any(axis=(1, 2))
+    eig = np.linalg.eigvalsh(base.tau[full])
+    assert np.all(eig <= 1e-12 * np.abs(eig).max(initial=0.0))
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
