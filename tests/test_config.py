@@ -1,12 +1,16 @@
 """Case files: one source of defaults, overrides, and one-line errors before any compilation."""
 
+import os
 import re
 import shutil
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from molstress import config
 from molstress.config.schema import Config
@@ -95,6 +99,40 @@ def test_a_relative_initial_snapshot_is_the_working_directorys(tmp_path, monkeyp
         config.load(case)
     monkeypatch.chdir(tmp_path / "cases")
     assert config.load("mine.toml").initial.snapshot == str(tmp_path / "cases" / "ic.hdf5")
+
+
+@pytest.mark.nojit
+@settings(max_examples=300, deadline=None)
+@given(text=st.text(st.characters(codec="utf-8")))
+def test_any_text_is_written_as_a_toml_string_that_reads_back(text):
+    """Any text that UTF-8 holds (control characters, DEL, quotes, backslashes, line breaks,
+    characters beyond the BMP) is a TOML basic string that tomllib reads back to it: JSON's
+    escapes are TOML's, but JSON leaves DEL (U+007F) bare, which TOML forbids."""
+    assert tomllib.loads(f"k = {config.toml_string(text)}")["k"] == text
+    assert tomllib.loads(f"k = {config.toml_string(text + chr(0x7F))}")["k"] == text + "\x7f"
+
+
+@pytest.mark.nojit
+def test_text_that_utf_8_cannot_hold_is_refused_by_name(tmp_path):
+    """A byte that is not UTF-8, in a command-line argument or a file's name, reaches Python as
+    a lone surrogate, which no TOML file holds: such a run could not write its config.toml
+    (it failed there with "'utf-8' codec can't encode character '\\udcff'", after making its
+    directory). It is refused before, naming the key and the bytes."""
+    latin = os.fsdecode(b"caf\xe9")
+    with pytest.raises(ValueError, match=re.escape(
+            "output.dir = b'caf\\xe9' is not UTF-8 text (a byte of the command line or of a "
+            "file's name that is not UTF-8): a run keeps its configuration in TOML, which is "
+            "UTF-8; give it a UTF-8 name")):
+        config.load("taylor-green", [f'output.dir="{latin}"'])
+    with pytest.raises(ValueError, match=re.escape("initial.snapshot = b'")):
+        config.load("taylor-green", [f'initial.snapshot="{latin}.hdf5"'], new=False)
+    case = tmp_path / f"{latin}.toml"
+    case.write_text("[time]\nt_end = 0.1\n")
+    with pytest.raises(ValueError, match=re.escape(
+            "case = b'caf\\xe9' is not UTF-8 text") + ".*a UTF-8 name or a case key"):
+        config.load(case)
+    case.write_text('case = "cafe"\n')
+    assert config.load(case).output.dir == "runs/cafe"
 
 
 @pytest.mark.nojit

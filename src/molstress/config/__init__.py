@@ -212,6 +212,11 @@ def check(cfg: Config, new: bool = True) -> Config:
     a run to start, so that its initial.snapshot must exist."""
     from .. import kernels
 
+    texts = [("case", cfg.case)] + [(f"{name}.{f.name}", getattr(getattr(cfg, name), f.name))
+                                    for name in SECTIONS for f in fields(getattr(cfg, name))]
+    for where, value in texts:
+        if isinstance(value, str):
+            _utf8(where, value)
     d = cfg.domain
     if d.dim not in (1, 2, 3):
         raise ValueError(f"domain.dim must be 1, 2 or 3, not {d.dim}")
@@ -357,8 +362,28 @@ def unread(cfg: Config, base: Config | None = None) -> list[str]:
 
 def toml_string(text: str) -> str:
     """``text`` as a TOML basic string: quoted, with backslashes, quotes and control characters
-    escaped (JSON's escapes are TOML's), so that a path such as ``C:\\runs`` survives."""
-    return json.dumps(text, ensure_ascii=False)
+    escaped (JSON's escapes are TOML's), so that a path such as ``C:\\runs`` survives. JSON
+    leaves DEL (U+007F) as it is, which TOML forbids in a string."""
+    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
+def _utf8(where: str, text: str) -> None:
+    """ValueError where ``text`` holds what UTF-8 cannot encode: a byte of a command-line
+    argument or a file's name that was not UTF-8, which Python keeps as a lone surrogate
+    (U+DC80 to U+DCFF). A run keeps its configuration as TOML, which is UTF-8 and cannot
+    hold it, so such a run could not write its config.toml."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        try:
+            shown = repr(os.fsencode(text))          # the bytes as they were: b'caf\xe9'
+        except UnicodeEncodeError:                   # a surrogate not made of a byte
+            shown = ascii(text)
+        fix = "give the case file a UTF-8 name or a case key" if where == "case" else \
+            "give it a UTF-8 name"
+        raise ValueError(f"{where} = {shown} is not UTF-8 text (a byte of the "
+                         f"command line or of a file's name that is not UTF-8): a run keeps "
+                         f"its configuration in TOML, which is UTF-8; {fix}") from None
 
 
 def format_config(cfg: Config) -> str:
