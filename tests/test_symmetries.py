@@ -1,8 +1,8 @@
 """Exact symmetries of both schemes' rates on an irregular periodic set with a non-uniform flow:
-Galilean invariance, mirror symmetry and relabelling. Each holds to round-off for the
-continuum equations and for a discretisation built from relative positions and velocities;
-a term written in the lab frame, a limiter that prefers one side or a list that depends on
-the particles' order would break one of them."""
+Galilean invariance, mirror symmetry, the exchange of two axes and relabelling. Each holds to
+round-off for the continuum equations and for a discretisation built from relative positions
+and velocities; a term written in the lab frame, a limiter that prefers one side, an axis
+treated unlike another or a list that depends on the particles' order would break one."""
 
 import numpy as np
 import pytest
@@ -60,7 +60,8 @@ def test_rates_are_galilean_invariant_mirror_symmetric_and_order_free(variant, d
     velocities (0.3 m/s, c_s = 10 m/s):
     - a uniform velocity c added to the flow changes no density, pressure, acceleration or
       signal speed (beyond round-off);
-    - the mirror x_1 -> L_1 - x_1, v_1 -> -v_1 gives the mirrored accelerations;
+    - the mirror x_1 -> L_1 - x_1, v_1 -> -v_1 gives the mirrored accelerations, and so does
+      the exchange of the x_1 and x_2 axes;
     - the particles relabelled give the same rates, relabelled.
     The transport velocity's term ∇·(ρ v (ṽ - v)) (Adami et al. 2013) is in the lab frame and
     changes under a boost where ṽ ≠ v; it is zero here (ṽ = v), as at the start of a run."""
@@ -86,6 +87,11 @@ def test_rates_are_galilean_invariant_mirror_symmetric_and_order_free(variant, d
     rho, p, a, ab, vsig = base
     assert_close(rates(cfg, mirrored_x, v * R, m), (rho, p, a * R, None if ab is None else ab * R,
                                                  vsig), "mirror")
+
+    swap = [1, 0, 2][:dim]                                # x1 <-> x2: L1 = L2 here
+    assert box.lengths[0] == box.lengths[1]
+    assert_close(rates(cfg, x[:, swap], v[:, swap], m),
+                 (rho, p, a[:, swap], None if ab is None else ab[:, swap], vsig), "axes swapped")
 
     order = rng.permutation(len(m))
     got = rates(cfg, x[order], v[order], m[order])
