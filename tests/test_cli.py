@@ -14,7 +14,7 @@ import h5py
 import numpy as np
 import pytest
 
-from molstress import Box
+from molstress import Box, config
 from molstress.cases import lattice
 from molstress.cli import main
 from molstress.io import Snapshot, read_snapshot, run_snapshots, write_snapshot
@@ -635,7 +635,7 @@ def test_a_finished_run_is_done_when_its_line_cannot_be_printed(tmp_path, stdout
 
 
 @pytest.mark.nojit
-def test_the_commands_a_run_prints_survive_a_shell(tmp_path):
+def test_the_commands_a_run_prints_survive_a_shell(tmp_path, monkeypatch):
     """The commands that messages give (resume this run, start one from that snapshot) are
     quoted for a shell: a run directory with a space in its name was printed bare, and the
     command copied from the message named two paths."""
@@ -653,6 +653,14 @@ def test_the_commands_a_run_prints_survive_a_shell(tmp_path):
     command = str(err.value).split("start a run from it: ")[1]
     assert shlex.split(command) == ["molstress", "run", "CASE", "--set",
                                     f"initial.snapshot={run / 'snap_002.hdf5'}"]
+    # a value that opens as TOML's strings and arrays do must be TOML: such a path is quoted
+    monkeypatch.chdir(tmp_path)
+    shutil.copytree(run, "[old]")
+    with pytest.raises(ValueError, match="no checkpoint.hdf5 to resume from") as err:
+        Simulation.resume("[old]")
+    *_, item = shlex.split(str(err.value).split("start a run from it: ")[1])
+    assert item == 'initial.snapshot="[old]/snap_002.hdf5"'
+    assert config._parse_set(item) == {"initial": {"snapshot": "[old]/snap_002.hdf5"}}
 
 
 @needs_jit

@@ -113,6 +113,44 @@ def test_any_text_is_written_as_a_toml_string_that_reads_back(text):
 
 
 @pytest.mark.nojit
+@settings(max_examples=300, deadline=None)
+@given(text=st.text(st.characters(codec="utf-8")) | st.sampled_from(
+    ["[old]/s.hdf5", "2024", "true", "1e5", "'q'", '"q"', "{a", " pad ", "", "a=b", "#x"]))
+def test_a_set_item_that_a_message_gives_reads_back_as_its_string(text):
+    """``set_option`` writes the --set item of a command that a message prints (start a run
+    from a snapshot): bare where that reads back as the string, TOML-quoted where it would not
+    (a path that opens with '[' or reads as a number or boolean, space at either end)."""
+    item = config.set_option("initial.snapshot", text)
+    assert config._parse_set(item) == {"initial": {"snapshot": text}}
+    if text == "[old]/s.hdf5" or text == "2024":
+        assert item == f"initial.snapshot={config.toml_string(text)}"
+    if text.isalpha() and text not in ("true", "false", "inf", "nan"):
+        assert item == f"initial.snapshot={text}"
+
+
+@pytest.mark.nojit
+@pytest.mark.parametrize("value,why", [
+    ('"run1', "Unterminated string"),
+    ("'run1", "Expected \"'\""),
+    ('"C:\\q"', "Unescaped '\\' in a string"),
+    ("[0.042, 0.042", "Unclosed array"),
+    ("{a = 1", "Unclosed inline table"),
+    ('"a\x7fb"', "Illegal character"),
+])
+def test_a_set_value_that_opens_as_toml_must_be_toml(value, why):
+    """A --set value that opens as a TOML string, array or table does was taken, when it was
+    not valid TOML, as a bare word: output.dir='"run1' named a directory '"run1', and an
+    unclosed array was a type error. It is an error that names the key and TOML's reason;
+    bare words are still strings."""
+    with pytest.raises(ValueError, match=re.escape(
+            f"--set output.dir: {value!r} is not a TOML value ({why}") + r".*\); only a bare "
+            r"word is taken as a string$"):
+        config.load("taylor-green", [f"output.dir={value}"])
+    assert config.load("taylor-green", ["output.dir=my run"]).output.dir == "my run"
+    assert config.load("taylor-green", ['output.dir="run1"']).output.dir == "run1"
+
+
+@pytest.mark.nojit
 def test_text_that_utf_8_cannot_hold_is_refused_by_name(tmp_path):
     """A byte that is not UTF-8, in a command-line argument or a file's name, reaches Python as
     a lone surrogate, which no TOML file holds: such a run could not write its config.toml

@@ -19,6 +19,9 @@ EXIT_PIPE = 128 + signal.SIGPIPE
 SNAPSHOTS = ("snapshot files or snapdir folders (GIZMO format, or PySPH's output), or run "
              "directories (their snapshot_NNN.hdf5, GIZMO's under its SnapshotFileBase and its "
              "snapdir_NNN folders, or PySPH's dumps)")
+#: what run and check take with --set
+SET_HELP = ("override one configuration value (repeatable); VALUE as in TOML (2e-3, "
+            "[0.042, 0.042], \"my run\"), a bare word being a string")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -89,7 +92,7 @@ def _parser() -> argparse.ArgumentParser:
                        "taylor-green) or a case file")
     r.add_argument("case", nargs="?", help="built-in case name or CASE.toml")
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                   help="override one configuration value (repeatable)")
+                   help=SET_HELP)
     r.add_argument("--out", default=None, help="output directory (default: output.dir)")
     r.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the run in DIR from its checkpoint (--set may change "
@@ -101,7 +104,8 @@ def _parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("check", help="print the resolved configuration of a case")
     c.add_argument("case")
-    c.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    c.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help=SET_HELP)
 
     i = sub.add_parser("info", help="how far a run is (a run directory), or what a snapshot "
                        "holds")

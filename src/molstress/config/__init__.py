@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import tomllib
 from dataclasses import fields, replace
 from importlib import resources
@@ -96,15 +97,24 @@ def _merge(cfg: Config, tree: dict, origin: str) -> Config:
 
 
 def _parse_set(item: str) -> dict:
-    """'section.key=value' (value in TOML syntax; bare words are strings) -> nested dict."""
+    """'section.key=value' (value in TOML syntax; bare words are strings) -> nested dict.
+
+    A value that opens as a TOML string, array or table does (a quote, '[' or '{') must be
+    one: '"run1' or '[1, 2' is a ValueError naming the key, where taking it as a bare word
+    would name a run directory '"run1' or report a type error far from the typo."""
     if "=" not in item or "." not in item.split("=", 1)[0]:
         raise ValueError(f"--set expects section.key=value, got {item!r}")
     lhs, rhs = item.split("=", 1)
     section, key = lhs.strip().split(".", 1)
+    rhs = rhs.strip()
     try:
-        value = tomllib.loads(f"v = {rhs.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = rhs.strip()
+        value = tomllib.loads(f"v = {rhs}")["v"]
+    except tomllib.TOMLDecodeError as exc:
+        if rhs[:1] in ("\"", "'", "[", "{"):
+            why = re.sub(r" \(at (line \d+, column \d+|end of document)\)$", "", str(exc))
+            raise ValueError(f"--set {lhs.strip()}: {rhs!r} is not a TOML value ({why}); only "
+                             f"a bare word is taken as a string") from None
+        value = rhs
     return {section: {key: value}}
 
 
@@ -367,6 +377,19 @@ def toml_string(text: str) -> str:
     return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
 
 
+def set_option(key: str, text: str) -> str:
+    """The ``--set`` item ``key=text`` that gives back the string ``text``: bare where
+    ``_parse_set`` reads it as that string (``initial.snapshot=runs/a/snapshot_002.hdf5``),
+    else TOML-quoted (a path such as ``[old]/s.hdf5``, ``2024`` or ``true``)."""
+    section, name = key.split(".", 1)
+    try:
+        if _parse_set(f"{key}={text}") == {section: {name: text}}:
+            return f"{key}={text}"
+    except ValueError:
+        pass
+    return f"{key}={toml_string(text)}"
+
+
 def _utf8(where: str, text: str) -> None:
     """ValueError where ``text`` holds what UTF-8 cannot encode: a byte of a command-line
     argument or a file's name that was not UTF-8, which Python keeps as a lone surrogate
@@ -406,5 +429,5 @@ def format_config(cfg: Config) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["BUILTIN", "Config", "check", "format_config", "from_dict", "load", "toml_string",
-           "unread"]
+__all__ = ["BUILTIN", "Config", "check", "format_config", "from_dict", "load", "set_option",
+           "toml_string", "unread"]

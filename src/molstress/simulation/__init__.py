@@ -442,9 +442,10 @@ class Simulation:
         if snaps:
             # GIZMO's output (its restart files are its own), or a run whose checkpoint is
             # gone: a run from a snapshot starts at its time, as GIZMO's RestartFlag 2 does
+            item = _config.set_option("initial.snapshot", str(snaps[-1]))
             raise ValueError(f"{out}: no {CHECKPOINT} to resume from; to go on from its last "
                              f"snapshot, start a run from it: molstress run CASE --set "
-                             f"{shlex.quote(f'initial.snapshot={snaps[-1]}')}")
+                             f"{shlex.quote(item)}")
         ck = read_checkpoint(Path(out) / CHECKPOINT)
         was = _config.from_dict(ck.config, f"{out}/{CHECKPOINT}")
         check_in_box(ck, domain(was)[0], Path(out) / CHECKPOINT)
