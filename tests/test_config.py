@@ -119,12 +119,12 @@ def test_any_text_is_written_as_a_toml_string_that_reads_back(text):
 def test_a_set_item_that_a_message_gives_reads_back_as_its_string(text):
     """``set_option`` writes the --set item of a command that a message prints (start a run
     from a snapshot): bare where that reads back as the string, TOML-quoted where it would not
-    (a path that opens with '[' or reads as a number or boolean, space at either end)."""
+    (a path that opens with a quote or '[', space at either end)."""
     item = config.set_option("initial.snapshot", text)
     assert config._parse_set(item) == {"initial": {"snapshot": text}}
-    if text == "[old]/s.hdf5" or text == "2024":
+    if text in ("[old]/s.hdf5", "'q'", " pad "):
         assert item == f"initial.snapshot={config.toml_string(text)}"
-    if text.isalpha() and text not in ("true", "false", "inf", "nan"):
+    if text in ("2024", "true", "a=b", "#x") or text.isalpha():
         assert item == f"initial.snapshot={text}"
 
 
@@ -246,6 +246,15 @@ def test_overrides():
     assert (edges.fluid.nu, edges.forcing.mu, edges.fluid.c_s) == (1e-100, 0.0, 1e100)
     assert cfg.domain.lengths == [0.021, 0.021] and cfg.output.progress is False
     assert isinstance(config.load("kolmogorov", ["time.t_end=2"]).time.t_end, float)
+    # a bare word is the string a text key asks for, where TOML would read a date, a number
+    # or a boolean ("output.dir must be a string, not datetime.date(2024, 1, 1)"); quoted,
+    # it is TOML's string; spaces around the key's parts are TOML's too
+    for word in ["2024-01-01", "2024", "true", "1e5", "12:30:00"]:
+        assert config.load("kolmogorov", [f"output.dir={word}"]).output.dir == word
+        assert config.load("kolmogorov", [f'output.dir="{word}"']).output.dir == word
+    assert config.load("kolmogorov", [" time . t_end = 2"]).time.t_end == 2.0
+    with pytest.raises(ValueError, match="output.progress must be true or false, not 'yes'"):
+        config.load("kolmogorov", ["output.progress=yes"])
 
 
 @pytest.mark.nojit

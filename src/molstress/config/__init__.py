@@ -99,21 +99,26 @@ def _merge(cfg: Config, tree: dict, origin: str) -> Config:
 def _parse_set(item: str) -> dict:
     """'section.key=value' (value in TOML syntax; bare words are strings) -> nested dict.
 
-    A value that opens as a TOML string, array or table does (a quote, '[' or '{') must be
-    one: '"run1' or '[1, 2' is a ValueError naming the key, where taking it as a bare word
-    would name a run directory '"run1' or report a type error far from the typo."""
+    A bare word is a string where TOML does not read it, and always for a key whose value is
+    text: ``output.dir=2024-01-01`` names that directory, where TOML reads a date. A value that
+    opens as a TOML string, array or table does (a quote, '[' or '{') must be one: '"run1' or
+    '[1, 2' is a ValueError naming the key and TOML's reason, not a directory '"run1'."""
     if "=" not in item or "." not in item.split("=", 1)[0]:
         raise ValueError(f"--set expects section.key=value, got {item!r}")
     lhs, rhs = item.split("=", 1)
-    section, key = lhs.strip().split(".", 1)
+    section, key = (part.strip() for part in lhs.split(".", 1))
     rhs = rhs.strip()
+    quoted = rhs[:1] in ("\"", "'", "[", "{")
     try:
         value = tomllib.loads(f"v = {rhs}")["v"]
     except tomllib.TOMLDecodeError as exc:
-        if rhs[:1] in ("\"", "'", "[", "{"):
+        if quoted:
             why = re.sub(r" \(at (line \d+, column \d+|end of document)\)$", "", str(exc))
             raise ValueError(f"--set {lhs.strip()}: {rhs!r} is not a TOML value ({why}); only "
                              f"a bare word is taken as a string") from None
+        value = rhs
+    text_key = isinstance(getattr(getattr(Config(), section, None), key, None), str)
+    if text_key and not quoted:
         value = rhs
     return {section: {key: value}}
 
@@ -380,7 +385,8 @@ def toml_string(text: str) -> str:
 def set_option(key: str, text: str) -> str:
     """The ``--set`` item ``key=text`` that gives back the string ``text``: bare where
     ``_parse_set`` reads it as that string (``initial.snapshot=runs/a/snapshot_002.hdf5``),
-    else TOML-quoted (a path such as ``[old]/s.hdf5``, ``2024`` or ``true``)."""
+    else TOML-quoted (a path that opens with a quote or ``[``, as ``[old]/s.hdf5``, or with
+    space at either end)."""
     section, name = key.split(".", 1)
     try:
         if _parse_set(f"{key}={text}") == {section: {name: text}}:
