@@ -261,6 +261,12 @@ def test_overrides():
 @pytest.mark.parametrize("sets,msg", [
     (["time.t_ed=1"], "unknown key time.t_ed (did you mean 't_end'?)"),
     (["tme.t_end=1"], "unknown section [tme] (did you mean 'time'?)"),
+    # case is ignored in the suggestion: 'MFM' had none
+    (["TIME.t_end=1"], "unknown section [TIME] (did you mean 'time'?)"),
+    (["time.T_END=1"], "unknown key time.T_END (did you mean 't_end'?)"),
+    (["scheme.name=MFM"], "unknown scheme.name 'MFM' (did you mean 'mfm'?); choose from mfm, "
+     "wcsph"),
+    (["kernel.name=Wendland_C4"], "unknown kernel 'Wendland_C4' (did you mean 'wendland_c4'?)"),
     (["time.t_end=soon"], "time.t_end must be a number"),
     (["output.progress=1"], "output.progress must be true or false"),
     (["lattice.spacing=-1e-4"], "lattice.spacing must be > 0"),
