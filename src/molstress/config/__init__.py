@@ -109,6 +109,9 @@ def _parse_set(item: str) -> dict:
     section, key = (part.strip() for part in lhs.split(".", 1))
     rhs = rhs.strip()
     quoted = rhs[:1] in ("\"", "'", "[", "{")
+    # the schema's classes hold its defaults: a str default makes a text key
+    if not quoted and isinstance(getattr(SECTIONS.get(section), key, None), str):
+        return {section: {key: rhs}}
     try:
         value = tomllib.loads(f"v = {rhs}")["v"]
     except tomllib.TOMLDecodeError as exc:
@@ -116,9 +119,6 @@ def _parse_set(item: str) -> dict:
             why = re.sub(r" \(at (line \d+, column \d+|end of document)\)$", "", str(exc))
             raise ValueError(f"--set {lhs.strip()}: {rhs!r} is not a TOML value ({why}); only "
                              f"a bare word is taken as a string") from None
-        value = rhs
-    text_key = isinstance(getattr(getattr(Config(), section, None), key, None), str)
-    if text_key and not quoted:
         value = rhs
     return {section: {key: value}}
 
