@@ -47,6 +47,18 @@ def compile_fresh(seconds):
     return clock.seconds() - start
 
 
+def scheme_rates(cfg, x, v, m, H, box):
+    """What a new scheme of ``cfg`` gives (its own tuple: rho, p, a3, ab3, vsig) for particles
+    at x with velocities v, each (N, dim), masses m and smoothing lengths H, each (N,), with
+    no prior acceleration and fresh neighbour lists."""
+    from molstress import schemes
+    from molstress.core.box import pad3
+    from molstress.simulation import _Lists
+
+    return schemes.make(cfg).rates(pad3(x), pad3(v), np.zeros((len(m), 3)), m, H,
+                                   _Lists(cfg.scheme.skin, box))
+
+
 def gizmo_snapshot(name):
     path = GIZMO_DATA / name
     if not path.exists():
@@ -54,5 +66,5 @@ def gizmo_snapshot(name):
     return path
 
 
-__all__ = ["molstress", "random_set", "compile_fresh", "gizmo_snapshot", "JIT_DISABLED",
-           "needs_jit", "GIZMO_DATA", "PYSPH_DATA"]
+__all__ = ["molstress", "random_set", "compile_fresh", "scheme_rates", "gizmo_snapshot",
+           "JIT_DISABLED", "needs_jit", "GIZMO_DATA", "PYSPH_DATA"]

@@ -9,12 +9,11 @@ from molstress.cases.initial import (initial_state, kolmogorov_mode, taylor_gree
                                      taylor_green_mode)
 from molstress.core.box import Box, pad3, padded_box
 from molstress.physics._riemann import cell_limiter, hllc_pressure, pair_limiter
-from molstress import schemes
 from molstress.schemes import mfm
 from molstress.schemes.mfm import LIMITERS, _loops
 from molstress.simulation import Simulation, _Lists
 
-from .conftest import gizmo_snapshot, needs_jit
+from .conftest import gizmo_snapshot, needs_jit, scheme_rates
 
 
 def tgv(*sets):
@@ -26,11 +25,8 @@ def rates_of(cfg, v=None, H=None):
     """(rho, p, a3, vsig, m, x) of the initial set of ``cfg`` with velocities v (default: its
     own)."""
     x, v0, m, H0, box = initial_state(cfg)
-    scheme = schemes.make(cfg)
     Hs = np.full(len(m), H0) if H is None else H
-    vv = v0 if v is None else v
-    rho, p, a3, _, vsig = scheme.rates(pad3(x), pad3(vv), np.zeros((len(m), 3)), m, Hs,
-                                       _Lists(cfg.scheme.skin, box))
+    rho, p, a3, _, vsig = scheme_rates(cfg, x, v0 if v is None else v, m, Hs, box)
     return rho, p, a3, vsig, m, x, Hs
 
 

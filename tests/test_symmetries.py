@@ -7,12 +7,10 @@ treated unlike another or a list that depends on the particles' order would brea
 import numpy as np
 import pytest
 
-from molstress import config, schemes
+from molstress import config
 from molstress.cases.initial import initial_state
-from molstress.core.box import pad3
-from molstress.simulation import _Lists
 
-from .conftest import needs_jit
+from .conftest import needs_jit, scheme_rates
 
 VARIANTS = {
     "wcsph": [],
@@ -35,9 +33,7 @@ def rates(cfg, x, v, m):
     _, _, _, H, box = initial_state(cfg)
     dim = box.dim
     H = np.full(len(m), H, dtype=np.float64)        # the start of adaptive H, solved in place
-    out = schemes.make(cfg).rates(pad3(x), pad3(v), np.zeros((len(m), 3)), m, H,
-                                  _Lists(cfg.scheme.skin, box))
-    rho, p, a3, ab3, vsig = out
+    rho, p, a3, ab3, vsig = scheme_rates(cfg, x, v, m, H, box)
     return rho, p, a3[:, :dim], None if ab3 is None else ab3[:, :dim], vsig
 
 
