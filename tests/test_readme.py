@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from molstress import cli, kernels
+from molstress.cli import main
 from molstress.config.schema import SECTIONS
 
 from .conftest import REPO, gizmo_snapshot
@@ -59,9 +60,11 @@ def test_the_cli_docstring_names_every_subcommand():
 def test_the_library_example_runs_on_gizmos_snapshot(tmp_path, monkeypatch):
     """The README's example, as printed, on GIZMO's own snapshot_002.hdf5 (10⁴ particles,
     Δl = 420 µm): its H is the support radius of N_NGB = 32, its kernel density is the mass per
-    area m/Δl², and its principal stresses and split reassemble τ_mol (Eqs. 21–24, 26)."""
+    area m/Δl², and its principal stresses and split reassemble τ_mol (Eqs. 21–24, 26). The
+    fields that ``molstress analyze`` wrote of it, read back, are those of the same H."""
     shutil.copy(gizmo_snapshot("snapshot_002.hdf5"), tmp_path / "snapshot_002.hdf5")
     monkeypatch.chdir(tmp_path)
+    assert main(["analyze", "snapshot_002.hdf5", "--no-figures"]) == 0
     scope: dict = {}
     exec(_block("## Library", "python"), scope)
     snap, H, f, pr, sp, dev = (scope[k] for k in ("snap", "H", "f", "pr", "sp", "dev"))
@@ -76,6 +79,11 @@ def test_the_library_example_runs_on_gizmos_snapshot(tmp_path, monkeypatch):
     # columns of pr.directions are the principal directions: τ = Σ_k τ_k t_k t_k
     rebuilt = np.einsum("nik,nk,njk->nij", pr.directions, pr.values, pr.directions)
     np.testing.assert_allclose(rebuilt, tau, rtol=0, atol=1e-10 * scale)
+    ff = scope["ff"]
+    assert ff.meta["time"] == snap.time == 0.01
+    np.testing.assert_allclose(ff.fields.H, H, rtol=1e-12)   # N_NGB and spacing, the header's
+    np.testing.assert_allclose(ff.fields.tau, tau, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(ff.principal.values, pr.values, rtol=0, atol=1e-9 * scale)
 
 
 @pytest.mark.nojit

@@ -108,8 +108,8 @@ def _parser() -> argparse.ArgumentParser:
                    help=SET_HELP)
 
     i = sub.add_parser("info", help="how far a run is (a run directory), or what a snapshot "
-                       "holds")
-    i.add_argument("paths", nargs="+", metavar="RUN_DIR|SNAPSHOT")
+                       "or an analysis (analyze's fields.hdf5) holds")
+    i.add_argument("paths", nargs="+", metavar="RUN_DIR|SNAPSHOT|FIELDS")
     _pysph_options(i)
 
     sub.add_parser("kernels", help="list the registered kernels")

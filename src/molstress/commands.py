@@ -12,9 +12,9 @@ from . import kernels
 from ._errors import describe
 from .analysis import grid_points, kernel_fields, principal_stresses
 from .analysis.nozzle import NozzleResult, nozzle_profile
-from .io import (output_snapshots, pysph, read_snapshot, write_fields, write_fields_vtu,
-                 write_pvd, write_vtu)
-from .io.fields import PRINCIPAL
+from .io import (output_snapshots, pysph, read_fields, read_snapshot, write_fields,
+                 write_fields_vtu, write_pvd, write_vtu)
+from .io.fields import LAYOUT, OPTIONAL, PRINCIPAL, holds_fields
 from .io.atomic import check_dir
 from .io.gizmo import first_part
 from .io.vtk import snapshot_point_data
@@ -234,7 +234,8 @@ def info(path: str | Path, domain=None, array: str | None = None,
     or snapdir_NNN, GIZMO's output under any SnapshotFileBase and PySPH's too) how far the
     run is (its configuration, checkpoint, time series and snapshots, read from the files
     alone, so while it runs too); for a snapshot (anything ``read_snapshot`` reads) what it
-    holds; for a run's checkpoint.hdf5 its run's. Returns (lines, faults): a run's damaged
+    holds; for a run's checkpoint.hdf5 its run's; for an analysis (``analyze``'s fields.hdf5
+    or its output folder) its fields. Returns (lines, faults): a run's damaged
     files (a copy cut short, a disk that ran out) are faults, one message each, and the lines
     describe the files that are whole; a snapshot that cannot be read raises ValueError."""
     from .simulation import CHECKPOINT, run_files
@@ -246,6 +247,8 @@ def info(path: str | Path, domain=None, array: str | None = None,
         return _run_info(path.parent)
     if domain is None and path.is_file() and pysph.is_pysph(path):
         return _pysph_info(path, array), []
+    if holds_fields(path):
+        return _fields_info(path), []
     snap = read_snapshot(path, periodic, domain, array)
     return _snapshot_info(path, snap), []
 
@@ -273,12 +276,15 @@ def _ranges(name: str, a, unit: str) -> str:
     return f"{name} {np.min(a):.4g} … {np.max(a):.4g} {unit}"
 
 
-def _snapshot_info(path: Path, snap) -> list[str]:
-    box = snap.box
+def _box_text(box) -> str:
     axes = "periodic" if all(box.periodic) else "open" if not any(box.periodic) else \
         f"periodic {box.periodic.tolist()}"
-    lines = [f"{path}: {snap.source} snapshot, t = {snap.time:.6g} s, {snap.n} particles, dim "
-             f"{snap.dim}, box {' x '.join(f'{L:g}' for L in box.lengths)} m ({axes})"]
+    return f"dim {box.dim}, box {' x '.join(f'{L:g}' for L in box.lengths)} m ({axes})"
+
+
+def _snapshot_info(path: Path, snap) -> list[str]:
+    lines = [f"{path}: {snap.source} snapshot, t = {snap.time:.6g} s, {snap.n} particles, "
+             f"{_box_text(snap.box)}"]
     have = [name for name in ("H", "rho", "p", "a", "ids") if getattr(snap, name) is not None]
     lines.append(f"  fields: x, v, m{''.join(', ' + n for n in have)}")
     speed = np.sqrt(np.einsum("ij,ij->i", snap.v, snap.v))
@@ -296,6 +302,34 @@ def _snapshot_info(path: Path, snap) -> list[str]:
     if cfg:
         lines.append(f"  written by a run: case {cfg.get('case')}, scheme "
                      f"{cfg.get('scheme', {}).get('name')}")
+    return lines
+
+
+def _fields_info(path: Path) -> list[str]:
+    """A kernel-element analysis (``read_fields``): what it analysed, at how many points and
+    in which box, with which kernel and H, the fields it holds, and the ranges of rho, |U|,
+    H, n_eff and the principal stresses (Eq. 22)."""
+    if path.is_dir():
+        path = path / "fields.hdf5"
+    ff = read_fields(path)
+    f, meta, dim = ff.fields, ff.meta, ff.fields.dim
+    of = f" of {meta['snapshot']}" if isinstance(meta.get("snapshot"), str) else ""
+    time = meta.get("time")
+    at = f", t = {time:.6g} s" if isinstance(time, (int, float)) and \
+        not isinstance(time, bool) else ""
+    lines = [f"{path}: kernel-element fields{of}{at}, {len(f.points)} points, {_box_text(f.box)}"]
+    how = f", {meta['H']}" if isinstance(meta.get("H"), str) else ""
+    lines.append(f"  kernel {f.kernel}{how}")
+    held = [name for name in LAYOUT if name != "points"] + \
+        [name for name in OPTIONAL if getattr(f, name) is not None] + \
+        ["vorticity"] * (dim >= 2)                       # grad_U's, KernelFields.vorticity
+    lines.append(f"  fields: {', '.join(held)}")
+    speed = np.sqrt(np.einsum("ij,ij->i", f.U, f.U))
+    lines.append(f"  {_ranges('rho', f.rho, f'kg/m^{dim}')}; {_ranges('|U|', speed, 'm/s')}; "
+                 f"{_ranges('H', f.H, 'm')}; {_ranges('n_eff', f.n_eff, '').rstrip()}")
+    unit = "Pa" + ("" if dim == 3 else " m" if dim == 2 else " m^2")      # Pa m^(3 - dim)
+    lines.append("  " + "; ".join(_ranges(f"tau_{PRINCIPAL[k]}", ff.principal.values[:, k], unit)
+                                  for k in range(dim)))
     return lines
 
 

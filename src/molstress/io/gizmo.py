@@ -28,6 +28,7 @@ import numpy as np
 from ..core import validate
 from ..core.box import Box, from_domain, pad3
 from .checkpoint import is_checkpoint
+from .fields import is_fields
 from .hdf5 import check_seal, put, read_data, read_hdf5, seal, write_hdf5
 
 #: GIZMO snapshot format revision we follow (``GIZMO_version`` in the header: year of the code).
@@ -39,6 +40,10 @@ YT_UNIT_BASE = {"length": (1.0, "m"), "velocity": (1.0, "m/s"), "mass": (1.0, "k
 
 #: Our own group in the files we write.
 GROUP = "molstress"
+#: What analyze's output (io.fields) is, given where a snapshot should be.
+ANALYSIS = ("a kernel-element analysis (molstress analyze's fields), not a snapshot: molstress "
+            "info describes it, molstress.io.read_fields reads it, and analyze --vtk writes "
+            "its fields for ParaView")
 #: What a file that is neither is.
 NOT_HDF5 = "not an HDF5 file (nor PySPH's .npz), so not a GIZMO or PySPH snapshot"
 
@@ -467,6 +472,8 @@ def first_part(folder: Path) -> Path:
     if not first and own:
         raise _fail(folder, f"a run directory, which holds {len(own)} snapshot"
                             f"{'s' * (len(own) != 1)}: give one of them, e.g. {own[-1]}")
+    if not first and (folder / "fields.hdf5").is_file():
+        raise _fail(folder, f"a folder of {ANALYSIS}")
     if not first:
         raise _fail(folder, "a folder, but neither a run directory (no "
                             "SNAPSHOTFILEBASE_NNN.hdf5, as snapshot_000.hdf5) nor a multi-file "
@@ -483,6 +490,8 @@ def _file_count(f: h5py.File, path: Path) -> int:
             raise _fail(path, "a molstress checkpoint, not a snapshot: its run's snapshots "
                               "are the snapshot_NNN.hdf5 beside it (molstress run --resume "
                               "continues the run)")
+        if is_fields(f):
+            raise _fail(path, ANALYSIS)
         raise _fail(path, "not a GIZMO snapshot (needs the groups Header and PartType0)")
     count = _first(f["Header"].attrs, "NumFilesPerSnapshot", path, 1, integer=True)
     if count < 1:
