@@ -48,6 +48,22 @@ def test_a_stdout_without_those_characters_gets_escapes_not_an_error():
     assert "snapshot_000.hdf5 \\u2026 snapshot_002.hdf5" in r.stdout
 
 
+@pytest.mark.nojit
+def test_a_name_that_is_not_utf_8_is_written_as_its_bytes(tmp_path):
+    """A file's name with a byte that is not UTF-8 (0xff) is written back as that byte, on
+    stdout (info) and stderr (an error naming it), as ls and cat write it, under a UTF-8 and
+    an ASCII stdout alike: it was shown as Python's \\udcff, a name that is not the file's."""
+    name = os.fsencode(tmp_path) + b"/snap\xff.hdf5"
+    shutil.copy(gizmo_snapshot("snapshot_000.hdf5"), name)
+    gone = os.fsencode(tmp_path) + b"/gone\xfe.hdf5"
+    for env in ({}, {"PYTHONIOENCODING": "ascii"}):
+        r = subprocess.run([sys.executable, "-m", "molstress", "info", name, gone],
+                           capture_output=True, timeout=600, env={**os.environ, **env})
+        assert r.returncode == 1
+        assert r.stdout.startswith(name + b": gizmo snapshot, t = 0 s, 10000 particles")
+        assert r.stderr == b"molstress: error: " + gone + b": no such file\n"
+
+
 def test_an_ascii_locale_reads_and_writes_utf_8(tmp_path):
     """Under an ASCII locale without Python's UTF-8 mode, where open() and read_text() default
     to ASCII, the built-in cases are read and our text files written as UTF-8, as anywhere

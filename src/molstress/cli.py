@@ -342,24 +342,36 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _escape_unencodable() -> None:
-    """A character that stdout's encoding lacks (Δ, µ, … where the locale is ASCII or Latin-1,
-    or PYTHONIOENCODING says so) is written as its escape, \\u0394, where it failed the
-    command: ``check``'s comments carry such characters. The escapes are TOML's (\\u00b5,
-    not Python's \\xb5), so that a string value of ``check``'s output still reads back."""
+    """A character that stdout's or stderr's encoding lacks (Δ, µ, … where the locale is ASCII
+    or Latin-1, or PYTHONIOENCODING says so) is written as its escape, \\u0394, where it
+    failed the command: ``check``'s comments carry such characters. The escapes are TOML's
+    (\\u00b5, not Python's \\xb5), so that a string value of ``check``'s output still reads
+    back. A byte of a file's name that is not UTF-8 is written as that byte, as ls and cat
+    write the name (Python holds it as a lone surrogate, which was shown as \\udcff)."""
     codecs.register_error(_ESCAPE, _toml_escape)
-    reconfigure = getattr(sys.stdout, "reconfigure", None)    # not on every replaced stream
-    if reconfigure is not None:
-        reconfigure(errors=_ESCAPE)
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)    # not on every replaced stream
+        if reconfigure is not None:
+            reconfigure(errors=_ESCAPE)
 
 
 _ESCAPE = "molstress.toml_escape"
 
 
-def _toml_escape(err: UnicodeEncodeError) -> tuple[str, int]:
-    """The characters ``err`` could not encode as TOML's \\uXXXX or \\UXXXXXXXX escapes."""
+def _toml_escape(err: UnicodeEncodeError) -> tuple[str | bytes, int]:
+    """The characters ``err`` could not encode as TOML's \\uXXXX or \\UXXXXXXXX escapes;
+    from the first, a run of the surrogates U+DC80 … U+DCFF as the bytes 0x80 … 0xFF they
+    stand for (PEP 383's surrogateescape, which ``os.fsdecode`` and sys.argv use)."""
     bad = err.object[err.start:err.end]
+    run = len(bad) - len(bad.lstrip(_ESCAPED_BYTES))
+    if run:
+        return bytes(ord(c) - 0xDC00 for c in bad[:run]), err.start + run
     return "".join(f"\\u{ord(c):04x}" if ord(c) <= 0xFFFF else f"\\U{ord(c):08x}"
                    for c in bad), err.end
+
+
+#: the lone surrogates by which Python holds the bytes of a name that are not UTF-8
+_ESCAPED_BYTES = "".join(map(chr, range(0xDC80, 0xDD00)))
 
 
 def _quiet_stdout() -> None:
