@@ -117,11 +117,11 @@ def test_a_file_that_is_not_as_written_is_named_with_its_part(tmp_path, rng):
     text = tmp_path / "notes.hdf5"
     text.write_text("fields\n")
     (tmp_path / "empty").mkdir()
-    for path, why in [(tmp_path / "none.hdf5", "no such file"),
-                      (tmp_path / "empty", "not a regular file"),
-                      (text, "not an HDF5 file, so not a kernel-element analysis"),
-                      (snap, r"not a kernel-element analysis \(molstress analyze's fields"),
-                      (ck, "not a kernel-element analysis")]:
+    for path, why in [(tmp_path / "none.hdf5", "no fields file there"),
+                      (tmp_path / "empty", "no fields file there"),
+                      (text, "not an HDF5 file, so not a fields file"),
+                      (snap, "not a molstress fields file"),
+                      (ck, "not a molstress fields file")]:
         with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: {why}"):
             read_fields(path)
 
@@ -132,7 +132,7 @@ def test_a_file_that_is_not_as_written_is_named_with_its_part(tmp_path, rng):
 
     refused(lambda h: h.attrs.modify("format", "molstress-fields-9"),
             "a damaged fields file \\(its attributes do not match their checksum")
-    refused(attr("format", "molstress-fields-9"), "fields format 'molstress-fields-9' of "
+    refused(attr("format", "molstress-fields-9"), "fields file format 'molstress-fields-9' of "
             "another molstress version; this one reads 'molstress-fields-1'")
     for key, value in [("box_lengths", [0.5, 0.5]), ("kernel", "cubic_spline"),
                        ("meta", '{"time": 0.5}')]:       # valid values, not the analysis'

@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 
 from ..core.box import Box
-from .hdf5 import check_seal, put, put_text, read_data, read_hdf5, seal, text, write_hdf5
+from .hdf5 import put, put_text, read_data, read_own, seal, text, write_hdf5
 
 PREFIX = "molstress-checkpoint-"    # the format attribute of every version's checkpoints
 MAGIC = PREFIX + "2"
@@ -94,18 +94,7 @@ def read_head(path: str | os.PathLike) -> Head:
 def _reading(path: str | os.PathLike, read):
     """read(f, path) of the checkpoint at ``path`` open as f, once it is known to be one."""
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"{path}: no checkpoint there")
-    if not h5py.is_hdf5(path):
-        raise ValueError(f"{path}: not an HDF5 file, so not a checkpoint")
-    with read_hdf5(path) as f:       # truncated, or damaged where HDF5 reads it
-        if not is_checkpoint(f):
-            raise ValueError(f"{path}: not a molstress checkpoint")
-        check_seal(path, "checkpoint", f)
-        fmt = text(f.attrs["format"])
-        if fmt != MAGIC:
-            raise ValueError(f"{path}: checkpoint format {fmt!r} of another molstress "
-                             f"version; this one reads {MAGIC!r}")
+    with read_own(path, "checkpoint", is_checkpoint, MAGIC) as f:
         return read(f, path)
 
 

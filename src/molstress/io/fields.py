@@ -13,7 +13,7 @@ import numpy as np
 
 from ..analysis import KernelFields, PrincipalStresses
 from ..core.box import Box
-from .hdf5 import check_seal, put, read_data, read_hdf5, seal, text, write_hdf5
+from .hdf5 import put, read_data, read_hdf5, read_own, seal, text, write_hdf5
 from .vtk import write_vtu
 
 #: Roman numerals of the principal stresses, tau_I >= tau_II >= tau_III (Eq. 22).
@@ -109,19 +109,7 @@ def read_fields(path: str | os.PathLike) -> FieldsFile:
     path = Path(path)
     if path.is_dir() and (path / "fields.hdf5").is_file():
         path = path / "fields.hdf5"
-    if not path.is_file():
-        raise ValueError(f"{path}: {'not a regular file' if path.exists() else 'no such file'}")
-    if not h5py.is_hdf5(path):
-        raise ValueError(f"{path}: not an HDF5 file, so not a kernel-element analysis")
-    with read_hdf5(path) as f:       # truncated, or damaged where HDF5 reads it
-        if not is_fields(f):
-            raise ValueError(f"{path}: not a kernel-element analysis (molstress analyze's "
-                             "fields.hdf5)")
-        check_seal(path, "fields file", f)
-        fmt = text(f.attrs.get("format"))
-        if fmt not in (None, MAGIC):
-            raise ValueError(f"{path}: fields format {fmt!r} of another molstress version; "
-                             f"this one reads {MAGIC!r}")
+    with read_own(path, "fields file", is_fields, MAGIC, unversioned=True) as f:
         return _read(f, path)
 
 
@@ -157,7 +145,7 @@ def _read(f: h5py.File, path: Path) -> FieldsFile:
     if not isinstance(meta, dict):
         raise _damaged(path, "its meta is not a JSON object")
     ds = f.get("points")
-    if not (isinstance(ds, h5py.Dataset) and len(ds.shape) == 2 and ds.shape[0] > 0):
+    if not (isinstance(ds, h5py.Dataset) and ds.ndim == 2 and ds.shape[0] > 0):
         raise _damaged(path, "its points are missing, or not (n, dim) with n > 0")
     n = ds.shape[0]
     arrays = {name: _array(f, name, (n,) + (dim,) * rank, path)

@@ -98,6 +98,29 @@ def read_hdf5(path: str | os.PathLike) -> Iterator[h5py.File]:
         raise ValueError(f"{path}: unreadable HDF5 file ({why})") from None
 
 
+@contextlib.contextmanager
+def read_own(path: Path, kind: str, is_kind, magic: str,
+             unversioned: bool = False) -> Iterator[h5py.File]:
+    """``read_hdf5(path)`` of one of our own files, a ``kind`` (checkpoint, fields file) of
+    the format ``magic``, once it is known to be one: a ValueError naming ``path`` where there
+    is no file, it is not HDF5, ``is_kind(f)`` says it is not a ``kind`` (of any version),
+    its attributes fail their checksum (``check_seal``), or its format attribute is another
+    version's (or missing, unless ``unversioned``: the first version had none)."""
+    if not path.is_file():
+        raise ValueError(f"{path}: no {kind} there")
+    if not h5py.is_hdf5(path):
+        raise ValueError(f"{path}: not an HDF5 file, so not a {kind}")
+    with read_hdf5(path) as f:       # truncated, or damaged where HDF5 reads it
+        if not is_kind(f):
+            raise ValueError(f"{path}: not a molstress {kind}")
+        check_seal(path, kind, f)
+        fmt = text(f.attrs.get("format"))
+        if fmt != magic and not (fmt is None and unversioned):
+            raise ValueError(f"{path}: {kind} format {fmt!r} of another molstress version; "
+                             f"this one reads {magic!r}")
+        yield f
+
+
 def _raised_by_h5py(exc: BaseException) -> bool:
     """Whether the innermost frame of ``exc``'s traceback is h5py's (its .pyx or .py files)."""
     tb = exc.__traceback__
