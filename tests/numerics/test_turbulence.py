@@ -229,6 +229,9 @@ def test_fit_of_a_k_minus_3_field(rng):
     slope, err = fit_power_law(s.k, s.E, 4 * s.dk, 60 * s.dk)
     assert slope == pytest.approx(-3.0, abs=0.1)
     assert 0 < err < 0.1
+    # compensated by its own law, E k^3 is flat: the fit's slope moves by exactly 3
+    flat, flat_err = fit_power_law(s.k, s.compensated(-3.0), 4 * s.dk, 60 * s.dk)
+    assert flat == pytest.approx(slope + 3.0, abs=1e-12) and flat_err == pytest.approx(err)
     with pytest.raises(ValueError, match="fewer than 3"):
         fit_power_law(s.k, s.E, 1e9, 2e9)
     with pytest.raises(ValueError, match="fewer than 3"):       # was numpy's LinAlgError
