@@ -141,6 +141,7 @@ def test_analyze_refuses_a_figure_of_empty_kernel_elements(tmp_path):
     r = run("analyze", str(path), "--n-ngb", "1", "--out", str(tmp_path / "a"))
     assert r.returncode != 0 and "Traceback" not in r.stderr
     assert r.stderr.count("\n") == 1 and "grid points have no particle within H" in r.stderr
+    assert r.stderr.startswith(f"molstress: error: {path}: constant H = ")     # which snapshot
 
 
 @pytest.mark.nojit
@@ -184,6 +185,25 @@ def test_analyze_with_the_snapshot_H(tmp_path, capsys):
     with h5py.File(out / "fields.hdf5") as f, \
             h5py.File(gizmo_snapshot("snapshot_000.hdf5")) as g:
         np.testing.assert_allclose(f["rho"][()], g["PartType0/Density"][()], rtol=2e-7)
+
+
+@pytest.mark.nojit
+def test_analyze_refuses_an_H_it_cannot_take(tmp_path, capsys):
+    """--H snapshot of a file without SmoothingLength, and (from the library, which no
+    argparse group guards) both an N_NGB and an H, are one line each, before any work."""
+    from molstress import commands
+
+    path = tmp_path / "no_h.hdf5"
+    shutil.copy(gizmo_snapshot("snapshot_000.hdf5"), path)
+    path.chmod(0o644)
+    with h5py.File(path, "r+") as f:
+        del f["PartType0/SmoothingLength"]
+    assert main(["analyze", str(path), "--H", "snapshot", "--out", str(tmp_path / "a")]) == 1
+    assert capsys.readouterr().err == (f"molstress: error: {path}: has no SmoothingLength, "
+                                       "so --H snapshot is impossible\n")
+    with pytest.raises(ValueError, match="^give either --n-ngb or --H, not both$"):
+        commands.analyze(path, tmp_path / "b", n_ngb=32, H=0.002)
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 
 
 def test_analyze_with_adaptive_H(tmp_path, capsys):

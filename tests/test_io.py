@@ -279,6 +279,64 @@ def test_bad_files(tmp_path, snap):
         write_snapshot(tmp_path / "x.hdf5", Snapshot(x=snap.x, v=snap.v, m=snap.m, box=snap.box))
 
 
+@pytest.mark.nojit
+def test_gizmos_header_as_gizmo_writes_it_and_what_it_must_hold(tmp_path, snap):
+    """GIZMO's snapshot with one gas mass in its Header's MassTable instead of a Masses
+    dataset (GIZMO writes that when all its masses are equal) reads as the same particles;
+    so does one without Time (initial conditions written by hand), at t = 0, by every reader,
+    where snapshot_time refused it (vtk, info of a run) and read_snapshot took it (analyze, a
+    run's initial.snapshot). A header without BoxSize, a comoving one, no gas, a dataset of
+    another count, and array given for a GIZMO file are each a line naming the file; so are
+    the arrays of a Snapshot that write_snapshot would not write."""
+    from molstress.io.gizmo import snapshot_time
+
+    gizmo = gizmo_snapshot("snapshot_002.hdf5")
+    whole = read_snapshot(gizmo)
+
+    def changed(change):
+        path = tmp_path / "changed.hdf5"
+        path.write_bytes(gizmo.read_bytes())
+        with h5py.File(path, "r+") as f:
+            change(f["Header"].attrs, f["PartType0"])
+        return path
+
+    def mass_table(hdr, gas):
+        hdr["MassTable"] = [gas["Masses"][0], 0, 0, 0, 0, 0]
+        del gas["Masses"]
+
+    one_mass = read_snapshot(changed(mass_table))
+    np.testing.assert_array_equal(one_mass.m, whole.m)
+    np.testing.assert_array_equal(one_mass.x, whole.x)
+    assert whole.time == 0.01 and snapshot_time(gizmo) == 0.01
+    timeless = changed(lambda hdr, gas: hdr.__delitem__("Time"))
+    assert read_snapshot(timeless).time == snapshot_time(timeless) == 0.0
+    for change, why in [
+            (lambda hdr, gas: hdr.__delitem__("BoxSize"), "Header lacks the attribute BoxSize"),
+            (lambda hdr, gas: hdr.modify("ComovingIntegrationOn", 1),
+             r"cosmological \(comoving\) snapshots are not supported"),
+            (lambda hdr, gas: hdr.modify("NumPart_ThisFile", [0, 10_000, 0, 0, 0, 0]),
+             "PartType0 holds no particles"),
+            (lambda hdr, gas: hdr.modify("NumPart_ThisFile", [9_999, 0, 0, 0, 0, 0]),
+             r"PartType0/Coordinates has shape \(10000, 3\), expected \(9999, 3\)")]:
+        path = changed(change)
+        with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: {why}"):
+            read_snapshot(path)
+    with pytest.raises(ValueError, match=f"^{re.escape(str(gizmo))}: a GIZMO snapshot holds "
+                                         "one gas: array is for PySPH output"):
+        read_snapshot(gizmo, array="fluid")
+    n = snap.n
+    for bad, why in [({"x": snap.x[:0], "v": snap.v[:0], "m": snap.m[:0]},
+                      "snapshot holds no particles"),
+                     ({"p": np.ones(n - 1)}, rf"p must be finite with shape \({n},\), got "
+                                             rf"\({n - 1},\)"),
+                     ({"p": np.full(n, np.inf)}, "p must be finite"),
+                     ({"ids": np.arange(n) + 0.5}, rf"ids must be integers with shape \({n},\)"),
+                     ({"time": np.nan}, "time must be finite")]:
+        with pytest.raises(ValueError, match=f"^{why}"):
+            write_snapshot(tmp_path / "x.hdf5", replace(snap, **bad))
+    assert not (tmp_path / "x.hdf5").exists()
+
+
 def split_snapshot(src, folder, sizes, time=None, stem="snapshot_000"):
     """GIZMO's own layout of a snapshot in len(sizes) files (NumFilesPerSnapshot):
     folder/STEM.K.hdf5, K = 0 …, each with the full Header but its own NumPart_ThisFile and

@@ -58,11 +58,12 @@ def _n_ngb(snap, n_ngb: float | None) -> tuple[float, str]:
     return DEFAULT_N_NGB, ""
 
 
-def resolve_H(snap, n_ngb: float | None, H: float | str | None) -> tuple[np.ndarray | float, str]:
-    """The support radius for an analysis: a constant from N_NGB and the mean spacing (the
-    paper's choice), a given constant, ``"snapshot"`` (the file's per-particle H) or
-    ``"adaptive"`` (per-particle H solved from N_NGB, as GIZMO does). N_NGB: the one given,
-    else the snapshot's header's, else 32 (``_n_ngb``)."""
+def resolve_H(snap, n_ngb: float | None, H: float | str | None,
+              path: str | Path = "the snapshot") -> tuple[np.ndarray | float, str]:
+    """The support radius for an analysis of ``snap`` (read from ``path``): a constant from
+    N_NGB and the mean spacing (the paper's choice), a given constant, ``"snapshot"`` (the
+    file's per-particle H) or ``"adaptive"`` (per-particle H solved from N_NGB, as GIZMO
+    does). N_NGB: the one given, else the snapshot's header's, else 32 (``_n_ngb``)."""
     if H is not None and n_ngb is not None:
         raise ValueError("give either --n-ngb or --H, not both")
     if isinstance(H, str):
@@ -79,7 +80,7 @@ def resolve_H(snap, n_ngb: float | None, H: float | str | None) -> tuple[np.ndar
                 raise ValueError(f"--H must be a number, 'snapshot' or 'adaptive', not {H!r}") \
                     from None
         elif snap.H is None:
-            raise ValueError("the snapshot has no SmoothingLength, so --H snapshot is impossible")
+            raise ValueError(f"{path}: has no SmoothingLength, so --H snapshot is impossible")
         else:
             return snap.H, "per-particle H from the snapshot's SmoothingLength"
     if H is not None:
@@ -132,7 +133,7 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
         kernels.get(kernel)  # unknown names fail before any work
     check_dir(out)           # and a file where the output directory would be
     snap = read_snapshot(snapshot, periodic=periodic, domain=domain, array=array)
-    h, how = resolve_H(snap, n_ngb, H)
+    h, how = resolve_H(snap, n_ngb, H, snapshot)
     kernel, whose = _kernel(snap, kernel)
     out = Path(out)
     f = kernel_fields(snap.x, snap.v, snap.m, h, snap.box, kernel=kernel, a=snap.a)
@@ -162,9 +163,10 @@ def analyze(snapshot: str | Path, out: str | Path, n_ngb: float | None = None,
         hg = float(np.median(h)) if np.ndim(h) else h
         g = kernel_fields(snap.x, snap.v, snap.m, hg, snap.box, kernel=kernel, points=pts)
         if not np.all(g.rho > 0):
-            raise ValueError(f"{how}: {np.count_nonzero(g.rho <= 0)} of the figure's {len(pts)} "
-                             "grid points have no particle within H, so no kernel element "
-                             "(Eq. 4 is undefined there); give a larger N_NGB or H")
+            raise ValueError(f"{snapshot}: {how}: {np.count_nonzero(g.rho <= 0)} of the "
+                             f"figure's {len(pts)} grid points have no particle within H, so "
+                             "no kernel element (Eq. 4 is undefined there); give a larger "
+                             "N_NGB or H")
         gp = principal_stresses(g.tau)
         figs.append(plot_stress_maps(
             X, Y, gp.values.reshape(*shape, 2), gp.scaled.reshape(*shape, 2, 2),

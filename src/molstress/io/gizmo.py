@@ -235,9 +235,7 @@ def snapshot_time(path: str | os.PathLike) -> float:
     with read_hdf5(path) as f:
         _file_count(f, path)                     # a Header, as read_snapshot names its lack
         _check_seal(f, path)
-        if "Time" not in f["Header"].attrs:
-            raise _fail(path, "not a GIZMO snapshot (no Time in its Header)")
-        return _time(f["Header"].attrs, path)
+        return _time(f["Header"].attrs, path)    # 0 without one, as read_snapshot reads it
 
 
 def write_snapshot(path: str | os.PathLike, snap: Snapshot) -> Path:
