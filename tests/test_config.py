@@ -300,6 +300,17 @@ def test_overrides():
      "initial.velocity = \"kolmogorov\" (u1 = U sin(k2 x2)) needs domain.dim >= 2"),
     (["domain.dim=3", "domain.lengths=[0.042, 0.042, 0.042]", "lattice.spacing=0.0021",
       "initial.velocity=taylor_green"], "is a 2D vortex; domain.dim is 3"),
+    # types and counts (TOML's true is no integer, nor a length)
+    (["lattice.seed=1.5"], "lattice.seed must be an integer, not 1.5"),
+    (["lattice.seed=true"], "lattice.seed must be an integer, not True"),
+    (["domain.lengths=0.042"], "domain.lengths must be a list of numbers, not 0.042"),
+    (["domain.lengths=[0.042, true]"], "domain.lengths must be a list of numbers, not [0.042, "
+     "True]"),
+    (["domain.dim=4"], "domain.dim must be 1, 2 or 3, not 4"),
+    (["domain.lengths=[0.042]"], "domain.lengths needs 2 entries, got 1"),
+    (["scheme.transport_velocity=true", "kernel.smoothing=adaptive"],
+     'scheme.transport_velocity needs kernel.smoothing = "constant"'),
+    (["domain.periodic=false"], "domain.periodic = false needs walls, which no scheme has yet"),
 ])
 def test_bad_values(sets, msg):
     with pytest.raises(ValueError) as err:
@@ -325,6 +336,11 @@ def test_bad_files(tmp_path):
     bad.write_text('[fluid\n')
     with pytest.raises(ValueError, match="not valid TOML"):
         config.load(bad)
+    for text, why in (('case = 3\n', "case must be a string"),
+                      ('fluid = 3\n', r"\[fluid\] must be a table")):
+        bad.write_text(text)
+        with pytest.raises(ValueError, match=f"^{re.escape(str(bad))}: {why}$"):
+            config.load(bad)
     with pytest.raises(ValueError, match="no such case file"):
         config.load(tmp_path / "missing.toml")
     (tmp_path / "folder.toml").mkdir()
