@@ -33,6 +33,25 @@ def test_nearest_sampling_wraps_around(rng):
     assert g[0, 5] == 1.0          # cell centre 0.05 is closer to 0.99 across the face
 
 
+@pytest.mark.nojit
+@pytest.mark.parametrize("periodic", [(False, False), (True, False), (False, True)])
+def test_nearest_sampling_of_an_open_axis_does_not_wrap(rng, periodic):
+    """Along an open axis the nearest particle is the nearest in the box, not across its
+    faces: brute force over the particles, with the minimum image on the periodic axes only.
+    A box periodic on one axis alone (a channel) was refused."""
+    box = Box([1.0, 0.5], periodic=periodic)
+    x = rng.uniform(0, 1, (200, 2)) * box.lengths
+    x[0] = [0.999, 0.499]                   # beside both far faces: across them, it is nearest
+    v = rng.normal(size=x.shape)
+    g = sample_grid(x, v, box, (20, 10))
+    _, pts = grid_points(box, (20, 10))
+    d = box.minimum_image(pts[:, None, :] - x[None, :, :])
+    np.testing.assert_array_equal(g.reshape(-1, 2), v[np.argmin(np.einsum("ija,ija->ij", d, d),
+                                                                axis=1)])
+    # and it is not the sampling across every face, which particle 0 shows at the corners
+    assert (g != sample_grid(x, v, Box(box.lengths), (20, 10))).any()
+
+
 def test_kernel_sampling_reproduces_a_linear_field():
     box = Box([1.0, 1.0], periodic=False)
     x = lattice(60, box, jitter=0.3, seed=4)

@@ -27,9 +27,9 @@ def sample_grid(x, v, box: Box, shape, method: str = "nearest", m=None, H=None,
     """Velocities (or any per-particle vectors) ``v`` sampled on a cell-centred grid.
 
     x: (N, dim) m; v: (N, dim) (or (N,)); shape: cells per axis. method "nearest" takes the
-    value of the nearest particle (periodic wrap-around; the paper's choice on a grid twice as
-    fine as Δl); "kernel" is the mass-weighted Shepard average Σ m v W / Σ m W (the kernel
-    velocity of Eq. 4), which needs the masses m and the support radius H.
+    value of the nearest particle (across the faces of periodic axes; the paper's choice on a
+    grid twice as fine as Δl); "kernel" is the mass-weighted Shepard average Σ m v W / Σ m W
+    (the kernel velocity of Eq. 4), which needs the masses m and the support radius H.
     Returns an array of shape (*shape, dim) (or (*shape,) for scalar input), indexed [i1, i2, ...].
     """
     validate.check_box(box)
@@ -42,13 +42,9 @@ def sample_grid(x, v, box: Box, shape, method: str = "nearest", m=None, H=None,
     axes, pts = grid_points(box, shape)
     gshape = tuple(a.size for a in axes)
     if method == "nearest":
-        if np.all(box.periodic):
-            tree = cKDTree(x, boxsize=box.lengths)
-        elif not np.any(box.periodic):
-            tree = cKDTree(x)
-        else:
-            raise ValueError("nearest sampling needs a box periodic on all axes or on none")
-        _, idx = tree.query(pts, k=1)
+        # an open axis is one of period 3 L: x in [0, L] is inside it, and no image (at 2 L
+        # or more) is nearer than a point of the box (at L or less)
+        _, idx = cKDTree(x, boxsize=np.where(box.periodic, 1.0, 3.0) * box.lengths).query(pts)
         out = vals2[idx]
     elif method == "kernel":
         from .fields import kernel_fields
