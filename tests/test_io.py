@@ -686,6 +686,36 @@ def test_bad_pysph_files(tmp_path):
         f.create_group("particles/fluid/arrays")["x"] = np.zeros(3)
     with pytest.raises(ValueError, match="without the time t"):
         read_snapshot(h5, domain=UNIT_SQUARE)
+    # its particle arrays: several (fluid is taken by default, as PySPH's schemes name it),
+    # none, or one without a property the reader needs or with one of another length
+    source = PYSPH_DATA / "taylor_green_00027.hdf5"
+    fluid = read_snapshot(source, domain=UNIT_SQUARE)
+
+    def changed(change):
+        path = tmp_path / "changed.hdf5"
+        path.write_bytes(source.read_bytes())
+        with h5py.File(path, "r+") as f:
+            change(f["particles"])
+        return path
+
+    def solid(particles):                 # a second array, of walls, as a dam break has
+        particles.copy("fluid", "solid")
+
+    assert read_snapshot(changed(solid), domain=UNIT_SQUARE).x.tolist() == fluid.x.tolist()
+    for change, why in [
+            (lambda p: (solid(p), p.move("fluid", "water")),
+             "holds the particle arrays solid, water; say which"),
+            (lambda p: p.__delitem__("fluid"), "PySPH output without particle arrays"),
+            (lambda p: p["fluid/arrays"].__delitem__("x"),
+             "particle array 'fluid' lacks the property x"),
+            (lambda p: p["fluid/arrays"].__delitem__("u"),
+             "particle array 'fluid' lacks the property u"),
+            (lambda p: (p["fluid/arrays"].__delitem__("m"),
+                        p["fluid/arrays"].create_dataset("m", data=np.ones(143))),
+             r"property m of 'fluid' has shape \(143,\), expected \(144,\)")]:
+        path = changed(change)
+        with pytest.raises(ValueError, match=f"^{re.escape(str(path))}: {why}"):
+            read_snapshot(path, domain=UNIT_SQUARE)
 
 
 @pytest.mark.nojit

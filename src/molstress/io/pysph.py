@@ -140,11 +140,13 @@ def read_pysph(path: str | Path, domain, periodic=True, array: str | None = None
     ids = prop("gid", False)
     if ids is not None and (np.any(ids == UNSET_GID) or np.unique(ids).size != ids.size):
         ids = None
+    # read before the try, whose errors get the path: prop's name the file already
+    x = np.column_stack([prop(axes[a]) for a in range(dim)]) - lo
+    v, m = np.column_stack([prop(vel[a]) for a in range(dim)]), prop("m")
+    rho, p = prop("rho", False), prop("p", False)
     try:
         return Snapshot(
-            x=np.column_stack([prop(axes[a]) for a in range(dim)]) - lo,
-            v=np.column_stack([prop(vel[a]) for a in range(dim)]), m=prop("m"), box=box,
-            time=t, rho=prop("rho", False), p=prop("p", False),
+            x=x, v=v, m=m, box=box, time=t, rho=rho, p=p,
             a=None if any(c is None for c in a3) else np.column_stack(a3),
             ids=ids, source="pysph").validated()
     except ValueError as exc:
