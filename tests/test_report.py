@@ -8,10 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-from molstress import config, report
+from molstress import Box, config, report
 from molstress.analysis import (energy_spectrum, enstrophy, sample_grid, time_average, u_rms,
                                 vorticity)
-from molstress.io import read_snapshot
+from molstress.io import Snapshot, read_snapshot, write_snapshot
 from molstress.io.timeseries import read_timeseries
 from molstress.report import build_report
 from molstress.simulation import Simulation
@@ -155,6 +155,18 @@ def test_report_errors(tmp_path, monkeypatch):
     def reduced(snap):
         raise AssertionError("a snapshot was reduced before the damaged one was found")
 
+    # runs whose grids the report does not take, named by their first snapshot
+    for lengths, why in (([1.0, 1.0, 1.0], "the report needs 2D snapshots, this one is 3D"),
+                         ([1.0, 0.5], r"the report needs a square box \(isotropic spectrum\)")):
+        run = tmp_path / f"run{len(lengths)}"
+        run.mkdir()
+        x = np.random.default_rng(1).uniform(size=(64, len(lengths))) * lengths
+        write_snapshot(run / "snapshot_000.hdf5", Snapshot(
+            x=x, v=np.zeros_like(x), m=np.ones(64), box=Box(lengths), H=np.full(64, 0.3),
+            rho=np.ones(64)))
+        with pytest.raises(ValueError, match=f"^{re.escape(str(run / 'snapshot_000.hdf5'))}: "
+                                             f"{why}$"):
+            build_report(run, progress=False)
     monkeypatch.setattr(report, "grid_state", reduced)
     with pytest.raises(ValueError, match=re.escape(f"{tmp_path / 'snapshot_001.hdf5'}: "
                                                    f"unreadable HDF5 file")):

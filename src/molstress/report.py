@@ -179,7 +179,10 @@ def build_report(run_dir: str | Path, out: str | Path | None = None,
     for k, path in enumerate(tqdm(paths, desc="report", unit="snapshot", leave=False,
                                   disable=None if progress else True)):
         snap = first if k == 0 else read_snapshot(path)
-        s = grid_state(snap)
+        try:
+            s = grid_state(snap)
+        except ValueError as exc:        # a 3D run, or a box that is not square
+            raise ValueError(f"{path}: {exc}") from None
         t.append(s.t)
         urms.append(u_rms(s.u, s.v))
         omega2.append(enstrophy(s.omega))
