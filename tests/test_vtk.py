@@ -163,3 +163,25 @@ def test_bad_point_data_is_refused_and_nothing_is_written(tmp_path, data, msg):
     with pytest.raises(ValueError, match=msg.replace("(", r"\(").replace(")", r"\)")):
         write_vtu(tmp_path / "s.vtu", np.zeros((5, 2)), Box([1.0, 1.0]), data)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.nojit
+def test_point_data_of_any_numeric_type_reads_back_as_its_numbers(tmp_path):
+    """Booleans (as UInt8 0/1), another byte order, float16 (which VTK has not: as Float64)
+    and integers keep their values as VTK reads them; a time that is not finite is refused
+    before anything is written."""
+    n, rng = 6, np.random.default_rng(7)
+    flags, big = rng.random(n) > 0.5, rng.normal(size=(n, 2)).astype(">f8")
+    half, counts = rng.normal(size=n).astype(np.float16), np.arange(n, dtype=np.int32) - 2
+    path = write_vtu(tmp_path / "s.vtu", rng.random((n, 2)), Box([1.0, 1.0]),
+                     {"flags": flags, "big": big, "half": half, "counts": counts})
+    _, point, _, _ = read_vtu(path)
+    assert point["flags"].dtype == np.uint8 and point["counts"].dtype == np.int32
+    np.testing.assert_array_equal(point["flags"][:, 0], flags)
+    np.testing.assert_array_equal(point["big"], padded(big.astype("<f8"), n, 2))
+    assert point["half"].dtype == np.float64
+    np.testing.assert_array_equal(point["half"][:, 0], half.astype(np.float64))
+    np.testing.assert_array_equal(point["counts"][:, 0], counts)
+    with pytest.raises(ValueError, match="^VTK time must be finite, not nan$"):
+        write_vtu(tmp_path / "t.vtu", np.zeros((1, 2)), Box([1.0, 1.0]), {}, time=np.nan)
+    assert not (tmp_path / "t.vtu").exists()
