@@ -274,6 +274,22 @@ def test_bad_grids():
         vorticity(np.zeros((2, 4)), np.zeros((2, 4)), (1, 1))
     with pytest.raises(ValueError, match="unknown sampling method"):
         sample_grid(np.zeros((3, 2)) + 0.5, np.zeros((3, 2)), Box([1, 1]), 4, method="cubic")
+    x3 = np.zeros((3, 2)) + 0.5
+    for args, kw, why in [
+            ((x3, np.zeros((3, 2)), Box([1, 1]), (4, 1)), {},
+             r"grid shape must have at least 2 cells per axis, got \(4, 1\)"),
+            ((x3, np.zeros((2, 2)), Box([1, 1]), 4), {},
+             r"values must be finite with 3 rows, got shape \(2, 2\)"),
+            ((x3, np.array([0.0, np.inf, 0.0]), Box([1, 1]), 4), {},
+             r"values must be finite with 3 rows, got shape \(3,\)"),
+            ((x3, np.zeros((3, 2)), Box([1, 1]), 4), {"method": "kernel", "m": 1.0},
+             "kernel sampling needs the masses m and the support radius H"),
+            ((x3, np.zeros(3), Box([1, 1]), 4), {"method": "kernel", "m": 1.0, "H": 0.3},
+             r"kernel sampling averages velocity vectors \(N, dim\)")]:
+        with pytest.raises(ValueError, match=f"^{why}$"):
+            sample_grid(*args, **kw)
+    with pytest.raises(ValueError, match="^t and values must be 1D arrays of one length$"):
+        time_average([0.0, 1.0, 2.0], [1.0, 2.0], (0.0, 2.0))
     with pytest.raises(ValueError, match=r"L must be a finite box side > 0 \[m\], got -1.0"):
         energy_spectrum(np.zeros((4, 4)), np.zeros((4, 4)), -1.0)
     with pytest.raises(ValueError, match=r"u and v must have one shape, got \(4, 4\) and \(4, 5\)"):
