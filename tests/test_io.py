@@ -417,6 +417,27 @@ def test_a_run_does_not_start_from_repeated_particle_ids(tmp_path):
 
 
 @pytest.mark.nojit
+def test_a_run_starts_only_from_a_snapshot_of_its_box(tmp_path):
+    """The case's box is the run's: a snapshot of ours that records another box, or one of
+    GIZMO's whose particles leave the case's box, is refused naming the snapshot and both
+    boxes, before any particle is stepped."""
+    ours = write_snapshot(tmp_path / "ours.hdf5", Snapshot(
+        x=lattice_points(10, Box([0.5, 0.5])), v=np.zeros((100, 2)), m=np.full(100, 0.0025),
+        box=Box([0.5, 0.5]), H=np.full(100, 0.1), rho=np.ones(100)))
+    with pytest.raises(ValueError, match=rf"^{re.escape(str(ours))}: its box \[0.5, 0.5\] m "
+                                         r"\(2D\) is not domain.lengths = \[1.0, 1.0\] m$"):
+        initial_state(config.load("taylor-green", [f'initial.snapshot="{ours}"']), start=True)
+    gizmo = gizmo_snapshot("snapshot_000.hdf5")
+    sets = ["domain.lengths=[0.021, 0.042]", "lattice.spacing=420e-6",
+            f'initial.snapshot="{gizmo}"']
+    with pytest.raises(ValueError, match=rf"^{re.escape(str(gizmo))}: a snapshot of GIZMO's "
+                                         r"\(BoxSize 0.042 m\) that does not fit "
+                                         r"domain.lengths = \[0.021, 0.042\] m: particles reach "
+                                         r"x1 = 0.04"):
+        initial_state(config.load("kolmogorov", sets), start=True)
+
+
+@pytest.mark.nojit
 def test_a_run_from_a_snapshot_takes_h_from_a_spacing_that_fits_its_particles():
     """H comes from lattice.spacing: the kolmogorov case's 125 µm on GIZMO's 100² snapshot
     (420 µm) would hold 32 (125/420)² = 2.8 particles per kernel, and the run blew up at its
