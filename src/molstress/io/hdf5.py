@@ -32,12 +32,12 @@ ValueError that names the file and the dataset: a resume no longer goes on from 
 checkpoint. Any HDF5 reader (h5py, yt, GIZMO reading initial conditions) checks the sums by
 itself; files of older versions, GIZMO's and PySPH's have none and are read as before.
 Attributes have no such filter: ``seal`` stores a CRC-32 of a file's attributes (a
-checkpoint's; a snapshot's Header and molstress group), which ``check_seal`` compares. The
-sums cost 4 bytes a chunk, plus an index of 2.3 kB for each chunked dataset (a file of 100
-particles grows from 24 kB to 45 kB), and time: in ``benchmarks/bench_io.py`` (336², 2 cores)
-a checkpoint took 56 ms to write instead of 42 and 15 ms to read instead of 7, a snapshot
-5 to 10 ms more either way, where one MFM step of them takes 0.14 s and outputs come hundreds
-of steps apart.
+checkpoint's, a fields file's; a snapshot's Header and molstress group), which ``check_seal``
+compares. The sums cost 4 bytes a chunk, plus an index of 2.3 kB for each chunked dataset (a
+file of 100 particles grows from 24 kB to 45 kB), and time: in ``benchmarks/bench_io.py``
+(336², 2 cores) a checkpoint took 56 ms to write instead of 42 and 15 ms to read instead of 7,
+a snapshot 5 to 10 ms more either way, where one MFM step of them takes 0.14 s and outputs come
+hundreds of steps apart.
 """
 
 from __future__ import annotations
