@@ -12,7 +12,7 @@ import h5py
 import numpy as np
 
 from ..core.box import Box
-from .hdf5 import put, put_text, read_data, read_own, seal, text, write_hdf5
+from .hdf5 import dataset, put, put_text, read_array, read_own, seal, text, write_hdf5
 
 PREFIX = "molstress-checkpoint-"    # the format attribute of every version's checkpoints
 MAGIC = PREFIX + "2"
@@ -107,17 +107,6 @@ def _whole(f: h5py.File, path: Path) -> Checkpoint:
                       counters=_json(f, "counters", path), config=_json(f, "config", path))
 
 
-# A checkpoint of this format always has what these read, as write_checkpoint wrote it: where
-# it is not so, the file was damaged (or edited) after it was written, and the error says which
-# part. A run resumed from arrays of another shape or type would fail steps later, in compiled
-# code or as a blow-up, or, from float32, go on where its run would not have.
-def _dataset(f: h5py.File, name: str, path: Path) -> h5py.Dataset:
-    ds = f.get(name)
-    if not isinstance(ds, h5py.Dataset):
-        raise ValueError(f"{path}: a damaged checkpoint (its dataset {name} is missing)")
-    return ds
-
-
 def check_in_box(ck: Checkpoint, box: Box, path: str | os.PathLike) -> None:
     """Raise ValueError, naming ``path``, where the checkpoint's positions do not lie in the
     run's box (``box``, from its config) as a run leaves them: in [0, L] on every axis (a run
@@ -139,9 +128,13 @@ def check_in_box(ck: Checkpoint, box: Box, path: str | os.PathLike) -> None:
                              f"{d} dimensions)")
 
 
+# A checkpoint of this format always has what these read, as write_checkpoint wrote it: where
+# it is not so, the file was damaged (or edited) after it was written, and the error says which
+# part. A run resumed from arrays of another shape or type would fail steps later, in compiled
+# code or as a blow-up, or, from float32, go on where its run would not have.
 def _count(f: h5py.File, path: Path) -> int:
     """N, the number of particles: the length of the masses m, which every array shares."""
-    shape = _dataset(f, "m", path).shape
+    shape = dataset(f, "m", path, "checkpoint").shape
     if len(shape) != 1 or shape[0] == 0:
         raise ValueError(f"{path}: a damaged checkpoint (its m has shape {shape}, not (N,) "
                          f"with N > 0)")
@@ -149,31 +142,11 @@ def _count(f: h5py.File, path: Path) -> int:
 
 
 def _array(f: h5py.File, name: str, n: int, path: Path) -> np.ndarray:
-    """The dataset ``name`` of n particles as write_checkpoint wrote it: float64 (integers for
-    the IDs) of shape (n, 3) for the vectors and (n,) otherwise, finite, and positive for the
-    masses, densities and smoothing lengths; its shape and type checked before it is read."""
-    ds = _dataset(f, name, path)
-    shape = (n, 3) if name.endswith("3") else (n,)
-    if ds.shape != shape:
-        raise ValueError(f"{path}: a damaged checkpoint (its {name} has shape {ds.shape}, "
-                         f"expected {shape})")
-    ints = name == "ids"
-    if not (ds.dtype.kind in "iu" if ints else (ds.dtype.kind == "f" and ds.dtype.itemsize == 8)):
-        raise ValueError(f"{path}: a damaged checkpoint (its {name} holds {ds.dtype}, not "
-                         f"{'integers' if ints else 'float64'})")
-    a = read_data(ds, path, "checkpoint")
-    if ints:
-        return a
-    a = a.astype(np.float64, copy=False)     # native byte order
-    bad = ~np.isfinite(a)
-    if name in POSITIVE:
-        bad |= ~(a > 0)
-    if bad.any():
-        i = int(np.argmax(bad.reshape(n, -1).any(axis=1)))
-        what = "is not finite" if name not in POSITIVE else "is not a finite number > 0"
-        raise ValueError(f"{path}: a damaged checkpoint (its {name} {what} at particle {i}: "
-                         f"{a[i].tolist()})")
-    return a
+    """The dataset ``name`` of n particles as write_checkpoint wrote it (``read_array``):
+    float64 (integers for the IDs) of shape (n, 3) for the vectors and (n,) otherwise, finite,
+    and positive for the masses, densities and smoothing lengths."""
+    return read_array(f, name, (n, 3) if name.endswith("3") else (n,), path, "checkpoint",
+                      "particle", positive=name in POSITIVE, integers=name == "ids")
 
 
 def _json(f: h5py.File, key: str, path: Path) -> dict:

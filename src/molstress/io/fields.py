@@ -13,7 +13,7 @@ import numpy as np
 
 from ..analysis import KernelFields, PrincipalStresses
 from ..core.box import Box
-from .hdf5 import put, read_data, read_hdf5, read_own, seal, text, write_hdf5
+from .hdf5 import put, read_array, read_hdf5, read_own, seal, text, write_hdf5
 from .vtk import write_vtu
 
 #: Roman numerals of the principal stresses, tau_I >= tau_II >= tau_III (Eq. 22).
@@ -148,9 +148,13 @@ def _read(f: h5py.File, path: Path) -> FieldsFile:
     if not (isinstance(ds, h5py.Dataset) and ds.ndim == 2 and ds.shape[0] > 0):
         raise _damaged(path, "its points are missing, or not (n, dim) with n > 0")
     n = ds.shape[0]
-    arrays = {name: _array(f, name, (n,) + (dim,) * rank, path)
-              for name, rank in LAYOUT.items()}
-    arrays.update({name: _array(f, name, (n,) + (dim,) * rank, path) if name in f else None
+
+    def array(name: str, rank: int) -> np.ndarray:
+        return read_array(f, name, (n,) + (dim,) * rank, path, "fields file", "point",
+                          positive=name in POSITIVE)
+
+    arrays = {name: array(name, rank) for name, rank in LAYOUT.items()}
+    arrays.update({name: array(name, rank) if name in f else None
                    for name, rank in OPTIONAL.items()})
     outside = ~Box(box.lengths, periodic=False).contains(arrays["points"])
     if outside.any():
@@ -159,25 +163,6 @@ def _read(f: h5py.File, path: Path) -> FieldsFile:
                              f"its {box}")
     principal = PrincipalStresses(arrays.pop("tau_principal"), arrays.pop("tau_directions"))
     return FieldsFile(KernelFields(**arrays, kernel=kernel, box=box), principal, meta)
-
-
-def _array(f: h5py.File, name: str, shape: tuple[int, ...], path: Path) -> np.ndarray:
-    """The dataset ``name`` as write_fields wrote it: float64 of ``shape``, finite, and > 0
-    for H and rho; its shape and type checked before it is read."""
-    ds = f.get(name)
-    if not isinstance(ds, h5py.Dataset):
-        raise _damaged(path, f"its dataset {name} is missing")
-    if ds.shape != shape:
-        raise _damaged(path, f"its {name} has shape {ds.shape}, expected {shape}")
-    if not (ds.dtype.kind == "f" and ds.dtype.itemsize == 8):
-        raise _damaged(path, f"its {name} holds {ds.dtype}, not float64")
-    a = read_data(ds, path, "fields file").astype(np.float64, copy=False)  # native byte order
-    bad = ~np.isfinite(a) if name not in POSITIVE else ~(np.isfinite(a) & (a > 0))
-    if bad.any():
-        i = int(np.argmax(bad.reshape(shape[0], -1).any(axis=1)))
-        what = "is not finite" if name not in POSITIVE else "is not a finite number > 0"
-        raise _damaged(path, f"its {name} {what} at point {i}: {a[i].tolist()}")
-    return a
 
 
 def write_fields_vtu(path: str | os.PathLike, fields: KernelFields, principal: PrincipalStresses,

@@ -169,6 +169,47 @@ def read_data(ds: h5py.Dataset, path: str | os.PathLike, what: str) -> np.ndarra
                          "written)") from None
 
 
+def dataset(f: h5py.Group, name: str, path: str | os.PathLike, what: str) -> h5py.Dataset:
+    """``f[name]`` of one of our files, a ``what`` (checkpoint, fields file); a ValueError
+    ``PATH: a damaged WHAT (its dataset NAME is missing)`` where it is not a dataset."""
+    ds = f.get(name)
+    if not isinstance(ds, h5py.Dataset):
+        raise ValueError(f"{path}: a damaged {what} (its dataset {name} is missing)")
+    return ds
+
+
+def read_array(f: h5py.Group, name: str, shape: tuple[int, ...], path: str | os.PathLike,
+               what: str, row: str, positive: bool = False,
+               integers: bool = False) -> np.ndarray:
+    """The dataset ``name`` of one of our files, a ``what``, as we write it: of ``shape``,
+    float64 (integers where ``integers``), finite, and > 0 where ``positive``; its shape and
+    type checked before it is read. A ValueError ``PATH: a damaged WHAT (its NAME ...)``
+    otherwise, a bad value named by its ``row`` (particle, point) along the first axis: where
+    a file was damaged (or edited) after it was written, the reader would take arrays of
+    another shape or type, or NaN, as they are."""
+    ds = dataset(f, name, path, what)
+    if ds.shape != shape:
+        raise ValueError(f"{path}: a damaged {what} (its {name} has shape {ds.shape}, "
+                         f"expected {shape})")
+    if not (ds.dtype.kind in "iu" if integers else
+            (ds.dtype.kind == "f" and ds.dtype.itemsize == 8)):
+        raise ValueError(f"{path}: a damaged {what} (its {name} holds {ds.dtype}, not "
+                         f"{'integers' if integers else 'float64'})")
+    a = read_data(ds, path, what)
+    if integers:
+        return a
+    a = a.astype(np.float64, copy=False)     # native byte order
+    bad = ~np.isfinite(a)
+    if positive:
+        bad |= ~(a > 0)
+    if bad.any():
+        i = int(np.argmax(bad.reshape(shape[0], -1).any(axis=1)))
+        how = "is not a finite number > 0" if positive else "is not finite"
+        raise ValueError(f"{path}: a damaged {what} (its {name} {how} at {row} {i}: "
+                         f"{a[i].tolist()})")
+    return a
+
+
 def put_text(obj: h5py.HLObject, key: str, value: str) -> None:
     """``obj.attrs[key] = value`` as a string of fixed length (UTF-8; h5py reads it as bytes,
     see ``text``), stored in the attribute itself: a variable-length string keeps its bytes in
