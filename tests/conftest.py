@@ -1,6 +1,8 @@
 import os
+import shutil
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 
@@ -59,6 +61,46 @@ def scheme_rates(cfg, x, v, m, H, box):
                                    _Lists(cfg.scheme.skin, box))
 
 
+def changed_copy(source, path, change):
+    """A writable copy at ``path`` of the HDF5 file ``source`` (the shared data are read-only)
+    with ``change(f)`` made to it, open as f: a damaged or edited file, for readers' tests."""
+    shutil.copy(source, path)
+    Path(path).chmod(0o644)
+    with h5py.File(path, "r+") as f:
+        change(f)
+    return Path(path)
+
+
+def relink(name, data):
+    """A change (``changed_copy``) that puts ``data`` (an array, a link, a dtype) where the
+    object ``name`` is, or adds it (a checkpoint's vsig); removes it where data is None."""
+    def change(f):
+        if name in f:
+            del f[name]
+        if data is not None:
+            f[name] = data
+    return change
+
+
+def unsealed(change, holder="/"):
+    """``change`` as an older version's file would hold it: without the checksum of
+    ``holder``'s attributes (``io.hdf5.seal``), which refuses any change to them."""
+    def changed(f):
+        change(f)
+        del f[holder].attrs["checksum"]
+    return changed
+
+
+def attr(key, value):
+    """A change of the file's attribute ``key`` to ``value`` (None: removed), unsealed."""
+    def change(f):
+        if value is None:
+            del f.attrs[key]
+        else:
+            f.attrs[key] = value
+    return unsealed(change)
+
+
 def gizmo_snapshot(name):
     path = GIZMO_DATA / name
     if not path.exists():
@@ -66,5 +108,6 @@ def gizmo_snapshot(name):
     return path
 
 
-__all__ = ["molstress", "random_set", "compile_fresh", "scheme_rates", "gizmo_snapshot",
+__all__ = ["molstress", "random_set", "compile_fresh", "scheme_rates", "changed_copy", "relink",
+           "unsealed", "attr", "gizmo_snapshot",
            "JIT_DISABLED", "needs_jit", "GIZMO_DATA", "PYSPH_DATA"]

@@ -20,7 +20,8 @@ from molstress.cli import main
 from molstress.io import Snapshot, read_snapshot, run_snapshots, write_snapshot
 from molstress.io.checkpoint import MAGIC
 
-from .conftest import GIZMO_DATA, PYSPH_DATA, compile_fresh, gizmo_snapshot, needs_jit
+from .conftest import (GIZMO_DATA, PYSPH_DATA, changed_copy, compile_fresh, gizmo_snapshot,
+                       needs_jit, relink)
 
 
 def run(*args, **kw):
@@ -193,11 +194,8 @@ def test_analyze_refuses_an_H_it_cannot_take(tmp_path, capsys):
     argparse group guards) both an N_NGB and an H, are one line each, before any work."""
     from molstress import commands
 
-    path = tmp_path / "no_h.hdf5"
-    shutil.copy(gizmo_snapshot("snapshot_000.hdf5"), path)
-    path.chmod(0o644)
-    with h5py.File(path, "r+") as f:
-        del f["PartType0/SmoothingLength"]
+    path = changed_copy(gizmo_snapshot("snapshot_000.hdf5"), tmp_path / "no_h.hdf5",
+                        relink("PartType0/SmoothingLength", None))
     assert main(["analyze", str(path), "--H", "snapshot", "--out", str(tmp_path / "a")]) == 1
     assert capsys.readouterr().err == (f"molstress: error: {path}: has no SmoothingLength, "
                                        "so --H snapshot is impossible\n")

@@ -19,7 +19,7 @@ from molstress.io import YT_UNIT_BASE, Snapshot, read_snapshot, write_snapshot
 from molstress.io.checkpoint import Checkpoint, read_checkpoint, write_checkpoint
 from molstress.io.timeseries import TimeSeriesWriter, columns, read_timeseries
 
-from .conftest import PYSPH_DATA, gizmo_snapshot
+from .conftest import PYSPH_DATA, attr, changed_copy, gizmo_snapshot, relink, unsealed
 
 K2 = 1047.2
 
@@ -294,11 +294,8 @@ def test_gizmos_header_as_gizmo_writes_it_and_what_it_must_hold(tmp_path, snap):
     whole = read_snapshot(gizmo)
 
     def changed(change):
-        path = tmp_path / "changed.hdf5"
-        path.write_bytes(gizmo.read_bytes())
-        with h5py.File(path, "r+") as f:
-            change(f["Header"].attrs, f["PartType0"])
-        return path
+        return changed_copy(gizmo, tmp_path / "changed.hdf5",
+                            lambda f: change(f["Header"].attrs, f["PartType0"]))
 
     def mass_table(hdr, gas):
         hdr["MassTable"] = [gas["Masses"][0], 0, 0, 0, 0, 0]
@@ -713,11 +710,7 @@ def test_bad_pysph_files(tmp_path):
     fluid = read_snapshot(source, domain=UNIT_SQUARE)
 
     def changed(change):
-        path = tmp_path / "changed.hdf5"
-        path.write_bytes(source.read_bytes())
-        with h5py.File(path, "r+") as f:
-            change(f["particles"])
-        return path
+        return changed_copy(source, tmp_path / "changed.hdf5", lambda f: change(f["particles"]))
 
     def solid(particles):                 # a second array, of walls, as a dam break has
         particles.copy("fluid", "solid")
@@ -947,32 +940,12 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
     shape or type than a run writes (float32, a scalar, a count that is not the masses'), or
     with values no run leaves (NaN, a mass or H <= 0), are named with the array; a resume from
     them blew up steps later or ran on."""
-    import shutil
-
     from molstress.io.checkpoint import read_head
     from molstress.io.gizmo import snapshot_time
     from molstress.io.hdf5 import read_hdf5
 
     def damaged(source, change):
-        path = tmp_path / f"damaged{source.suffix}"
-        shutil.copy(source, path)
-        path.chmod(0o644)
-        with h5py.File(path, "r+") as f:
-            change(f)
-        return path
-
-    def relink(name, link):          # a dataset the file lacks (a checkpoint's vsig) is added
-        def change(f):
-            if name in f:
-                del f[name]
-            f[name] = link
-        return change
-
-    def unsealed(change, holder="/"):   # an older version's file, without the checksum of its
-        def changed(f):                 # attributes that refuses any change to them (see
-            change(f)                   # test_a_changed_data_byte_fails_the_checksum)
-            del f[holder].attrs["checksum"]
-        return changed
+        return changed_copy(source, tmp_path / f"damaged{source.suffix}", change)
 
     gizmo = gizmo_snapshot("snapshot_000.hdf5")
     for change, why in [
@@ -1025,11 +998,6 @@ def test_damaged_hdf5_is_an_error_naming_the_file(tmp_path):
         x3=np.zeros((n, 3)), v3=np.zeros((n, 3)), a3=np.zeros((n, 3)), ab3=np.zeros((n, 3)),
         rho=np.ones(n), p=np.ones(n), m=np.ones(n), H=np.ones(n), vsig=None,
         ids=np.arange(n), t=0.5, step=7, counters={}, config={"case": "x"}))
-
-    def attr(key, value):
-        def change(f):
-            f.attrs[key] = value
-        return unsealed(change)
 
     for change, why in [(relink("m", h5py.SoftLink("/nowhere")), "its dataset m is missing"),
                         (unsealed(lambda f: f.attrs.modify("config", "{case")),

@@ -3,7 +3,6 @@ refused, naming the file and the part, where it is not what write_fields writes.
 
 import dataclasses
 import re
-import shutil
 
 import h5py
 import numpy as np
@@ -16,7 +15,7 @@ from molstress.io import (FieldsFile, Snapshot, read_fields, read_snapshot, writ
                           write_snapshot)
 from molstress.io.checkpoint import Checkpoint, write_checkpoint
 
-from .conftest import random_set
+from .conftest import attr, changed_copy, random_set, relink
 
 pytestmark = pytest.mark.nojit
 
@@ -63,38 +62,7 @@ def test_fields_read_back_as_written(tmp_path, rng, dim):
 
 
 def damaged(source, tmp_path, change):
-    path = tmp_path / "damaged.hdf5"
-    shutil.copy(source, path)
-    with h5py.File(path, "r+") as f:
-        change(f)
-    return path
-
-
-def unsealed(change):
-    """A change of the file's parts as an older version's file (without the checksum of the
-    attributes, which refuses any change to them) would hold it."""
-    def changed(f):
-        change(f)
-        del f.attrs["checksum"]
-    return changed
-
-
-def relink(name, data):
-    def change(f):
-        if name in f:
-            del f[name]
-        if data is not None:
-            f[name] = data
-    return unsealed(change)
-
-
-def attr(key, value):
-    def change(f):
-        if value is None:
-            del f.attrs[key]
-        else:
-            f.attrs[key] = value
-    return unsealed(change)
+    return changed_copy(source, tmp_path / "damaged.hdf5", change)
 
 
 def test_a_file_that_is_not_as_written_is_named_with_its_part(tmp_path, rng):
